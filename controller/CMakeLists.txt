@@ -7,13 +7,13 @@ find_package(urdfdom REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
 file(GLOB EXO_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp)
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
 add_library(exo_controller ${EXO_CONTROLLER_SOURCES})
 add_library(exo::controller ALIAS exo_controller)
 target_include_directories(exo_controller PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 # Imported targets: their include directories are SYSTEM, so their warnings do not count.
-target_link_libraries(exo_controller PUBLIC Eigen3::Eigen urdfdom::urdfdom_model
+target_link_libraries(exo_controller PUBLIC exo::hil Eigen3::Eigen urdfdom::urdfdom_model
                                      PRIVATE yaml-cpp)
 target_compile_features(exo_controller PUBLIC cxx_std_20)
 exo_target_warnings(exo_controller)
