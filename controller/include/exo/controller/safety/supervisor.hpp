@@ -1,0 +1,234 @@
+#pragma once
+/// @file
+/// The safety supervisor (issue 5 item 9; docs/safety.md): outside the control law, it alone
+/// decides the torque and the drive commands that reach the bus. Per cycle it is given the
+/// measured joint state, the law's tau_cmd and tau_gravity, what arrived from each drive and
+/// sensor, statuswords, heartbeat and EMCY events and the bus states; it returns per-joint
+/// torques, a command per drive and its state, and logs what it detected.
+///
+/// Torque path, every cycle, per joint i (walls and limits also in kHold):
+///   base  = tau_cmd (kRunning) | tau_gravity - D_hold qd (kHold) | 0 (kQuickStop, kDisabled)
+///   wall  = -K_w (q - w_hi) - D_w max(qd, 0)   when q > w_hi = upper - wall_margin_rad
+///           -K_w (q - w_lo) - D_w min(qd, 0)   when q < w_lo = lower + wall_margin_rad
+///   tau   = clamp(base + wall, +-torque_limit), then |tau - tau_prev| <= rate T
+/// (in kQuickStop / kDisabled tau = 0 at once, not rate-limited: the drive brakes itself).
+///
+/// Configuration (YAML section `safety:` of config/controller.yaml, all keys optional;
+/// per-joint keys take one number for all joints or a list of 9 in chain order):
+/// | key | default | meaning |
+/// |---|---|---|
+/// | wall_margin_rad | 0.1 | walls start this far inside the URDF limits [rad], > 0 |
+/// | wall_stiffness_nm_per_rad | 100 100 100 100 50 50 10 10 10 | K_w [N m/rad], >= 0 |
+/// | wall_damping_nm_s_per_rad | 5 5 5 5 2 2 0.1 0.1 0.1 | D_w [N m s/rad], >= 0 |
+/// | hold_damping_nm_s_per_rad | 2 2 2 2 1 1 0.1 0.1 0.1 | D_hold [N m s/rad], >= 0 |
+/// | velocity_limit_rad_s | 5.0 | |qd| limit [rad/s] (min with the URDF's), > 0 |
+/// | torque_limit_nm | 0 (= the limits') | per-joint torque limit [N m] (min with SafetyLimits), >=
+/// 0 | | torque_rate_limit_nm_per_s | 200 | |dtau/dt| limit [N m/s], > 0 | | max_missed_cycles | 2
+/// | consecutive missing cycles tolerated (held); N+1 trips, >= 0 | | stuck_cycles | 80 | identical
+/// readings for a stuck sensor (0 = check off), >= 0 | | force_range_n | 50.0 | sensor force range
+/// [N], > 0 | | torque_range_nm | 5.0 | sensor torque range [N m], > 0 | | hold_velocity_cycles |
+/// 40 | cycles in hold above the velocity limit before quick stop, >= 1 | | quick_stop_cycles | 80
+/// | cycles in quick stop before disable voltage, >= 1 |
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <stdexcept>
+#include <string_view>
+
+#include "exo/controller/law/control_law.hpp"
+#include "exo/controller/model/model.hpp"
+#include "exo/controller/safety/fault_log.hpp"
+#include "exo/controller/signals/signal_chain.hpp"
+#include "exo/hil/can_channel.hpp"
+
+namespace exo::controller {
+
+/// A supervisor configuration value is invalid; the message names the file (when loaded), the
+/// key, the value and what was expected.
+class SafetyConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Parameters of the supervisor (keys and defaults in the file comment).
+struct SafetyConfig {
+  double wall_margin_rad = 0.1;
+  JointVector wall_stiffness_nm_per_rad =
+      (JointVector() << 100, 100, 100, 100, 50, 50, 10, 10, 10).finished();
+  JointVector wall_damping_nm_s_per_rad =
+      (JointVector() << 5, 5, 5, 5, 2, 2, 0.1, 0.1, 0.1).finished();
+  JointVector hold_damping_nm_s_per_rad =
+      (JointVector() << 2, 2, 2, 2, 1, 1, 0.1, 0.1, 0.1).finished();
+  double velocity_limit_rad_s = 5.0;
+  JointVector torque_limit_nm = JointVector::Zero();  ///< 0 = use SafetyLimits::torque only
+  double torque_rate_limit_nm_per_s = 200.0;
+  int max_missed_cycles = 2;
+  int stuck_cycles = 80;
+  double force_range_n = 50.0;
+  double torque_range_nm = 5.0;
+  int hold_velocity_cycles = 40;
+  int quick_stop_cycles = 80;
+};
+
+/// Checks every field. @throws SafetyConfigError "safety.<key>[<joint>]: <value>: expected ..."
+void ValidateSafetyConfig(const SafetyConfig& config);
+
+/// Reads the top-level mapping `section` of a YAML file (absent keys keep their defaults; an
+/// absent section gives all defaults) and validates it.
+/// @throws SafetyConfigError naming the file and key: unreadable file, not YAML, wrong type,
+///         a list not of 9, an unknown key, a value out of range
+SafetyConfig LoadSafetyConfig(const std::filesystem::path& file,
+                              std::string_view section = "safety");
+
+/// The mechanical and drive limits the supervisor enforces (from the model and the bus map).
+struct SafetyLimits {
+  JointVector lower = JointVector::Constant(-1.0);     ///< URDF lower limit [rad]
+  JointVector upper = JointVector::Constant(1.0);      ///< URDF upper limit [rad]
+  JointVector velocity = JointVector::Constant(12.0);  ///< URDF velocity limit [rad/s]
+  /// Torque limit [N m]: the smaller of the URDF effort limit and the drive's maximum torque
+  /// (rated torque 0x6076 x max torque 0x6072 x gear ratio) — the runtime takes the minimum.
+  JointVector torque = JointVector::Constant(1.0);
+};
+/// lower/upper/velocity/effort limits of the model (torque = effort; take the minimum with the
+/// drives' maximum torque afterwards).
+[[nodiscard]] inline SafetyLimits LimitsFromModel(const Model<kJoints>& model) {
+  SafetyLimits l;
+  l.lower = model.lower_limit();
+  l.upper = model.upper_limit();
+  l.velocity = model.velocity_limit();
+  l.torque = model.effort_limit();
+  return l;
+}
+/// @throws SafetyConfigError "limits.<what>[<joint>]" when a limit is not finite, lower >=
+///         upper, the walls (margin) leave no room, or a velocity/torque limit is not > 0
+void ValidateSafetyLimits(const SafetyLimits& limits, const SafetyConfig& config);
+
+/// What arrived from one drive this cycle.
+struct DriveFeedback {
+  bool tpdo1_fresh = false;      ///< statusword + position + torque arrived this cycle
+  bool tpdo2_fresh = true;       ///< velocity actual arrived (only supervised with kDrive)
+  std::uint16_t statusword = 0;  ///< last 0x6041 received
+  bool heartbeat_lost = false;   ///< the heartbeat consumer reports the node lost
+};
+
+/// One EMCY received this cycle.
+struct EmcyEvent {
+  std::uint8_t node = 0;            ///< CANopen node id
+  std::uint16_t code = 0;           ///< error code 0x603F (0 = error reset, ignored)
+  std::uint8_t error_register = 0;  ///< 0x1001
+};
+
+/// Everything the supervisor is given in one cycle. Spans are only read during Step().
+struct SafetyInput {
+  JointVector q = JointVector::Zero();            ///< measured positions [rad]
+  JointVector qd = JointVector::Zero();           ///< measured velocities (filtered) [rad/s]
+  JointVector tau_cmd = JointVector::Zero();      ///< the law's command [N m]
+  JointVector tau_gravity = JointVector::Zero();  ///< the law's gravity term g(q) [N m]
+  std::array<DriveFeedback, kJoints> drives{};
+  std::array<SensorSample, kCuffs> sensors{};  ///< raw readings (untared) and freshness
+  std::span<const EmcyEvent> emcy{};           ///< EMCY frames received this cycle
+  std::span<const hil::BusState> buses{};      ///< state of every bus
+  bool supervise_drive_velocity = false;       ///< TPDO2 misses count (velocity_source drive)
+};
+
+/// What the supervisor decided this cycle.
+struct SafetyOutput {
+  JointVector tau = JointVector::Zero();  ///< torque to send [N m]; always finite
+  std::array<DriveCommand, kJoints> drive_command{};
+  SupervisorState state = SupervisorState::kDisabled;
+  FaultKind cause = FaultKind::kNone;  ///< the fault that latched the current state
+  int faults_logged = 0;               ///< records pushed this cycle
+};
+
+/// Counters (monotonic until Reset()).
+struct SafetyStats {
+  std::uint64_t cycles = 0;
+  std::uint64_t torque_clamped = 0;  ///< joint-cycles the torque limit clipped
+  std::uint64_t rate_limited = 0;    ///< joint-cycles the rate limit clipped
+  std::uint64_t wall_active = 0;     ///< joint-cycles inside a wall
+  std::uint64_t non_finite_out = 0;  ///< joint-cycles a non-finite torque was replaced by 0
+  std::uint64_t emcy_ignored = 0;    ///< EMCY error resets (code 0) seen
+  std::array<std::uint64_t, kJoints> drive_missed{};  ///< cycles without TPDO1
+  std::array<std::uint64_t, kCuffs> sensor_missed{};  ///< cycles without a reading
+};
+
+/// The supervisor. Construct (validates, may throw); it starts kDisabled. Reset() arms it
+/// (kRunning) once the drives are enabled; Step() once per cycle. Step(), Reset(),
+/// RequestShutdown() are noexcept and allocate nothing.
+class SafetySupervisor {
+ public:
+  /// @param period_s cycle period T [s], > 0
+  /// @throws SafetyConfigError as ValidateSafetyConfig(), ValidateSafetyLimits(), or a bad period
+  SafetySupervisor(const SafetyConfig& config, const SafetyLimits& limits, double period_s);
+
+  /// One cycle: detect, latch, decide. Returns the state (also in `out.state`).
+  SupervisorState Step(const SafetyInput& in, SafetyOutput& out) noexcept;
+
+  /// Explicit reset: back to kRunning, miss/stuck counters and the latched cause cleared, the
+  /// previous torque (rate-limit origin) set to `tau_now` (what the drives apply now, normally
+  /// zero). A condition still present trips again at the next Step() (and is logged again).
+  void Reset(const JointVector& tau_now = JointVector::Zero()) noexcept;
+  /// Latches kQuickStop (cause kShutdownRequest) at the next Step(); kDisabled after
+  /// quick_stop_cycles as for any quick stop.
+  void RequestShutdown() noexcept { shutdown_requested_ = true; }
+
+  [[nodiscard]] SupervisorState state() const noexcept { return state_; }
+  [[nodiscard]] FaultKind cause() const noexcept { return cause_; }
+  [[nodiscard]] const FaultLog& log() const noexcept { return log_; }
+  /// The runtime drains the log with log().Pop() through this.
+  [[nodiscard]] FaultLog& log() noexcept { return log_; }
+  [[nodiscard]] const SafetyStats& stats() const noexcept { return stats_; }
+  [[nodiscard]] const SafetyConfig& config() const noexcept { return config_; }
+  [[nodiscard]] const SafetyLimits& limits() const noexcept { return limits_; }
+  /// Effective per-joint torque limit [N m] and per-cycle rate step [N m].
+  [[nodiscard]] const JointVector& torque_limit() const noexcept { return torque_limit_; }
+  [[nodiscard]] double rate_step_nm() const noexcept { return rate_step_; }
+  [[nodiscard]] const JointVector& velocity_limit() const noexcept { return velocity_limit_; }
+  /// Wall positions [rad]: lower + margin, upper - margin.
+  [[nodiscard]] const JointVector& wall_lower() const noexcept { return wall_lo_; }
+  [[nodiscard]] const JointVector& wall_upper() const noexcept { return wall_hi_; }
+
+ private:
+  void Raise(FaultKind kind, FaultSource source, int index, int axis, double value) noexcept;
+  void Condition(bool active, FaultKind kind, FaultSource source, int index, int axis,
+                 double value) noexcept;
+  void Detect(const SafetyInput& in) noexcept;
+  void ComputeTorque(const SafetyInput& in, SafetyOutput& out) noexcept;
+
+  static constexpr int kMaxIndex = 128;  ///< node ids 0..127 for edge tracking
+
+  SafetyConfig config_;
+  SafetyLimits limits_;
+  double period_s_;
+  JointVector torque_limit_, velocity_limit_, wall_lo_, wall_hi_;
+  double rate_step_;
+
+  SupervisorState state_ = SupervisorState::kDisabled;
+  FaultKind cause_ = FaultKind::kNone;
+  SupervisorState requested_ = SupervisorState::kRunning;  ///< this cycle's worst
+  FaultKind requested_cause_ = FaultKind::kNone;
+  bool shutdown_requested_ = false;
+  bool any_active_ = false;
+  int faults_this_cycle_ = 0;
+  std::uint64_t cycle_ = 0;
+  int quick_stop_elapsed_ = 0;
+  int hold_velocity_elapsed_ = 0;
+  JointVector tau_prev_ = JointVector::Zero();
+
+  std::array<int, kJoints> drive_misses_{};
+  std::array<int, kJoints> velocity_misses_{};
+  std::array<int, kCuffs> sensor_misses_{};
+  std::array<int, kCuffs> identical_{};  ///< consecutive fresh bit-identical readings
+  std::array<Wrench, kCuffs> last_reading_{};
+  std::array<bool, kCuffs> have_reading_{};
+  /// Edge detection: was (kind, index) active in the previous cycle.
+  std::array<std::array<bool, kMaxIndex>, kFaultKinds> was_active_{};
+  std::array<std::array<bool, kMaxIndex>, kFaultKinds> active_{};
+
+  FaultLog log_;
+  SafetyStats stats_;
+};
+
+}  // namespace exo::controller
