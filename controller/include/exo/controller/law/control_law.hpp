@@ -12,14 +12,16 @@
 /// Conventions (docs/models.md): joints in chain order SC1 SC2 SH1 SH2 EL1 EL2 WR1 WR2 WR3;
 /// wrenches are 6-vectors [Fx Fy Fz Tx Ty Tz] in the sensor frame, x along the segment towards
 /// distal; the wrench a sensor reports is the one the human applies to the exoskeleton's cuff
-/// (so tau = J^T w pushes the exoskeleton the way the person pushes).
+/// (so tau = J^T w pushes the exoskeleton the way the person pushes), torque about the sensor
+/// origin. exo::sim reports exactly that: StrapState is the wrench on the cuff (the strap pulls
+/// the cuff towards where the human holds it) and WrenchInSensorFrame() moves it to the
+/// ft_* frame's axes and origin (sim/src/ft_sensor_model.cpp, sim/src/device_sim_bus.cpp).
 
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <memory>
 #include <string_view>
-
-#include <Eigen/Core>
 
 namespace exo::controller {
 
@@ -34,11 +36,11 @@ enum class Cuff : std::uint8_t { kUpperArm = 0, kForearm = 1, kHand = 2 };
 
 /// The control methods of the paper's experiments, all run by the same binary.
 enum class Method : std::uint8_t {
-  kFeedForward,     ///< "ff": feed-forward + decoupled J^T F force control at each cuff
-  kVirtualMass,     ///< "vmc": virtual-mass admittance (the ANYexo line of work)
-  kBas,             ///< "bas": feed-forward + binding alignment strategy
-  kFcm,             ///< "fcm": feed-forward + full-arm coordination mechanism
-  kBasFcm,          ///< "bas+fcm": feed-forward + BAS + FCM (the paper's method)
+  kFeedForward,  ///< "ff": feed-forward + decoupled J^T F force control at each cuff
+  kVirtualMass,  ///< "vmc": virtual-mass admittance (the ANYexo line of work)
+  kBas,          ///< "bas": feed-forward + binding alignment strategy
+  kFcm,          ///< "fcm": feed-forward + full-arm coordination mechanism
+  kBasFcm,       ///< "bas+fcm": feed-forward + BAS + FCM (the paper's method)
 };
 
 /// What the law is given each cycle. Filled by the runtime; no heap memory.
@@ -64,11 +66,17 @@ struct ControlTerms {
   /// BAS gains per cuff and pair: [cuff][0] for (F_y, T_z), [cuff][1] for (F_z, T_y).
   std::array<std::array<double, 2>, kCuffs> k_f{};  ///< on the major force [-]
   std::array<std::array<double, 2>, kCuffs> k_t{};  ///< on the assistant torque [-]
-  double k_c_elbow = 0.0;  ///< FCM coordination gain k_c^e [-]
-  double k_c_wrist = 0.0;  ///< FCM coordination gain k_c^w [-]
+  double k_c_elbow = 0.0;                           ///< FCM coordination gain k_c^e [-]
+  double k_c_wrist = 0.0;                           ///< FCM coordination gain k_c^w [-]
   /// Intention distinction outcome at FA and HA: 0 undefined/none, 1 joint-, 2 target-oriented.
   std::uint8_t intent_elbow = 0;
   std::uint8_t intent_wrist = 0;
+  // Added by the law (issue 5, items 4-8); zero where a method does not use them.
+  JointVector tau_inertia = JointVector::Zero();   ///< the inertia part s_M M qdd of tau_com [N m]
+  JointVector tau_coriolis = JointVector::Zero();  ///< the Coriolis part s_h h of tau_com [N m]
+  double p_c_elbow = 0.0;                        ///< IDM ratio p_c^e (0 unless target-oriented) [-]
+  double p_c_wrist = 0.0;                        ///< IDM ratio p_c^w [-]
+  JointVector qd_virtual = JointVector::Zero();  ///< VMC: the virtual mass's velocity [rad/s]
 };
 
 /// One control method. Compute() is the real-time call: noexcept, no allocation, no I/O.

@@ -1,0 +1,33 @@
+#include "exo/controller/law/feed_forward.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "exo/controller/model/dynamics.hpp"
+
+namespace exo::controller {
+
+double SmoothedStribeckFriction(const FrictionParameters& p, double velocity) noexcept {
+  // s(v) = (2/pi) arctan(v / a): the smooth sign used for both the Coulomb term (as printed)
+  // and the Stribeck term (printed with sgn(v), which would jump at v = 0).
+  const double s = 2.0 / std::numbers::pi * std::atan(velocity / p.smoothing_velocity);
+  const double stribeck =
+      (p.stiction - p.coulomb) * std::exp(-std::fabs(velocity / p.stribeck_velocity));
+  return s * (p.coulomb + stribeck) + p.viscous * velocity;
+}
+
+void DynamicsFeedForward::Compute(const ControlInput& input, Data<kJoints>& data,
+                                  FeedForwardTerms& out) const noexcept {
+  ComputeDynamics(*model_, data, input.q, input.qd);
+  out.inertia.noalias() = config_.inertia_scale * (data.mass_matrix * input.qdd);
+  out.coriolis = config_.coriolis_scale * data.coriolis;
+  out.gravity = config_.gravity_scale * data.gravity;
+  for (int i = 0; i < kJoints; ++i) {
+    out.friction(i) =
+        config_.friction_scale *
+        SmoothedStribeckFriction(config_.friction[static_cast<std::size_t>(i)], input.qd(i));
+  }
+  out.total = out.inertia + out.coriolis + out.gravity + out.friction;
+}
+
+}  // namespace exo::controller

@@ -1,0 +1,300 @@
+#include "exo/controller/law/law_config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <initializer_list>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace exo::controller {
+namespace {
+
+constexpr std::array<const char*, kCuffs> kCuffKeys = {"ua", "fa", "ha"};
+
+std::string Format(double value) {
+  std::ostringstream out;
+  out.precision(6);
+  out << value;
+  return out.str();
+}
+
+/// Reads YAML with messages "<file>: <key>: <what was expected>".
+class Reader {
+ public:
+  explicit Reader(std::string source) : source_(std::move(source)) {}
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    throw std::runtime_error(source_ + ": " + key + ": " + what);
+  }
+
+  /// `parent[field]` as a mapping whose keys are all in `allowed`.
+  YAML::Node Map(const YAML::Node& parent, const std::string& field, const std::string& key,
+                 std::initializer_list<const char*> allowed) const {
+    const YAML::Node node = parent[field];
+    if (!node) Fail(key, "missing (expected a mapping with " + Join(allowed) + ")");
+    if (!node.IsMap()) Fail(key, "expected a mapping with " + Join(allowed));
+    CheckKeys(node, key, allowed);
+    return node;
+  }
+
+  void CheckKeys(const YAML::Node& node, const std::string& key,
+                 std::initializer_list<const char*> allowed) const {
+    for (const auto& entry : node) {
+      const std::string name = entry.first.as<std::string>();
+      bool known = false;
+      for (const char* a : allowed) known = known || name == a;
+      if (!known) {
+        Fail(key.empty() ? name : key + "." + name, "unknown key (expected " + Join(allowed) + ")");
+      }
+    }
+  }
+
+  double Number(const YAML::Node& parent, const std::string& field, const std::string& key,
+                const std::string& what) const {
+    const YAML::Node node = parent[field];
+    if (!node) Fail(key, "missing (expected " + what + ")");
+    return Scalar(node, key, what);
+  }
+
+  /// A list of exactly `n` numbers.
+  std::vector<double> List(const YAML::Node& parent, const std::string& field,
+                           const std::string& key, std::size_t n, const std::string& what) const {
+    const YAML::Node node = parent[field];
+    const std::string expected = "a list of " + std::to_string(n) + " numbers (" + what + ")";
+    if (!node) Fail(key, "missing (expected " + expected + ")");
+    if (!node.IsSequence()) Fail(key, "expected " + expected);
+    if (node.size() != n) {
+      Fail(key, "expected " + expected + ", got " + std::to_string(node.size()) + " entries");
+    }
+    std::vector<double> values;
+    for (std::size_t i = 0; i < n; ++i) {
+      values.push_back(Scalar(node[i], key + "[" + std::to_string(i) + "]", what));
+    }
+    return values;
+  }
+
+  JointVector Joints(const YAML::Node& parent, const std::string& field, const std::string& key,
+                     const std::string& unit) const {
+    const std::vector<double> v =
+        List(parent, field, key, kJoints, unit + " per joint, SC1 SC2 SH1 SH2 EL1 EL2 WR1 WR2 WR3");
+    JointVector out;
+    for (int i = 0; i < kJoints; ++i) out(i) = v[static_cast<std::size_t>(i)];
+    return out;
+  }
+
+  /// {ua: [F_y, F_z], fa: [...], ha: [...]} [N].
+  CuffForcePair Pairs(const YAML::Node& parent, const std::string& field,
+                      const std::string& key) const {
+    const YAML::Node node = Map(parent, field, key, {"ua", "fa", "ha"});
+    CuffForcePair out{};
+    for (std::size_t c = 0; c < kCuffs; ++c) {
+      const std::vector<double> v =
+          List(node, kCuffKeys[c], key + "." + kCuffKeys[c], 2, "F_y, F_z in N");
+      out[c] = {v[0], v[1]};
+    }
+    return out;
+  }
+
+ private:
+  static std::string Join(std::initializer_list<const char*> names) {
+    std::string s;
+    for (const char* n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+    return s;
+  }
+
+  double Scalar(const YAML::Node& node, const std::string& key, const std::string& what) const {
+    if (!node.IsScalar()) Fail(key, "expected a number (" + what + ")");
+    double value = 0.0;
+    try {
+      value = node.as<double>();
+    } catch (const YAML::Exception&) {
+      Fail(key, "expected a number (" + what + "), got '" + node.Scalar() + "'");
+    }
+    if (!std::isfinite(value)) Fail(key, "expected a finite number (" + what + ")");
+    return value;
+  }
+
+  std::string source_;
+};
+
+/// Range checks, shared by the loader and ValidateControlLawConfig().
+class Checker {
+ public:
+  explicit Checker(const std::string& source) : source_(source) {}
+
+  void InRange(double v, double lo, double hi, const std::string& key,
+               const std::string& unit) const {
+    if (!(v >= lo && v <= hi)) {
+      Fail(key, "expected a value in [" + Format(lo) + ", " + Format(hi) + "]" + unit + ", got " +
+                    Format(v));
+    }
+  }
+  void Positive(double v, const std::string& key, const std::string& unit) const {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      Fail(key, "expected a value > 0" + unit + ", got " + Format(v));
+    }
+  }
+  void NonNegative(double v, const std::string& key, const std::string& unit) const {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      Fail(key, "expected a value >= 0" + unit + ", got " + Format(v));
+    }
+  }
+  void Joints(const JointVector& v, const std::string& key, const std::string& unit,
+              bool strictly_positive) const {
+    for (int i = 0; i < kJoints; ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      if (strictly_positive) {
+        Positive(v(i), k, unit);
+      } else {
+        NonNegative(v(i), k, unit);
+      }
+    }
+  }
+  void Pairs(const CuffForcePair& p, const std::string& key) const {
+    for (std::size_t c = 0; c < kCuffs; ++c) {
+      for (std::size_t a = 0; a < 2; ++a) {
+        Positive(p[c][a], key + "." + kCuffKeys[c] + "[" + std::to_string(a) + "]", " N");
+      }
+    }
+  }
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    throw std::runtime_error(source_ + ": " + key + ": " + what);
+  }
+
+ private:
+  const std::string& source_;
+};
+
+}  // namespace
+
+std::string_view ToString(Method m) noexcept {
+  switch (m) {
+    case Method::kFeedForward: return "ff";
+    case Method::kVirtualMass: return "vmc";
+    case Method::kBas: return "bas";
+    case Method::kFcm: return "fcm";
+    case Method::kBasFcm: return "bas+fcm";
+  }
+  return "?";
+}
+
+Method ParseMethod(std::string_view text, std::string_view where) {
+  for (const Method m :
+       {Method::kFeedForward, Method::kVirtualMass, Method::kBas, Method::kFcm, Method::kBasFcm}) {
+    if (text == ToString(m)) return m;
+  }
+  throw std::runtime_error(std::string(where) + ": unknown method '" + std::string(text) +
+                           "' (expected ff, vmc, bas, fcm, bas+fcm)");
+}
+
+void ValidateControlLawConfig(const ControlLawConfig& config) {
+  const Checker c(config.source);
+  const FeedForwardConfig& ff = config.feedforward;
+  c.InRange(ff.inertia_scale, 0.0, 1.0, "feedforward.inertia_scale", "");
+  c.InRange(ff.coriolis_scale, 0.0, 1.0, "feedforward.coriolis_scale", "");
+  c.InRange(ff.gravity_scale, 0.0, 1.0, "feedforward.gravity_scale", "");
+  c.InRange(ff.friction_scale, 0.0, 1.0, "feedforward.friction_scale", "");
+  for (std::size_t i = 0; i < kJoints; ++i) {
+    const FrictionParameters& p = ff.friction[i];
+    const std::string n = "[" + std::to_string(i) + "]";
+    c.NonNegative(p.coulomb, "friction.coulomb" + n, " N m");
+    if (!(p.stiction >= p.coulomb) || !std::isfinite(p.stiction)) {
+      c.Fail("friction.stiction" + n, "expected a value >= friction.coulomb" + n + " (" +
+                                          Format(p.coulomb) + " N m), got " + Format(p.stiction));
+    }
+    c.Positive(p.stribeck_velocity, "friction.stribeck_velocity" + n, " rad/s");
+    c.Positive(p.smoothing_velocity, "friction.smoothing_velocity" + n, " rad/s");
+    c.NonNegative(p.viscous, "friction.viscous" + n, " N m s/rad");
+  }
+  c.InRange(config.classifier.redundant_gain, 0.0, 1.0, "classification.redundant_gain", "");
+  c.Joints(config.ff.gain, "ff.gain", "", false);
+  c.Pairs(config.bas.f_max, "bas.f_max");
+  c.Joints(config.bas.gain, "bas.gain", "", false);
+  c.Pairs(config.fcm.threshold, "fcm.threshold");
+  c.Pairs(config.fcm.f_mc_c, "fcm.f_mc_c");
+  c.Positive(config.fcm.lambda_elbow, "fcm.lambda_elbow", "");
+  c.Positive(config.fcm.lambda_wrist, "fcm.lambda_wrist", "");
+  c.Joints(config.fcm.gain, "fcm.gain", "", false);
+  c.Joints(config.vmc.virtual_inertia, "vmc.virtual_inertia", " kg m^2", true);
+  c.Joints(config.vmc.virtual_damping, "vmc.virtual_damping", " N m s/rad", false);
+  c.Joints(config.vmc.tracking_gain, "vmc.tracking_gain", " N m s/rad", false);
+  c.Joints(config.vmc.max_velocity, "vmc.max_velocity", " rad/s", true);
+}
+
+ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
+  const std::string source = path.string();
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(source);
+  } catch (const YAML::BadFile&) {
+    throw std::runtime_error(source + ": cannot open the configuration file");
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error(source + ": not valid YAML: " + e.what());
+  }
+  const Reader r(source);
+  if (!root.IsMap()) r.Fail("(top level)", "expected a mapping");
+  r.CheckKeys(root, "", {"classification", "feedforward", "friction", "ff", "bas", "fcm", "vmc"});
+  ControlLawConfig config;
+  config.source = source;
+
+  const YAML::Node cls = r.Map(root, "classification", "classification", {"redundant_gain"});
+  config.classifier.redundant_gain =
+      r.Number(cls, "redundant_gain", "classification.redundant_gain", "a factor in [0, 1]");
+
+  const YAML::Node ff =
+      r.Map(root, "feedforward", "feedforward",
+            {"inertia_scale", "coriolis_scale", "gravity_scale", "friction_scale"});
+  FeedForwardConfig& f = config.feedforward;
+  f.inertia_scale =
+      r.Number(ff, "inertia_scale", "feedforward.inertia_scale", "a factor in [0, 1]");
+  f.coriolis_scale =
+      r.Number(ff, "coriolis_scale", "feedforward.coriolis_scale", "a factor in [0, 1]");
+  f.gravity_scale =
+      r.Number(ff, "gravity_scale", "feedforward.gravity_scale", "a factor in [0, 1]");
+  f.friction_scale =
+      r.Number(ff, "friction_scale", "feedforward.friction_scale", "a factor in [0, 1]");
+
+  const YAML::Node fr =
+      r.Map(root, "friction", "friction",
+            {"coulomb", "stiction", "stribeck_velocity", "smoothing_velocity", "viscous"});
+  const JointVector fc = r.Joints(fr, "coulomb", "friction.coulomb", "f_c in N m");
+  const JointVector fs = r.Joints(fr, "stiction", "friction.stiction", "f_s in N m");
+  const JointVector vs =
+      r.Joints(fr, "stribeck_velocity", "friction.stribeck_velocity", "v_s in rad/s");
+  const JointVector a =
+      r.Joints(fr, "smoothing_velocity", "friction.smoothing_velocity", "a in rad/s");
+  const JointVector b = r.Joints(fr, "viscous", "friction.viscous", "b in N m s/rad");
+  for (int i = 0; i < kJoints; ++i) {
+    f.friction[static_cast<std::size_t>(i)] = FrictionParameters{fc(i), fs(i), vs(i), a(i), b(i)};
+  }
+
+  const YAML::Node dec = r.Map(root, "ff", "ff", {"gain"});
+  config.ff.gain = r.Joints(dec, "gain", "ff.gain", "N m per N m");
+
+  const YAML::Node bas = r.Map(root, "bas", "bas", {"f_max", "gain"});
+  config.bas.f_max = r.Pairs(bas, "f_max", "bas.f_max");
+  config.bas.gain = r.Joints(bas, "gain", "bas.gain", "N m per N m");
+
+  const YAML::Node fcm =
+      r.Map(root, "fcm", "fcm", {"threshold", "f_mc_c", "lambda_elbow", "lambda_wrist", "gain"});
+  config.fcm.threshold = r.Pairs(fcm, "threshold", "fcm.threshold");
+  config.fcm.f_mc_c = r.Pairs(fcm, "f_mc_c", "fcm.f_mc_c");
+  config.fcm.lambda_elbow = r.Number(fcm, "lambda_elbow", "fcm.lambda_elbow", "lambda_c^e > 0");
+  config.fcm.lambda_wrist = r.Number(fcm, "lambda_wrist", "fcm.lambda_wrist", "lambda_c^w > 0");
+  config.fcm.gain = r.Joints(fcm, "gain", "fcm.gain", "N m per N m");
+
+  const YAML::Node vmc = r.Map(
+      root, "vmc", "vmc", {"virtual_inertia", "virtual_damping", "tracking_gain", "max_velocity"});
+  config.vmc.virtual_inertia = r.Joints(vmc, "virtual_inertia", "vmc.virtual_inertia", "kg m^2");
+  config.vmc.virtual_damping = r.Joints(vmc, "virtual_damping", "vmc.virtual_damping", "N m s/rad");
+  config.vmc.tracking_gain = r.Joints(vmc, "tracking_gain", "vmc.tracking_gain", "N m s/rad");
+  config.vmc.max_velocity = r.Joints(vmc, "max_velocity", "vmc.max_velocity", "rad/s");
+
+  ValidateControlLawConfig(config);
+  return config;
+}
+
+}  // namespace exo::controller

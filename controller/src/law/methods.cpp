@@ -1,0 +1,206 @@
+#include "exo/controller/law/methods.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "exo/controller/law/binding_alignment.hpp"
+#include "exo/controller/law/coordination.hpp"
+#include "exo/controller/law/feed_forward.hpp"
+#include "exo/controller/law/force_classifier.hpp"
+#include "exo/controller/model/kinematics.hpp"
+
+namespace exo::controller {
+namespace {
+
+/// Zeroes every field of `terms` (the methods then fill what they use).
+void Clear(ControlTerms& terms) noexcept {
+  terms.tau_cmd.setZero();
+  terms.tau_com.setZero();
+  terms.tau_friction.setZero();
+  terms.tau_gravity.setZero();
+  terms.tau_ft.setZero();
+  terms.tau_bas.setZero();
+  terms.tau_fcm.setZero();
+  for (auto& cuff : terms.k_f) cuff = {0.0, 0.0};
+  for (auto& cuff : terms.k_t) cuff = {0.0, 0.0};
+  terms.k_c_elbow = 0.0;
+  terms.k_c_wrist = 0.0;
+  terms.intent_elbow = 0;
+  terms.intent_wrist = 0;
+  terms.tau_inertia.setZero();
+  terms.tau_coriolis.setZero();
+  terms.p_c_elbow = 0.0;
+  terms.p_c_wrist = 0.0;
+  terms.qd_virtual.setZero();
+}
+
+/// What every method shares: the model workspace and tau_com.
+class LawBase : public ControlLaw {
+ public:
+  LawBase(Method method, const ControlLawConfig& config, const Model<kJoints>& model)
+      : method_(method), model_(&model), feedforward_(model, config.feedforward) {}
+
+  [[nodiscard]] Method method() const noexcept override { return method_; }
+
+ protected:
+  /// Clears `terms`, runs the feed-forward (and with it the kinematics of input.q).
+  void FeedForward(const ControlInput& input, ControlTerms& terms) noexcept {
+    Clear(terms);
+    feedforward_.Compute(input, data_, ff_);
+    terms.tau_com = ff_.total;
+    terms.tau_inertia = ff_.inertia;
+    terms.tau_coriolis = ff_.coriolis;
+    terms.tau_gravity = ff_.gravity;
+    terms.tau_friction = ff_.friction;
+  }
+  /// tau_cmd = tau_com + tau_ft.
+  static void Finish(ControlTerms& terms) noexcept { terms.tau_cmd = terms.tau_com + terms.tau_ft; }
+
+  Method method_;
+  const Model<kJoints>* model_;
+  DynamicsFeedForward feedforward_;
+  Data<kJoints> data_;
+  FeedForwardTerms ff_;
+};
+
+/// "ff": feed-forward + decoupled J^T F at each cuff (the paper's "traditional decoupling
+/// method": SC1..SH2 from UA only, EL1..EL2 from FA only, WR1..WR3 from HA only).
+class DecoupledLaw final : public LawBase {
+ public:
+  DecoupledLaw(const ControlLawConfig& config, const Model<kJoints>& model)
+      : LawBase(Method::kFeedForward, config, model), gain_(config.ff.gain) {
+    frame_ = {model.FrameIndex("ft_ua"), model.FrameIndex("ft_fa"), model.FrameIndex("ft_ha")};
+    range_ = {model.Range("SC1", "SH2"), model.Range("EL1", "EL2"), model.Range("WR1", "WR3")};
+  }
+  void Reset(const ControlInput& /*input*/) noexcept override {}
+  void Compute(const ControlInput& input, ControlTerms& terms) noexcept override {
+    FeedForward(input, terms);
+    JointVector raw = JointVector::Zero();
+    for (std::size_t c = 0; c < kCuffs; ++c) {
+      const JointRange r = range_[c];
+      Eigen::Matrix<double, 6, 4> j = Eigen::Matrix<double, 6, 4>::Zero();
+      FrameJacobian(*model_, data_, frame_[c], r, ReferenceFrame::kLocal, j.leftCols(r.count));
+      raw.segment(r.first, r.count).noalias() = j.leftCols(r.count).transpose() * input.wrench[c];
+    }
+    terms.tau_ft = gain_.cwiseProduct(raw);
+    Finish(terms);
+  }
+
+ private:
+  JointVector gain_;
+  std::array<int, kCuffs> frame_{};
+  std::array<JointRange, kCuffs> range_{};
+};
+
+/// "vmc": virtual-mass admittance. The straps' torque on the joints, tau_h = sum_i J_i^T F_i
+/// (base-to-cuff Jacobians of the sensor frames, local axes), drives a virtual joint-space
+/// mass-damper I_v qdd_v + D_v qd_v = tau_h; the exoskeleton tracks its velocity with
+/// tau_ft = K (qd_v - qd) on top of the feed-forward (docs/control-law.md).
+class VirtualMassLaw final : public LawBase {
+ public:
+  VirtualMassLaw(const ControlLawConfig& config, const Model<kJoints>& model)
+      : LawBase(Method::kVirtualMass, config, model), config_(config.vmc) {
+    frame_ = {model.FrameIndex("ft_ua"), model.FrameIndex("ft_fa"), model.FrameIndex("ft_ha")};
+    all_ = model.Range("SC1", "WR3");
+  }
+  void Reset(const ControlInput& input) noexcept override {
+    qd_virtual_ = input.qd.cwiseMax(-config_.max_velocity).cwiseMin(config_.max_velocity);
+    if (!qd_virtual_.allFinite()) qd_virtual_.setZero();
+  }
+  void Compute(const ControlInput& input, ControlTerms& terms) noexcept override {
+    FeedForward(input, terms);
+    JointVector tau_h = JointVector::Zero();
+    for (std::size_t c = 0; c < kCuffs; ++c) {
+      Eigen::Matrix<double, 6, kJoints> j;
+      FrameJacobian(*model_, data_, frame_[c], all_, ReferenceFrame::kLocal, j);
+      tau_h.noalias() += j.transpose() * input.wrench[c];
+    }
+    // Semi-implicit Euler (damping implicit, so any D_v dt is stable):
+    //   qd_v+ = (I_v qd_v + dt tau_h) / (I_v + dt D_v),  then |qd_v+| <= max_velocity.
+    // A non-finite force or period leaves the virtual state as it was (it would otherwise stay
+    // NaN for ever); the supervisor reports the bad input.
+    const double dt = input.dt;
+    if (tau_h.allFinite() && std::isfinite(dt) && dt > 0.0) {
+      const JointVector next =
+          (config_.virtual_inertia.cwiseProduct(qd_virtual_) + dt * tau_h)
+              .cwiseQuotient(config_.virtual_inertia + dt * config_.virtual_damping);
+      qd_virtual_ = next.cwiseMax(-config_.max_velocity).cwiseMin(config_.max_velocity);
+    }
+    terms.qd_virtual = qd_virtual_;
+    terms.tau_ft = config_.tracking_gain.cwiseProduct(qd_virtual_ - input.qd);
+    Finish(terms);
+  }
+
+ private:
+  VmcConfig config_;
+  std::array<int, kCuffs> frame_{};
+  JointRange all_{};
+  JointVector qd_virtual_ = JointVector::Zero();
+};
+
+/// "bas", "fcm", "bas+fcm": classification, then Strategy 1 and/or Strategy 2.
+class InteractionLaw final : public LawBase {
+ public:
+  InteractionLaw(Method method, const ControlLawConfig& config, const Model<kJoints>& model)
+      : LawBase(method, config, model),
+        classifier_(config.classifier.redundant_gain),
+        bas_(model, config.bas),
+        fcm_(model, config.fcm),
+        use_bas_(method == Method::kBas || method == Method::kBasFcm),
+        use_fcm_(method == Method::kFcm || method == Method::kBasFcm) {}
+  void Reset(const ControlInput& /*input*/) noexcept override {}
+  void Compute(const ControlInput& input, ControlTerms& terms) noexcept override {
+    FeedForward(input, terms);
+    classifier_.Classify(input.wrench, classified_);
+    if (use_bas_) {
+      bas_.Compute(data_, classified_, bas_result_);
+      terms.tau_bas = bas_result_.tau;
+      for (std::size_t c = 0; c < kCuffs; ++c) {
+        for (std::size_t p = 0; p < 2; ++p) {
+          terms.k_f[c][p] = bas_result_.gains[c][p].k_f;
+          terms.k_t[c][p] = bas_result_.gains[c][p].k_t;
+        }
+      }
+    }
+    if (use_fcm_) {
+      fcm_.Compute(data_, classified_, fcm_result_);
+      terms.tau_fcm = fcm_result_.tau;
+      terms.k_c_elbow = fcm_result_.elbow.k_c;
+      terms.k_c_wrist = fcm_result_.wrist.k_c;
+      terms.p_c_elbow = fcm_result_.elbow.p;
+      terms.p_c_wrist = fcm_result_.wrist.p;
+      terms.intent_elbow = static_cast<std::uint8_t>(fcm_result_.elbow.intent);
+      terms.intent_wrist = static_cast<std::uint8_t>(fcm_result_.wrist.intent);
+    }
+    terms.tau_ft = terms.tau_bas + terms.tau_fcm;  // eq. control_law3
+    Finish(terms);
+  }
+
+ private:
+  ForceClassifier classifier_;
+  BindingAlignment bas_;
+  CoordinationMechanism fcm_;
+  bool use_bas_;
+  bool use_fcm_;
+  ClassifiedForces classified_;
+  BasResult bas_result_;
+  FcmResult fcm_result_;
+};
+
+}  // namespace
+
+std::unique_ptr<ControlLaw> MakeControlLaw(Method method, const ControlLawConfig& config,
+                                           const Model<kJoints>& model) {
+  ValidateControlLawConfig(config);
+  switch (method) {
+    case Method::kFeedForward: return std::make_unique<DecoupledLaw>(config, model);
+    case Method::kVirtualMass: return std::make_unique<VirtualMassLaw>(config, model);
+    case Method::kBas:
+    case Method::kFcm:
+    case Method::kBasFcm: return std::make_unique<InteractionLaw>(method, config, model);
+  }
+  throw std::runtime_error(config.source + ": method " + std::to_string(static_cast<int>(method)) +
+                           " is not a known method");
+}
+
+}  // namespace exo::controller
