@@ -142,7 +142,7 @@ struct SafetyOutput {
   int faults_logged = 0;               ///< records pushed this cycle
 };
 
-/// Counters (monotonic until Reset()).
+/// Counters (monotonic since construction; Reset() keeps them).
 struct SafetyStats {
   std::uint64_t cycles = 0;
   std::uint64_t torque_clamped = 0;  ///< joint-cycles the torque limit clipped
@@ -220,7 +220,8 @@ class SafetySupervisor {
   std::array<int, kJoints> drive_misses_{};
   std::array<int, kJoints> velocity_misses_{};
   std::array<int, kCuffs> sensor_misses_{};
-  std::array<int, kCuffs> identical_{};  ///< consecutive fresh bit-identical readings
+  std::array<int, kCuffs> identical_{};     ///< consecutive fresh bit-identical readings
+  std::array<int, kCuffs> since_change_{};  ///< cycles since the reading last changed
   std::array<Wrench, kCuffs> last_reading_{};
   std::array<bool, kCuffs> have_reading_{};
   /// Edge detection: was (kind, index) active in the previous cycle.

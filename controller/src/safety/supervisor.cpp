@@ -1,0 +1,575 @@
+#include "exo/controller/safety/supervisor.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <string>
+
+namespace exo::controller {
+namespace {
+
+constexpr std::array<std::string_view, kJoints> kJointNames = {"SC1", "SC2", "SH1", "SH2", "EL1",
+                                                               "EL2", "WR1", "WR2", "WR3"};
+
+std::string Format(double value) {
+  std::ostringstream out;
+  out.precision(9);
+  out << value;
+  return out.str();
+}
+
+[[noreturn]] void Fail(const std::string& key, const std::string& value, std::string_view what) {
+  throw SafetyConfigError(key + ": " + value + ": expected " + std::string(what));
+}
+
+void CheckPositive(const std::string& key, double v, std::string_view what) {
+  if (!std::isfinite(v) || !(v > 0.0)) Fail(key, Format(v), what);
+}
+
+void CheckJoints(const std::string& key, const JointVector& v, bool allow_zero,
+                 std::string_view what) {
+  for (int j = 0; j < kJoints; ++j) {
+    const bool ok = std::isfinite(v(j)) && (allow_zero ? v(j) >= 0.0 : v(j) > 0.0);
+    if (!ok) {
+      Fail(key + "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]", Format(v(j)),
+           what);
+    }
+  }
+}
+
+void CheckCount(const std::string& key, int v, int min, std::string_view what) {
+  if (v < min || v > 1000000) Fail(key, std::to_string(v), what);
+}
+
+[[noreturn]] void FailAt(const std::string& file, const std::string& key, const std::string& what) {
+  throw SafetyConfigError(file + ": " + key + ": " + what);
+}
+
+bool BitIdentical(const Wrench& a, const Wrench& b) noexcept {
+  return std::memcmp(a.data(), b.data(), sizeof(double) * 6) == 0;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Names
+
+std::string_view ToString(SupervisorState s) noexcept {
+  switch (s) {
+    case SupervisorState::kRunning: return "running";
+    case SupervisorState::kHold: return "hold";
+    case SupervisorState::kQuickStop: return "quick stop";
+    case SupervisorState::kDisabled: return "disabled";
+  }
+  return "?";
+}
+
+std::string_view ToString(DriveCommand c) noexcept {
+  switch (c) {
+    case DriveCommand::kEnable: return "enable";
+    case DriveCommand::kQuickStop: return "quick stop";
+    case DriveCommand::kDisableVoltage: return "disable voltage";
+  }
+  return "?";
+}
+
+std::uint16_t Controlword(DriveCommand c) noexcept {
+  switch (c) {
+    case DriveCommand::kEnable: return 0x000F;
+    case DriveCommand::kQuickStop: return 0x0002;
+    case DriveCommand::kDisableVoltage: return 0x0000;
+  }
+  return 0x0000;
+}
+
+std::string_view ToString(FaultKind k) noexcept {
+  switch (k) {
+    case FaultKind::kNone: return "none";
+    case FaultKind::kSensorTimeout: return "sensor timeout";
+    case FaultKind::kSensorNonFinite: return "sensor non-finite";
+    case FaultKind::kSensorRange: return "sensor range";
+    case FaultKind::kSensorStuck: return "sensor stuck";
+    case FaultKind::kVelocityLimit: return "velocity limit";
+    case FaultKind::kPositionLimit: return "position limit";
+    case FaultKind::kCommandNonFinite: return "command non-finite";
+    case FaultKind::kDriveTimeout: return "drive timeout";
+    case FaultKind::kDriveFault: return "drive fault";
+    case FaultKind::kDriveNotEnabled: return "drive not enabled";
+    case FaultKind::kEmergency: return "emergency";
+    case FaultKind::kHeartbeatLost: return "heartbeat lost";
+    case FaultKind::kBusOff: return "bus off";
+    case FaultKind::kJointNonFinite: return "joint non-finite";
+    case FaultKind::kGravityNonFinite: return "gravity non-finite";
+    case FaultKind::kHoldVelocity: return "hold velocity";
+    case FaultKind::kShutdownRequest: return "shutdown request";
+    case FaultKind::kQuickStopTimeout: return "quick stop timeout";
+    case FaultKind::kBusErrorPassive: return "bus error passive";
+    case FaultKind::kMissedFrame: return "missed frame";
+  }
+  return "?";
+}
+
+SupervisorState SafeState(FaultKind k) noexcept {
+  switch (k) {
+    case FaultKind::kSensorTimeout:
+    case FaultKind::kSensorNonFinite:
+    case FaultKind::kSensorRange:
+    case FaultKind::kSensorStuck:
+    case FaultKind::kVelocityLimit:
+    case FaultKind::kPositionLimit:
+    case FaultKind::kCommandNonFinite: return SupervisorState::kHold;
+    case FaultKind::kDriveTimeout:
+    case FaultKind::kDriveFault:
+    case FaultKind::kDriveNotEnabled:
+    case FaultKind::kEmergency:
+    case FaultKind::kHeartbeatLost:
+    case FaultKind::kBusOff:
+    case FaultKind::kJointNonFinite:
+    case FaultKind::kGravityNonFinite:
+    case FaultKind::kHoldVelocity:
+    case FaultKind::kShutdownRequest: return SupervisorState::kQuickStop;
+    case FaultKind::kQuickStopTimeout: return SupervisorState::kDisabled;
+    case FaultKind::kNone:
+    case FaultKind::kBusErrorPassive:
+    case FaultKind::kMissedFrame: return SupervisorState::kRunning;
+  }
+  return SupervisorState::kQuickStop;
+}
+
+std::string_view ToString(FaultSource s) noexcept {
+  switch (s) {
+    case FaultSource::kNone: return "none";
+    case FaultSource::kJoint: return "joint";
+    case FaultSource::kSensor: return "sensor";
+    case FaultSource::kNode: return "node";
+    case FaultSource::kBus: return "bus";
+  }
+  return "?";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Configuration
+
+void ValidateSafetyConfig(const SafetyConfig& c) {
+  const std::string p = "safety.";
+  CheckPositive(p + "wall_margin_rad", c.wall_margin_rad, "a margin > 0 rad");
+  CheckJoints(p + "wall_stiffness_nm_per_rad", c.wall_stiffness_nm_per_rad, true,
+              "a stiffness >= 0 N m/rad");
+  CheckJoints(p + "wall_damping_nm_s_per_rad", c.wall_damping_nm_s_per_rad, true,
+              "a damping >= 0 N m s/rad");
+  CheckJoints(p + "hold_damping_nm_s_per_rad", c.hold_damping_nm_s_per_rad, true,
+              "a damping >= 0 N m s/rad");
+  CheckPositive(p + "velocity_limit_rad_s", c.velocity_limit_rad_s, "a velocity > 0 rad/s");
+  CheckJoints(p + "torque_limit_nm", c.torque_limit_nm, true,
+              "a torque limit >= 0 N m (0 = the drive's and URDF's)");
+  CheckPositive(p + "torque_rate_limit_nm_per_s", c.torque_rate_limit_nm_per_s, "a rate > 0 N m/s");
+  CheckCount(p + "max_missed_cycles", c.max_missed_cycles, 0, "a number of cycles >= 0");
+  CheckCount(p + "stuck_cycles", c.stuck_cycles, 0, "a number of cycles >= 0 (0 = off)");
+  CheckPositive(p + "force_range_n", c.force_range_n, "a sensor force range > 0 N");
+  CheckPositive(p + "torque_range_nm", c.torque_range_nm, "a sensor torque range > 0 N m");
+  CheckCount(p + "hold_velocity_cycles", c.hold_velocity_cycles, 1, "a number of cycles >= 1");
+  CheckCount(p + "quick_stop_cycles", c.quick_stop_cycles, 1, "a number of cycles >= 1");
+}
+
+void ValidateSafetyLimits(const SafetyLimits& l, const SafetyConfig& c) {
+  for (int j = 0; j < kJoints; ++j) {
+    const std::string at = "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]";
+    if (!std::isfinite(l.lower(j)) || !std::isfinite(l.upper(j)) || !(l.lower(j) < l.upper(j))) {
+      Fail("limits.position" + at, Format(l.lower(j)) + " .. " + Format(l.upper(j)),
+           "finite lower < upper [rad]");
+    }
+    if (!(l.upper(j) - l.lower(j) > 2.0 * c.wall_margin_rad)) {
+      Fail("safety.wall_margin_rad", Format(c.wall_margin_rad),
+           "less than half the range of " + std::string(kJointNames[j]) + " (" +
+               Format(l.upper(j) - l.lower(j)) + " rad)");
+    }
+    CheckPositive("limits.velocity" + at, l.velocity(j), "a velocity limit > 0 rad/s");
+    CheckPositive("limits.torque" + at, l.torque(j), "a torque limit > 0 N m");
+  }
+}
+
+SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_view section) {
+  const std::string where = file.string();
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(where);
+  } catch (const YAML::BadFile&) {
+    throw SafetyConfigError(where + ": cannot open the configuration file");
+  } catch (const YAML::Exception& e) {
+    throw SafetyConfigError(where + ": not valid YAML: " + e.what());
+  }
+  SafetyConfig c;
+  if (!root.IsMap()) throw SafetyConfigError(where + ": expected a mapping at the top level");
+  const std::string sec(section);
+  const YAML::Node node = root[sec];
+  if (!node || node.IsNull()) return c;
+  if (!node.IsMap()) FailAt(where, sec, "expected a mapping");
+  auto number = [&](const std::string& key, const YAML::Node& v) {
+    try {
+      return v.as<double>();
+    } catch (const YAML::Exception&) {
+      FailAt(where, key, "expected a number, got '" + v.Scalar() + "'");
+    }
+  };
+  auto integer = [&](const std::string& key, const YAML::Node& v) {
+    try {
+      return v.as<int>();
+    } catch (const YAML::Exception&) {
+      FailAt(where, key, "expected an integer, got '" + v.Scalar() + "'");
+    }
+  };
+  auto joints = [&](const std::string& key, const YAML::Node& v) {
+    JointVector out;
+    if (v.IsScalar()) {
+      out.setConstant(number(key, v));
+    } else if (v.IsSequence() && v.size() == kJoints) {
+      for (int j = 0; j < kJoints; ++j) out(j) = number(key + "[" + std::to_string(j) + "]", v[j]);
+    } else {
+      FailAt(where, key, "expected a number or a list of 9 numbers (SC1 .. WR3)");
+    }
+    return out;
+  };
+  for (const auto& entry : node) {
+    const std::string name = entry.first.as<std::string>();
+    const std::string key = sec + "." + name;
+    const YAML::Node& v = entry.second;
+    if (name == "wall_margin_rad") {
+      c.wall_margin_rad = number(key, v);
+    } else if (name == "wall_stiffness_nm_per_rad") {
+      c.wall_stiffness_nm_per_rad = joints(key, v);
+    } else if (name == "wall_damping_nm_s_per_rad") {
+      c.wall_damping_nm_s_per_rad = joints(key, v);
+    } else if (name == "hold_damping_nm_s_per_rad") {
+      c.hold_damping_nm_s_per_rad = joints(key, v);
+    } else if (name == "velocity_limit_rad_s") {
+      c.velocity_limit_rad_s = number(key, v);
+    } else if (name == "torque_limit_nm") {
+      c.torque_limit_nm = joints(key, v);
+    } else if (name == "torque_rate_limit_nm_per_s") {
+      c.torque_rate_limit_nm_per_s = number(key, v);
+    } else if (name == "max_missed_cycles") {
+      c.max_missed_cycles = integer(key, v);
+    } else if (name == "stuck_cycles") {
+      c.stuck_cycles = integer(key, v);
+    } else if (name == "force_range_n") {
+      c.force_range_n = number(key, v);
+    } else if (name == "torque_range_nm") {
+      c.torque_range_nm = number(key, v);
+    } else if (name == "hold_velocity_cycles") {
+      c.hold_velocity_cycles = integer(key, v);
+    } else if (name == "quick_stop_cycles") {
+      c.quick_stop_cycles = integer(key, v);
+    } else {
+      FailAt(where, key,
+             "unknown key (expected wall_margin_rad, wall_stiffness_nm_per_rad, "
+             "wall_damping_nm_s_per_rad, hold_damping_nm_s_per_rad, velocity_limit_rad_s, "
+             "torque_limit_nm, torque_rate_limit_nm_per_s, max_missed_cycles, stuck_cycles, "
+             "force_range_n, torque_range_nm, hold_velocity_cycles, quick_stop_cycles)");
+    }
+  }
+  try {
+    ValidateSafetyConfig(c);
+  } catch (const SafetyConfigError& e) {
+    throw SafetyConfigError(where + ": " + e.what());
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// SafetySupervisor
+
+SafetySupervisor::SafetySupervisor(const SafetyConfig& config, const SafetyLimits& limits,
+                                   double period_s)
+    : config_(config), limits_(limits), period_s_(period_s) {
+  ValidateSafetyConfig(config);
+  ValidateSafetyLimits(limits, config);
+  if (!std::isfinite(period_s) || !(period_s > 0.0)) {
+    Fail("cycle period", Format(period_s), "a period > 0 s");
+  }
+  torque_limit_ = limits.torque;
+  for (int j = 0; j < kJoints; ++j) {
+    if (config.torque_limit_nm(j) > 0.0) {
+      torque_limit_(j) = std::min(torque_limit_(j), config.torque_limit_nm(j));
+    }
+  }
+  velocity_limit_ = limits.velocity.cwiseMin(config.velocity_limit_rad_s);
+  wall_lo_ = limits.lower.array() + config.wall_margin_rad;
+  wall_hi_ = limits.upper.array() - config.wall_margin_rad;
+  rate_step_ = config.torque_rate_limit_nm_per_s * period_s;
+}
+
+void SafetySupervisor::Reset(const JointVector& tau_now) noexcept {
+  state_ = SupervisorState::kRunning;
+  cause_ = FaultKind::kNone;
+  shutdown_requested_ = false;
+  quick_stop_elapsed_ = 0;
+  hold_velocity_elapsed_ = 0;
+  for (int j = 0; j < kJoints; ++j) tau_prev_(j) = std::isfinite(tau_now(j)) ? tau_now(j) : 0.0;
+  drive_misses_.fill(0);
+  velocity_misses_.fill(0);
+  sensor_misses_.fill(0);
+  identical_.fill(0);
+  since_change_.fill(0);
+  have_reading_.fill(false);
+  for (auto& row : was_active_) row.fill(false);
+}
+
+void SafetySupervisor::Raise(FaultKind kind, FaultSource source, int index, int axis,
+                             double value) noexcept {
+  FaultRecord r;
+  r.cycle = cycle_;
+  r.kind = kind;
+  r.source = source;
+  r.index = static_cast<std::uint16_t>(index);
+  r.axis = static_cast<std::uint8_t>(axis);
+  r.value = value;
+  log_.Push(r);
+  ++faults_this_cycle_;
+  const SupervisorState s = SafeState(kind);
+  if (s > requested_) {
+    requested_ = s;
+    requested_cause_ = kind;
+  }
+}
+
+void SafetySupervisor::Condition(bool active, FaultKind kind, FaultSource source, int index,
+                                 int axis, double value) noexcept {
+  if (!active) return;
+  const int k = static_cast<int>(kind);
+  const int i = std::clamp(index, 0, kMaxIndex - 1);
+  active_[k][i] = true;
+  if (!was_active_[k][i]) {
+    // Logged on the rising edge only; the state request stands every cycle it is active.
+    Raise(kind, source, index, axis, value);
+  } else {
+    const SupervisorState s = SafeState(kind);
+    if (s > requested_) {
+      requested_ = s;
+      requested_cause_ = kind;
+    }
+  }
+}
+
+void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
+  const int n = config_.max_missed_cycles;
+  // Buses.
+  for (std::size_t b = 0; b < in.buses.size() && b < kMaxIndex; ++b) {
+    const hil::BusState bs = in.buses[b];
+    const int bi = static_cast<int>(b);
+    Condition(bs == hil::BusState::kBusOff, FaultKind::kBusOff, FaultSource::kBus, bi, 0,
+              static_cast<double>(bs));
+    Condition(bs == hil::BusState::kErrorPassive || bs == hil::BusState::kErrorWarning,
+              FaultKind::kBusErrorPassive, FaultSource::kBus, bi, 0, static_cast<double>(bs));
+  }
+  // EMCY: every frame with a non-zero code is logged and trips.
+  for (const EmcyEvent& e : in.emcy) {
+    if (e.code == 0) {
+      ++stats_.emcy_ignored;
+    } else {
+      Raise(FaultKind::kEmergency, FaultSource::kNode, e.node, 0, static_cast<double>(e.code));
+    }
+  }
+  // Drives.
+  const bool armed = state_ == SupervisorState::kRunning || state_ == SupervisorState::kHold;
+  for (int j = 0; j < kJoints; ++j) {
+    const DriveFeedback& d = in.drives[j];
+    if (d.tpdo1_fresh) {
+      drive_misses_[j] = 0;
+    } else {
+      ++drive_misses_[j];
+      ++stats_.drive_missed[j];
+    }
+    if (in.supervise_drive_velocity) {
+      velocity_misses_[j] = d.tpdo2_fresh ? 0 : velocity_misses_[j] + 1;
+    } else {
+      velocity_misses_[j] = 0;
+    }
+    const int misses = std::max(drive_misses_[j], velocity_misses_[j]);
+    Condition(misses > n, FaultKind::kDriveTimeout, FaultSource::kJoint, j, 0, misses);
+    Condition(misses > 0 && misses <= n, FaultKind::kMissedFrame, FaultSource::kJoint, j, 0,
+              misses);
+    const bool fault_bit = (d.statusword & 0x0008U) != 0;
+    Condition(fault_bit, FaultKind::kDriveFault, FaultSource::kJoint, j, 0, d.statusword);
+    Condition(armed && !fault_bit && (d.statusword & 0x006FU) != 0x0027U,
+              FaultKind::kDriveNotEnabled, FaultSource::kJoint, j, 0, d.statusword);
+    Condition(d.heartbeat_lost, FaultKind::kHeartbeatLost, FaultSource::kJoint, j, 0, 0.0);
+    // Joint state.
+    const bool finite = std::isfinite(in.q(j)) && std::isfinite(in.qd(j));
+    Condition(!finite, FaultKind::kJointNonFinite, FaultSource::kJoint, j, 0,
+              std::isfinite(in.q(j)) ? in.qd(j) : in.q(j));
+    if (finite) {
+      Condition(std::abs(in.qd(j)) > velocity_limit_(j), FaultKind::kVelocityLimit,
+                FaultSource::kJoint, j, 0, in.qd(j));
+      Condition(in.q(j) < limits_.lower(j) || in.q(j) > limits_.upper(j), FaultKind::kPositionLimit,
+                FaultSource::kJoint, j, 0, in.q(j));
+    }
+    Condition(!std::isfinite(in.tau_cmd(j)), FaultKind::kCommandNonFinite, FaultSource::kJoint, j,
+              0, in.tau_cmd(j));
+  }
+  // Sensors.
+  std::array<bool, kCuffs> fresh_ok{};
+  for (int s = 0; s < kCuffs; ++s) {
+    const SensorSample& ss = in.sensors[s];
+    if (ss.fresh) {
+      sensor_misses_[s] = 0;
+    } else {
+      ++sensor_misses_[s];
+      ++stats_.sensor_missed[s];
+    }
+    Condition(sensor_misses_[s] > n, FaultKind::kSensorTimeout, FaultSource::kSensor, s, 0,
+              sensor_misses_[s]);
+    Condition(sensor_misses_[s] > 0 && sensor_misses_[s] <= n, FaultKind::kMissedFrame,
+              FaultSource::kSensor, s, 0, sensor_misses_[s]);
+    ++since_change_[s];
+    if (!ss.fresh) continue;
+    int bad_axis = -1;
+    int range_axis = -1;
+    for (int a = 0; a < 6; ++a) {
+      const double v = ss.wrench(a);
+      if (!std::isfinite(v)) {
+        if (bad_axis < 0) bad_axis = a;
+        continue;
+      }
+      const double range = a < 3 ? config_.force_range_n : config_.torque_range_nm;
+      if (range_axis < 0 && (std::abs(v) >= range || (ss.overload_mask & (1U << a)) != 0)) {
+        range_axis = a;
+      }
+    }
+    Condition(bad_axis >= 0, FaultKind::kSensorNonFinite, FaultSource::kSensor, s,
+              std::max(bad_axis, 0), bad_axis >= 0 ? ss.wrench(bad_axis) : 0.0);
+    Condition(range_axis >= 0, FaultKind::kSensorRange, FaultSource::kSensor, s,
+              std::max(range_axis, 0), range_axis >= 0 ? ss.wrench(range_axis) : 0.0);
+    if (bad_axis >= 0) continue;
+    fresh_ok[s] = true;
+    if (have_reading_[s] && BitIdentical(ss.wrench, last_reading_[s])) {
+      ++identical_[s];
+    } else {
+      identical_[s] = 0;
+      since_change_[s] = 0;
+    }
+    last_reading_[s] = ss.wrench;
+    have_reading_[s] = true;
+  }
+  if (config_.stuck_cycles > 0) {
+    const int k = config_.stuck_cycles;
+    for (int s = 0; s < kCuffs; ++s) {
+      bool other_changed = false;
+      for (int o = 0; o < kCuffs; ++o) {
+        if (o != s && have_reading_[o] && since_change_[o] < k) other_changed = true;
+      }
+      Condition(fresh_ok[s] && identical_[s] >= k && other_changed, FaultKind::kSensorStuck,
+                FaultSource::kSensor, s, 0, identical_[s]);
+    }
+  }
+  // Hold needs the law's gravity term: if it is not finite there is nothing safe to hold with.
+  if (requested_ >= SupervisorState::kHold || state_ == SupervisorState::kHold) {
+    for (int j = 0; j < kJoints; ++j) {
+      Condition(!std::isfinite(in.tau_gravity(j)), FaultKind::kGravityNonFinite,
+                FaultSource::kJoint, j, 0, in.tau_gravity(j));
+    }
+  }
+}
+
+SupervisorState SafetySupervisor::Step(const SafetyInput& in, SafetyOutput& out) noexcept {
+  ++cycle_;
+  ++stats_.cycles;
+  faults_this_cycle_ = 0;
+  requested_ = SupervisorState::kRunning;
+  requested_cause_ = FaultKind::kNone;
+  for (auto& row : active_) row.fill(false);
+
+  Detect(in);
+  if (shutdown_requested_) {
+    shutdown_requested_ = false;
+    Raise(FaultKind::kShutdownRequest, FaultSource::kNone, 0, 0, 0.0);
+  }
+  was_active_ = active_;
+
+  // Latch: the state only rises until Reset().
+  const SupervisorState before = state_;
+  if (requested_ > state_) {
+    state_ = requested_;
+    cause_ = requested_cause_;
+  }
+  if (state_ == SupervisorState::kHold) {
+    if (before != SupervisorState::kHold) hold_velocity_elapsed_ = 0;
+    bool fast = false;
+    for (int j = 0; j < kJoints; ++j) {
+      if (std::abs(in.qd(j)) > velocity_limit_(j)) fast = true;
+    }
+    hold_velocity_elapsed_ = fast ? hold_velocity_elapsed_ + 1 : 0;
+    if (hold_velocity_elapsed_ >= config_.hold_velocity_cycles) {
+      Raise(FaultKind::kHoldVelocity, FaultSource::kNone, 0, 0, hold_velocity_elapsed_);
+      state_ = SupervisorState::kQuickStop;
+      cause_ = FaultKind::kHoldVelocity;
+    }
+  }
+  if (state_ == SupervisorState::kQuickStop) {
+    if (before != SupervisorState::kQuickStop) {
+      quick_stop_elapsed_ = 0;
+    } else if (++quick_stop_elapsed_ >= config_.quick_stop_cycles) {
+      Raise(FaultKind::kQuickStopTimeout, FaultSource::kNone, 0, 0, quick_stop_elapsed_);
+      state_ = SupervisorState::kDisabled;
+      cause_ = FaultKind::kQuickStopTimeout;
+    }
+  }
+
+  ComputeTorque(in, out);
+  out.state = state_;
+  out.cause = cause_;
+  out.faults_logged = faults_this_cycle_;
+  return state_;
+}
+
+void SafetySupervisor::ComputeTorque(const SafetyInput& in, SafetyOutput& out) noexcept {
+  DriveCommand command = DriveCommand::kEnable;
+  if (state_ == SupervisorState::kQuickStop) command = DriveCommand::kQuickStop;
+  if (state_ == SupervisorState::kDisabled) command = DriveCommand::kDisableVoltage;
+  out.drive_command.fill(command);
+
+  if (state_ == SupervisorState::kQuickStop || state_ == SupervisorState::kDisabled) {
+    // The drives brake (quick stop) or are off: torque zero at once, not rate-limited.
+    out.tau.setZero();
+    tau_prev_.setZero();
+    return;
+  }
+  const bool hold = state_ == SupervisorState::kHold;
+  for (int j = 0; j < kJoints; ++j) {
+    const double q = in.q(j);
+    const double qd = in.qd(j);
+    double tau =
+        hold ? in.tau_gravity(j) - config_.hold_damping_nm_s_per_rad(j) * qd : in.tau_cmd(j);
+    if (!std::isfinite(tau)) tau = hold ? 0.0 : in.tau_gravity(j);
+    if (!std::isfinite(tau)) tau = 0.0;
+    // Virtual walls: a spring from the wall position, damping only while moving into it.
+    if (std::isfinite(q) && std::isfinite(qd)) {
+      double wall = 0.0;
+      if (q > wall_hi_(j)) {
+        wall = -config_.wall_stiffness_nm_per_rad(j) * (q - wall_hi_(j)) -
+               config_.wall_damping_nm_s_per_rad(j) * std::max(qd, 0.0);
+      } else if (q < wall_lo_(j)) {
+        wall = -config_.wall_stiffness_nm_per_rad(j) * (q - wall_lo_(j)) -
+               config_.wall_damping_nm_s_per_rad(j) * std::min(qd, 0.0);
+      }
+      if (wall != 0.0) ++stats_.wall_active;
+      tau += wall;
+    }
+    const double limited = std::clamp(tau, -torque_limit_(j), torque_limit_(j));
+    if (limited != tau) ++stats_.torque_clamped;
+    const double lo = tau_prev_(j) - rate_step_;
+    const double hi = tau_prev_(j) + rate_step_;
+    double rated = std::clamp(limited, lo, hi);
+    if (rated != limited) ++stats_.rate_limited;
+    if (!std::isfinite(rated)) {
+      ++stats_.non_finite_out;
+      rated = 0.0;
+    }
+    out.tau(j) = rated;
+    tau_prev_(j) = rated;
+  }
+}
+
+}  // namespace exo::controller
