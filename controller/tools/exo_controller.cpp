@@ -1,0 +1,232 @@
+// exo-controller: the exoskeleton controller. The same binary runs against exo-sim on vcan and
+// against the real exoskeleton on can0: CANopen master bring-up of the drives, the F/T sensors
+// started, then every cycle signals -> control law -> safety supervisor -> drives, until a
+// signal or the end of --duration; then every drive to a safe state. See --help and
+// docs/controller.md.
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "exo/controller/law/law_config.hpp"
+#include "exo/controller/runtime/controller_config.hpp"
+#include "exo/controller/runtime/controller_runtime.hpp"
+#include "exo/hil/tool_support.hpp"
+
+namespace {
+
+namespace ctl = exo::controller;
+namespace tool = exo::hil::tool;
+
+constexpr std::string_view kUsage =
+    R"(usage: exo-controller [--config FILE] [--can IFACE[,IFACE...]] [--method M]
+                      [--duration S | --cycles N] [--log FILE] [--lock-step | --real-time]
+                      [--heartbeat-timeout-ms N] [--allow-fault-reset] [--passive]
+
+The exoskeleton controller. As a CANopen master it brings up every drive of the bus map (boot-up,
+identity and device type, rated torque, SDO configuration with the cycle period 0x60C2, PDO
+mapping, NMT start, CiA 402 walk to Operation enabled) and starts every F/T sensor; if any check
+fails on any device no drive is enabled and the node and the reason are printed. Then, every
+cycle (SYNC): drive and sensor frames in, signals (tare at start-up, low-pass, qd/qdd), the
+control law (method ff, vmc, bas, fcm or bas+fcm), the safety supervisor, torques out.
+On SIGINT/SIGTERM or at the end of --duration every drive is brought to a safe state (torque 0,
+quick stop, then disable voltage) on the bus, and a summary is printed: cycles, missed frames,
+interaction forces per cuff, supervisor faults.
+
+options:
+  --config FILE     controller configuration; default: config/controller.yaml
+  --can LIST        interfaces of the bus map's buses in the map's order, comma separated;
+                    default: the bus names of the bus map the configuration names
+  --method M        ff | vmc | bas | fcm | bas+fcm; default: the configuration's method
+  --duration S      stop after S seconds of cycles (cycles x period); default: until a signal
+  --cycles N        stop after N cycles
+  --log FILE        per-cycle signal log (CSV, docs/controller.md); default: the config's log.path
+  --lock-step       next SYNC as soon as the cycle's frames are in (default of the config)
+  --real-time       SYNC every period from the monotonic clock
+  --heartbeat-timeout-ms N
+                    heartbeat loss time, both ways [ms] (config bringup.heartbeat_timeout_ms)
+  --allow-fault-reset
+                    reset drives found in Fault during the bring-up
+  --passive         send zero torque whatever the law computes (the unpowered baseline)
+  -h, --help        this text
+
+exit status: 0 the run ended by signal or duration with no supervisor trip and every drive
+confirmed disabled; 1 bring-up refused (reason on stderr); 2 bad usage or configuration (the
+message names the file and key); 3 the supervisor tripped (faults on stderr, drives disabled);
+4 the drives could not be confirmed disabled at exit.
+)";
+
+struct Options {
+  std::filesystem::path config;
+  std::vector<std::string> ifaces;
+  std::string method;
+  double duration_s = -1.0;
+  std::uint64_t cycles = 0;
+  std::filesystem::path log;
+  int pacing = -1;  // -1 config, 0 lock-step, 1 real-time
+  int heartbeat_timeout_ms = -1;
+  bool allow_fault_reset = false;
+  bool passive = false;
+};
+
+std::vector<std::string> SplitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (item.empty()) throw std::invalid_argument("--can: empty interface name in '" + s + "'");
+    out.push_back(item);
+  }
+  if (out.empty()) throw std::invalid_argument("--can: no interface given");
+  return out;
+}
+
+Options ParseArgs(int argc, char** argv) {
+  Options o;
+  o.config = tool::ConfigDir() / "controller.yaml";
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    const auto value = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::invalid_argument(std::string(a) + " needs a value");
+      return argv[++i];
+    };
+    if (a == "-h" || a == "--help") {
+      std::cout << kUsage;
+      std::exit(0);  // NOLINT(concurrency-mt-unsafe): single-threaded start-up
+    } else if (a == "--config") {
+      o.config = value();
+    } else if (a == "--can") {
+      o.ifaces = SplitList(value());
+    } else if (a == "--method") {
+      o.method = value();
+    } else if (a == "--duration") {
+      o.duration_s = tool::ParseNumber(value(), a, 1e-6, 1e9);
+    } else if (a == "--cycles") {
+      o.cycles = tool::ParseInteger(value(), a, 1, 1'000'000'000'000ULL);
+    } else if (a == "--log") {
+      o.log = value();
+    } else if (a == "--lock-step") {
+      o.pacing = 0;
+    } else if (a == "--real-time") {
+      o.pacing = 1;
+    } else if (a == "--heartbeat-timeout-ms") {
+      o.heartbeat_timeout_ms = static_cast<int>(tool::ParseInteger(value(), a, 0, 0xFFFF));
+    } else if (a == "--allow-fault-reset") {
+      o.allow_fault_reset = true;
+    } else if (a == "--passive") {
+      o.passive = true;
+    } else {
+      throw std::invalid_argument("unknown option '" + std::string(a) + "'");
+    }
+  }
+  if (o.duration_s > 0 && o.cycles != 0) {
+    throw std::invalid_argument("--duration and --cycles: give one of them");
+  }
+  return o;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  try {
+    opt = ParseArgs(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "exo-controller: " << e.what() << "\n\n" << kUsage;
+    return 2;
+  }
+
+  std::unique_ptr<ctl::ControllerRuntime> runtime;
+  ctl::ControllerConfig config;
+  try {
+    config = ctl::LoadControllerConfig(opt.config);
+    if (!opt.method.empty()) config.method = ctl::ParseMethod(opt.method, "--method");
+    if (opt.pacing == 0) config.pacing = ctl::Pacing::kLockStep;
+    if (opt.pacing == 1) config.pacing = ctl::Pacing::kRealTime;
+    if (opt.heartbeat_timeout_ms >= 0) {
+      config.heartbeat_timeout_ms = static_cast<std::uint16_t>(opt.heartbeat_timeout_ms);
+    }
+    if (opt.allow_fault_reset) config.allow_fault_reset = true;
+    if (!opt.log.empty()) config.log_path = opt.log;
+    ctl::RuntimeOptions ro;
+    ro.interfaces = opt.ifaces;
+    ro.passive = opt.passive;
+    ro.max_cycles = opt.cycles;
+    if (opt.duration_s > 0) {
+      ro.max_cycles = static_cast<std::uint64_t>(
+          std::llround(opt.duration_s * 1e6 / static_cast<double>(config.period_us)));
+      if (ro.max_cycles == 0) ro.max_cycles = 1;
+    }
+    runtime = std::make_unique<ctl::ControllerRuntime>(config, ro);
+  } catch (const std::exception& e) {
+    std::cerr << "exo-controller: " << e.what() << '\n';
+    return 2;
+  }
+  tool::InstallStopHandlers();
+
+  const ctl::ExoskeletonHardware& hw = runtime->hardware();
+  std::printf("exo-controller: method %s, cycle %u us (%.1f Hz, %s), %d bus(es), %zu drive(s), "
+              "%zu sensor(s); bus map %s\n",
+              std::string(ctl::ToString(config.method)).c_str(), config.period_us,
+              1e6 / static_cast<double>(config.period_us),
+              std::string(ctl::ToString(config.pacing)).c_str(), hw.NumBuses(),
+              hw.Map().drives.size(), hw.Map().sensors.size(), config.bus_map.string().c_str());
+  std::fflush(stdout);
+
+  ctl::MonotonicClock clock;
+  const std::int64_t t0 = clock.Now();
+  const auto progress = [&](std::string_view what) {
+    std::printf("  [%6lld ms] %.*s\n", static_cast<long long>((clock.Now() - t0) / 1'000'000),
+                static_cast<int>(what.size()), what.data());
+    std::fflush(stdout);
+  };
+  if (!runtime->Activate(clock, progress)) {
+    if (tool::StopRequested()) {
+      std::fprintf(stderr, "exo-controller: interrupted by signal %d during the bring-up: %s\n",
+                   tool::StopSignal(), runtime->FailureReason().c_str());
+    } else {
+      std::fprintf(stderr, "exo-controller: REFUSED, no drive enabled: %s\n",
+                   runtime->FailureReason().c_str());
+    }
+    std::fprintf(stderr,
+                 "exo-controller: every drive was sent disable voltage (controlword 0x0000) "
+                 "with target torque 0\n");
+    return 1;
+  }
+  std::printf("exo-controller: all %zu drives in Operation enabled, %zu sensors streaming; "
+              "running %s\n",
+              hw.Map().drives.size(), hw.Map().sensors.size(),
+              std::string(ctl::ToString(config.method)).c_str());
+  std::fflush(stdout);
+
+  runtime->Run(clock);
+
+  if (tool::StopRequested()) {
+    std::printf("exo-controller: signal %d: bringing every drive to a safe state (target torque "
+                "0, quick stop 0x0002, then disable voltage 0x0000)\n",
+                tool::StopSignal());
+  } else {
+    std::printf("exo-controller: run over (%s): bringing every drive to a safe state (target "
+                "torque 0, quick stop 0x0002, then disable voltage 0x0000)\n",
+                runtime->Summary().final_state == ctl::SupervisorState::kDisabled
+                    ? "the supervisor disabled the drives"
+                    : "duration reached");
+  }
+  std::fflush(stdout);
+  const ctl::DeactivateResult off = runtime->Shutdown(clock);
+  if (off.confirmed) {
+    std::printf("exo-controller: every drive disabled (statusword confirmed, %d shutdown "
+                "cycles), sensors stopped (0x0C), nodes pre-operational\n",
+                off.cycles);
+  } else {
+    std::fprintf(stderr, "exo-controller: DRIVES NOT CONFIRMED DISABLED after %d cycles: %s\n",
+                 off.cycles, off.detail.c_str());
+  }
+  runtime->PrintSummary(stdout);
+  std::fflush(stdout);
+  if (!off.confirmed) return 4;
+  if (runtime->Summary().first_trip_cycle != 0) return 3;
+  return 0;
+}

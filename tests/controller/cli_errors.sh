@@ -1,0 +1,88 @@
+#!/usr/bin/env bash
+# exo-controller refuses a bad configuration at start (exit status 2), before it touches a CAN
+# interface, with a message naming the file and the key: an unknown method (in the file and on
+# the command line), a missing gain and a negative F_max (the law's loader), a node listed twice
+# (the bus map's loader), an unknown key, a bad pacing, a bad signals and a bad safety value.
+# Each case edits one line of a copy of the shipped configuration (and checks that the edit
+# changed the file); the unedited copy gets as far as opening the CAN interface, a name that
+# does not exist, so the first case's message must be about that interface and nothing else.
+# Usage: cli_errors.sh EXO_CONTROLLER SOURCE_DIR
+set -uo pipefail
+bin=${1:?usage}; src=${2:?usage}
+work=$(mktemp -d /tmp/exo-controller-cli.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+fail=0
+
+# A copy of the configuration with absolute paths, and copies of the law file and bus map.
+cp "$src/config/controller_law.yaml" "$work/law.yaml"
+sed "s#\.\./devices/#$src/config/devices/#" "$src/config/can/bus_map.yaml" > "$work/bus_map.yaml"
+sed -e "s#^bus_map: .*#bus_map: $work/bus_map.yaml#" \
+    -e "s#^exoskeleton: .*#exoskeleton: $src/config/exoskeleton.yaml#" \
+    -e "s#^law_config: .*#law_config: $work/law.yaml#" \
+    "$src/config/controller.yaml" > "$work/good.yaml"
+
+# expect NAME CONFIG "needle" ["needle" ...] [-- extra args]: exit 2 and every needle on stderr.
+expect() {
+  local name=$1 cfg=$2; shift 2
+  local needles=() args=()
+  while [ $# -gt 0 ]; do
+    if [ "$1" = "--" ]; then shift; args=("$@"); break; fi
+    needles+=("$1"); shift
+  done
+  local rc=0
+  "$bin" --config "$cfg" --can exo-no-such-if0 --cycles 1 "${args[@]}" \
+    > "$work/out.txt" 2> "$work/err.txt" </dev/null || rc=$?
+  local ok=1
+  [ "$rc" -eq 2 ] || ok=0
+  for n in "${needles[@]}"; do grep -qF -- "$n" "$work/err.txt" || ok=0; done
+  if [ "$ok" -eq 1 ]; then
+    echo "ok   $name: $(head -1 "$work/err.txt")"
+  else
+    echo "FAIL $name: exit $rc, expected 2 and: ${needles[*]}"; cat "$work/err.txt"; fail=1
+  fi
+}
+
+# variant NAME FILE SED-EXPRESSION: a copy of the configuration with FILE (good|law|bus_map) edited.
+variant() {
+  local name=$1 which=$2 expr=$3
+  mkdir -p "$work/$name"
+  cp "$work/law.yaml" "$work/$name/law.yaml"
+  cp "$work/bus_map.yaml" "$work/$name/bus_map.yaml"
+  sed -e "s#$work/law.yaml#$work/$name/law.yaml#" -e "s#$work/bus_map.yaml#$work/$name/bus_map.yaml#" \
+    "$work/good.yaml" > "$work/$name/controller.yaml"
+  local f=$work/$name/controller.yaml
+  [ "$which" = law ] && f=$work/$name/law.yaml
+  [ "$which" = bus_map ] && f=$work/$name/bus_map.yaml
+  sed -i -e "$expr" "$f"
+  cmp -s "$f" "$work/$( [ "$which" = good ] && echo good.yaml || echo "$which.yaml")" &&
+    { echo "FAIL $name: the edit '$expr' changed nothing"; fail=1; }
+  echo "$work/$name/controller.yaml"
+}
+
+# The unedited copy loads: the run fails only at the interface.
+expect "good configuration gets as far as the interface" "$work/good.yaml" "exo-no-such-if0"
+
+expect "unknown method in the file" "$(variant m1 good 's/^method: .*/method: bas+xyz/')" \
+  "controller.yaml:" ": method: unknown method 'bas+xyz' (expected ff, vmc, bas, fcm, bas+fcm)"
+expect "unknown method on the command line" "$work/good.yaml" \
+  "--method: unknown method 'fcm2'" -- --method fcm2
+expect "missing gain" "$(variant g1 law '/^bas:/,/^[a-z]/{/^  gain:/d}')" \
+  "law.yaml" "bas.gain" "missing"
+expect "negative F_max" "$(variant f1 law 's/^    ua: \[30.0, 30.0\]/    ua: [-30.0, 30.0]/')" \
+  "law.yaml" "f_max" "-30"
+expect "node listed twice" "$(variant n1 bus_map '/joint: EL2/s/node: 6/node: 5/')" \
+  "bus_map.yaml:" "node 5 listed twice on bus 'vcan0'"
+expect "unknown key" "$(variant k1 good 's/^  period_us:/  perod_us:/')" \
+  "controller.yaml:" "cycle.perod_us: unknown key"
+expect "bad pacing" "$(variant p1 good 's/^  pacing: lock-step/  pacing: lockstep/')" \
+  "controller.yaml:" "cycle.pacing: unknown pacing 'lockstep'"
+expect "period out of range" "$(variant p2 good 's/^  period_us: 12500/  period_us: 12.5/')" \
+  "controller.yaml:" "cycle.period_us: expected an integer"
+expect "bad signals value" "$(variant s1 good 's/^  ft_cutoff_hz: 10.0/  ft_cutoff_hz: -3/')" \
+  "controller.yaml: signals.ft_cutoff_hz"
+expect "bad safety value" "$(variant s2 good 's/^  max_missed_cycles: 2/  max_missed_cycles: -1/')" \
+  "safety.max_missed_cycles"
+expect "missing configuration file" "$work/none.yaml" "none.yaml" "cannot be read"
+
+[ "$fail" -eq 0 ] || exit 1
+echo "all configuration errors refused with the file and key named"

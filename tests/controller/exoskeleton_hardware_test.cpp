@@ -1,0 +1,379 @@
+// ExoskeletonHardware against nine emulated CiA 402 drives (config/devices/cst_drive.eds, the
+// default bus map) and three emulated Robotous RFT sensors on an in-process VirtualBus, on a
+// simulated clock: the bring-up and each way it must refuse, the scaling of read() and write()
+// against the numbers of docs/protocol.md section 2, missing frames, and the safe state.
+#include "exo/controller/runtime/exoskeleton_hardware.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "exo/hil/canopen/frame_sink.hpp"
+#include "exo/hil/cia402/bus_map_drive.hpp"
+#include "exo/hil/rft/robotous_rft.hpp"
+#include "exo/hil/virtual_bus.hpp"
+
+namespace exo::controller {
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr double kPi = 3.14159265358979323846;
+std::filesystem::path SourceDir() { return EXO_SOURCE_DIR; }
+
+// Records the command of each SYNC and reports a settable joint state.
+struct TestPlant final : hil::cia402::DrivePlant {
+  void OnSync(const hil::cia402::PlantCommand& command,
+              hil::cia402::PlantState& state) noexcept override {
+    last = command;
+    state.position_counts = position_counts;
+    state.velocity_counts_s = velocity_counts_s;
+    state.torque_per_mille = command.torque_per_mille;
+  }
+  hil::cia402::PlantCommand last;
+  std::int32_t position_counts = 0;
+  std::int32_t velocity_counts_s = 0;
+};
+
+struct EmulatedDrive {
+  EmulatedDrive(hil::VirtualBus& bus, const hil::DriveEntry& entry)
+      : channel(bus.Open()),
+        sink(*channel),
+        drive(hil::cia402::MakeBusMapDrive(entry, SourceDir() / "config/can", sink)) {
+    drive->SetPlant(&plant);
+  }
+  std::unique_ptr<hil::VirtualBus::Channel> channel;
+  hil::canopen::ChannelSink sink;
+  TestPlant plant;
+  std::unique_ptr<hil::cia402::Cia402Drive> drive;
+  bool silent = false;  // frames to it are lost (it sees no SYNC, sends no TPDO)
+};
+
+// An RFT sensor: 0x0B starts, 0x0C stops; while on, one reading per SYNC.
+struct EmulatedSensor {
+  EmulatedSensor(hil::VirtualBus& bus, const hil::SensorEntry& entry)
+      : channel(bus.Open()), profile(entry.rft) {}
+  void Handle(const hil::CanFrame& f) {
+    const auto c = profile.DecodeCommand(f);
+    if (c == hil::rft::SensorCommand::kStart) streaming = true;
+    if (c == hil::rft::SensorCommand::kStop) streaming = false;
+    if (f.id == 0x080 && !f.remote && streaming) {
+      std::array<hil::CanFrame, hil::rft::kMaxResponseFrames> out{};
+      const auto r = profile.EncodeReading(wrench, out);
+      for (std::uint8_t i = 0; i < r.frames; ++i) (void)channel->Send(out[i]);
+    }
+  }
+  std::unique_ptr<hil::VirtualBus::Channel> channel;
+  hil::rft::RobotousRft profile;
+  hil::rft::Wrench wrench{};
+  bool streaming = false;
+};
+
+// The bench: devices on a VirtualBus, a simulated clock that runs them while the hardware waits.
+class Bench final : public RuntimeClock {
+ public:
+  Bench() : map_(hil::LoadBusMap(SourceDir() / "config/can/bus_map.yaml")) {}
+
+  // Creates the devices (leaving out drive `absent_node` and sensor `absent_sensor`) and the
+  // hardware, configured.
+  void Create(std::uint8_t absent_node = 0, const std::string& absent_sensor = "") {
+    for (const auto& d : map_.drives) {
+      if (d.node != absent_node) drives_.push_back(std::make_unique<EmulatedDrive>(bus_, d));
+    }
+    for (const auto& s : map_.sensors) {
+      if (s.name != absent_sensor) sensors_.push_back(std::make_unique<EmulatedSensor>(bus_, s));
+    }
+    HardwareOptions o;
+    o.bus_map = SourceDir() / "config/can/bus_map.yaml";
+    o.bringup.master_node_id = 127;
+    o.bringup.master_heartbeat_ms = 100;
+    hw_ = std::make_unique<ExoskeletonHardware>(
+        o, [this](const hil::BusEntry&, const std::string&) { return bus_.Open(); });
+    hw_->Configure();
+    for (auto& d : drives_) d->drive->Start(now_);
+  }
+
+  std::int64_t Now() noexcept override { return now_; }
+  void Wait(ExoskeletonHardware&, std::int64_t timeout_ns) noexcept override {
+    now_ += std::clamp<std::int64_t>(timeout_ns, 100'000, kMs);
+    RunDevices();
+  }
+
+  void RunDevices() {
+    hil::ReceivedFrame rf;
+    for (auto& d : drives_) {
+      while (d->channel->Receive(rf)) {
+        if (!d->silent) d->drive->HandleFrame(rf.frame, now_);
+      }
+      d->drive->Poll(now_);
+    }
+    for (auto& s : sensors_) {
+      while (s->channel->Receive(rf)) s->Handle(rf.frame);
+    }
+    if (each_tick) each_tick();
+  }
+
+  // One cycle as the runtime runs it: SYNC, frames until complete or one period, Read.
+  HardwareState Cycle() {
+    HardwareState st;
+    const std::int64_t start = now_;
+    hw_->StartCycle(start);
+    while (!hw_->CycleComplete() && now_ - start < 12'500'000) {
+      Wait(*hw_, kMs);
+      hw_->Spin(now_);
+    }
+    hw_->Read(st);
+    return st;
+  }
+
+  EmulatedDrive& Drive(std::uint8_t node) {
+    for (auto& d : drives_) {
+      if (d->drive->node().NodeId() == node) return *d;
+    }
+    throw std::out_of_range("no drive");
+  }
+  EmulatedSensor& Sensor(std::size_t i) { return *sensors_[i]; }
+  [[nodiscard]] bool AnyEnabled() const {
+    for (const auto& d : drives_) {
+      if (d->drive->state() == hil::cia402::State::kOperationEnabled) return true;
+    }
+    return false;
+  }
+
+  ExoskeletonHardware& hw() { return *hw_; }
+  std::function<void()> each_tick;
+
+ private:
+  hil::VirtualBus bus_{"vcan0"};
+  hil::BusMap map_;
+  std::vector<std::unique_ptr<EmulatedDrive>> drives_;
+  std::vector<std::unique_ptr<EmulatedSensor>> sensors_;
+  std::unique_ptr<ExoskeletonHardware> hw_;
+  std::int64_t now_ = 1'000 * kMs;
+};
+
+TEST(ExoskeletonHardwareTest, ActivatesEveryDriveAndSensor) {
+  Bench b;
+  b.Create();
+  ASSERT_TRUE(b.hw().Activate(b)) << b.hw().FailureReason();
+  for (std::uint8_t n = 1; n <= 9; ++n) {
+    EXPECT_EQ(b.Drive(n).drive->state(), hil::cia402::State::kOperationEnabled) << int{n};
+    EXPECT_EQ(b.Drive(n).drive->machine().ModeDisplay(), 10) << int{n};  // CST
+  }
+  for (std::size_t s = 0; s < 3; ++s) EXPECT_TRUE(b.Sensor(s).streaming) << s;
+  EXPECT_TRUE(b.hw().Active());
+}
+
+TEST(ExoskeletonHardwareTest, ReadsJointAndSensorValuesInSiUnits) {
+  Bench b;
+  b.Create();
+  ASSERT_TRUE(b.hw().Activate(b)) << b.hw().FailureReason();
+  // docs/protocol.md section 2: 16384 counts x gear 100 = 1 638 400 counts per joint turn.
+  b.Drive(5).plant.position_counts = 409'600;     // a quarter turn: pi/2 rad
+  b.Drive(5).plant.velocity_counts_s = -163'840;  // -0.1 turn/s: -0.2 pi rad/s
+  b.Sensor(0).wrench = {1.0, -2.5, 49.98, 0.5, -1.25, 4.9995};  // the golden RFT reading
+  b.Cycle();  // the plant's values are sampled at the next SYNC
+  const HardwareState st = b.Cycle();
+  ASSERT_TRUE(st.complete);
+  const DriveState& el1 = st.drives[4];
+  EXPECT_EQ(el1.node, 5);
+  EXPECT_TRUE(el1.tpdo1_fresh);
+  EXPECT_TRUE(el1.tpdo2_fresh);
+  // Both are exact in double: the counts are multiples of a 2^-k fraction of a turn.
+  EXPECT_DOUBLE_EQ(el1.position_rad, kPi / 2);
+  EXPECT_DOUBLE_EQ(el1.velocity_rad_s, -0.2 * kPi);
+  EXPECT_EQ(el1.statusword & 0x6F, 0x27);  // Operation enabled
+  EXPECT_FALSE(el1.heartbeat_lost);
+  // RFT quantisation: 1/50 N and 1/2000 N m steps; these values are on the grid.
+  const Wrench& w = st.sensors[0].wrench;
+  EXPECT_NEAR(w(0), 1.0, 1e-12);
+  EXPECT_NEAR(w(1), -2.5, 1e-12);
+  EXPECT_NEAR(w(2), 49.98, 1e-12);
+  EXPECT_NEAR(w(3), 0.5, 1e-12);
+  EXPECT_NEAR(w(4), -1.25, 1e-12);
+  EXPECT_NEAR(w(5), 4.9995, 1e-12);
+  EXPECT_TRUE(st.sensors[0].fresh);
+  EXPECT_EQ(st.sensors[0].overload_mask, 0);
+}
+
+TEST(ExoskeletonHardwareTest, WritesTorqueAsRoundedClampedPerMilleOfRatedTorqueAtTheMotor) {
+  Bench b;
+  b.Create();
+  ASSERT_TRUE(b.hw().Activate(b)) << b.hw().FailureReason();
+  HardwareCommand cmd;
+  cmd.controlword.fill(0x000F);
+  // Joint N m per 1000 per mille = rated [N m] x gear 100: SC1 30, EL1 20, WR1 5.
+  cmd.torque_nm(0) = -7.5;     // SC1: -250
+  cmd.torque_nm(4) = 10.0;     // EL1: 500
+  cmd.torque_nm(5) = 25.0;     // EL2: 1250 -> clamped to 0x6072 = 1000
+  cmd.torque_nm(6) = 0.0123;   // WR1: 2.46 -> 2
+  cmd.torque_nm(7) = -0.0138;  // WR2: -2.76 -> -3
+  b.hw().Write(cmd);
+  b.Cycle();  // the drives latch the RPDO at this SYNC
+  EXPECT_EQ(b.Drive(1).plant.last.torque_per_mille, -250);
+  EXPECT_EQ(b.Drive(5).plant.last.torque_per_mille, 500);
+  EXPECT_EQ(b.Drive(6).plant.last.torque_per_mille, 1000);
+  EXPECT_EQ(b.Drive(7).plant.last.torque_per_mille, 2);
+  EXPECT_EQ(b.Drive(8).plant.last.torque_per_mille, -3);
+  EXPECT_EQ(b.Drive(9).plant.last.torque_per_mille, 0);
+  EXPECT_EQ(b.hw().Stats().clamped[5], 1U);
+  EXPECT_EQ(b.hw().Stats().clamped[4], 0U);
+  EXPECT_DOUBLE_EQ(b.hw().PerMille(4, 10.0), 500.0);
+
+  // A non-finite torque goes out as 0 and is counted.
+  cmd.torque_nm(4) = std::nan("");
+  b.hw().Write(cmd);
+  b.Cycle();
+  EXPECT_EQ(b.Drive(5).plant.last.torque_per_mille, 0);
+  EXPECT_EQ(b.hw().Stats().non_finite, 1U);
+}
+
+TEST(ExoskeletonHardwareTest, CountsMissingFramesAndGoesOn) {
+  Bench b;
+  b.Create();
+  ASSERT_TRUE(b.hw().Activate(b)) << b.hw().FailureReason();
+  ASSERT_TRUE(b.Cycle().complete);
+  b.Drive(3).silent = true;  // SH1 hears nothing: no SYNC, so no TPDO1/TPDO2
+  const HardwareState s1 = b.Cycle();
+  const HardwareState s2 = b.Cycle();
+  EXPECT_FALSE(s1.complete);
+  EXPECT_FALSE(s1.drives[2].tpdo1_fresh);
+  EXPECT_FALSE(s1.drives[2].tpdo2_fresh);
+  EXPECT_EQ(s1.drives[2].tpdo1_missed_in_row, 1U);
+  EXPECT_EQ(s2.drives[2].tpdo1_missed_in_row, 2U);
+  EXPECT_TRUE(s2.drives[3].tpdo1_fresh);  // the others go on
+  EXPECT_TRUE(s2.sensors[1].fresh);
+  b.Drive(3).silent = false;
+  const HardwareState s3 = b.Cycle();
+  EXPECT_TRUE(s3.complete);
+  EXPECT_TRUE(s3.drives[2].tpdo1_fresh);
+  EXPECT_EQ(s3.drives[2].tpdo1_missed_in_row, 0U);
+  EXPECT_EQ(s3.drives[2].tpdo1_missed, 2U);
+  EXPECT_EQ(s3.drives[2].tpdo2_missed, 2U);
+  EXPECT_EQ(s3.drives[3].tpdo1_missed, 0U);
+}
+
+TEST(ExoskeletonHardwareTest, RefusesWhenADriveDoesNotBoot) {
+  Bench b;
+  b.Create(/*absent_node=*/5);
+  EXPECT_FALSE(b.hw().Activate(b));
+  EXPECT_EQ(b.hw().FailedNode(), 5);
+  EXPECT_NE(b.hw().FailureReason().find("node 5 (EL1): no boot-up"), std::string::npos)
+      << b.hw().FailureReason();
+  EXPECT_FALSE(b.AnyEnabled());
+  EXPECT_FALSE(b.hw().Active());
+}
+
+TEST(ExoskeletonHardwareTest, RefusesADriveWithTheWrongDeviceType) {
+  Bench b;
+  b.Create();
+  // A CiA 401 I/O module at node 7 (its firmware sets 0x1000 after every reset).
+  b.each_tick = [&] { b.Drive(7).drive->od().Set<std::uint32_t>(0x1000, 0, 0x00020191); };
+  EXPECT_FALSE(b.hw().Activate(b));
+  EXPECT_EQ(b.hw().FailedNode(), 7);
+  EXPECT_NE(b.hw().FailureReason().find("node 7 (WR1)"), std::string::npos)
+      << b.hw().FailureReason();
+  EXPECT_NE(b.hw().FailureReason().find("device type 0x00020191 is not a CiA 402 drive"),
+            std::string::npos)
+      << b.hw().FailureReason();
+  EXPECT_FALSE(b.AnyEnabled());
+}
+
+TEST(ExoskeletonHardwareTest, RefusesADriveThatFaultsDuringEnableAndDisablesTheOthers) {
+  Bench b;
+  b.Create();
+  bool injected = false;
+  b.each_tick = [&] {
+    if (!injected && b.Drive(4).drive->state() == hil::cia402::State::kSwitchedOn) {
+      b.Drive(4).drive->Fault(0x2310);  // over-current on the way to Operation enabled
+      injected = true;
+    }
+  };
+  EXPECT_FALSE(b.hw().Activate(b));
+  EXPECT_TRUE(injected);
+  EXPECT_EQ(b.hw().FailedNode(), 4);
+  EXPECT_NE(b.hw().FailureReason().find("node 4 (SH2)"), std::string::npos)
+      << b.hw().FailureReason();
+  EXPECT_NE(b.hw().FailureReason().find("in Fault"), std::string::npos) << b.hw().FailureReason();
+  EXPECT_NE(b.hw().FailureReason().find("0x2310"), std::string::npos) << b.hw().FailureReason();
+  // Drives that had already reached Operation enabled were disabled again.
+  for (int i = 0; i < 20; ++i) b.Wait(b.hw(), kMs);
+  EXPECT_FALSE(b.AnyEnabled());
+}
+
+TEST(ExoskeletonHardwareTest, RefusesWhenASensorDoesNotAnswerAndDisablesTheDrives) {
+  Bench b;
+  b.Create(0, /*absent_sensor=*/"FA");
+  EXPECT_FALSE(b.hw().Activate(b));
+  EXPECT_EQ(b.hw().FailedNode(), 0);
+  EXPECT_NE(b.hw().FailureReason().find("sensor FA (command id 0x0E6"), std::string::npos)
+      << b.hw().FailureReason();
+  EXPECT_NE(b.hw().FailureReason().find("no reading within 20 cycles"), std::string::npos)
+      << b.hw().FailureReason();
+  for (int i = 0; i < 20; ++i) b.Wait(b.hw(), kMs);
+  EXPECT_FALSE(b.AnyEnabled());
+  for (std::uint8_t n = 1; n <= 9; ++n) {
+    EXPECT_EQ(b.Drive(n).drive->state(), hil::cia402::State::kSwitchOnDisabled) << int{n};
+  }
+}
+
+TEST(ExoskeletonHardwareTest, DeactivateQuickStopsThenDisablesEveryDriveAndStopsTheSensors) {
+  Bench b;
+  b.Create();
+  ASSERT_TRUE(b.hw().Activate(b)) << b.hw().FailureReason();
+  HardwareCommand cmd;
+  cmd.controlword.fill(0x000F);
+  cmd.torque_nm.fill(1.0);
+  b.hw().Write(cmd);
+  b.Cycle();
+  ASSERT_TRUE(b.AnyEnabled());
+  const DeactivateResult r = b.hw().Deactivate(b);
+  EXPECT_TRUE(r.confirmed) << r.detail;
+  EXPECT_GT(r.cycles, 0);
+  for (int i = 0; i < 5; ++i) b.Wait(b.hw(), kMs);
+  for (std::uint8_t n = 1; n <= 9; ++n) {
+    EXPECT_EQ(b.Drive(n).drive->state(), hil::cia402::State::kSwitchOnDisabled) << int{n};
+    EXPECT_EQ(b.Drive(n).drive->node().State(), hil::canopen::NmtState::kPreOperational);
+    EXPECT_EQ(b.Drive(n).drive->od().Get<std::uint16_t>(0x6040, 0), 0x0000);
+    EXPECT_EQ(b.Drive(n).drive->od().Get<std::int16_t>(0x6071, 0), 0);
+  }
+  for (std::size_t s = 0; s < 3; ++s) EXPECT_FALSE(b.Sensor(s).streaming) << s;
+  EXPECT_FALSE(b.hw().Active());
+}
+
+TEST(ExoskeletonHardwareTest, ConfigureNamesTheBusMapForAMissingJoint) {
+  // The controller needs all nine joints: a map without WR3 is refused at configuration.
+  const std::filesystem::path dir = testing::TempDir();
+  const std::filesystem::path map = dir / "bus_map_no_wr3.yaml";
+  {
+    std::ifstream in(SourceDir() / "config/can/bus_map.yaml");
+    std::ofstream out(map);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.find("joint: WR3") != std::string::npos) continue;
+      const auto eds = line.find("../devices/cst_drive.eds");
+      if (eds != std::string::npos) {
+        line.replace(eds, 24, (SourceDir() / "config/devices/cst_drive.eds").string());
+      }
+      out << line << '\n';
+    }
+  }
+  HardwareOptions o;
+  o.bus_map = map;
+  hil::VirtualBus bus("vcan0");
+  ExoskeletonHardware hw(o, [&](const hil::BusEntry&, const std::string&) { return bus.Open(); });
+  try {
+    hw.Configure();
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("bus_map_no_wr3.yaml: drives: no drive for joint WR3"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace exo::controller
