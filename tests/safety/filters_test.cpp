@@ -106,9 +106,16 @@ TEST(LowPassFilterTest, StepResponseFollowsContinuousButterworth) {
   }
   EXPECT_LT(max_error, 3e-4);
   // Overshoot of the continuous filter: exp(-pi zeta / sqrt(1 - zeta^2)) = exp(-pi) = 4.32 %.
-  EXPECT_NEAR(peak - 1.0, std::exp(-kPi), 3e-4);
-  // DC gain 1 (after 3 s, 19 time constants 1/(zeta wc)): the final value.
-  EXPECT_NEAR(f.Step(Vec1(1.0))(0), 1.0, 1e-9);
+  // The half-sample shift moves the peak in time, not its height; the warping at fc/fs = 1e-4
+  // is (pi 1e-4)^2 / 3 = 3e-9 relative, and sampling the flat peak errs by y'' T^2 / 8 < 1e-8:
+  // 1e-6.
+  EXPECT_NEAR(peak - 1.0, std::exp(-kPi), 1e-6);
+  // DC gain 1: after 10 s more (57 time constants 1/(zeta wc)), the final value. At
+  // fc/fs = 1e-4 the denominator sum 1 + a1 + a2 = 4 K^2 n ~ 4e-7 is formed from terms of
+  // order 1, so the DC gain carries a rounding error of about eps / (4 K^2) = 5.6e-10: 2e-9.
+  double y = 0.0;
+  for (int k = 0; k < 100000; ++k) y = f.Step(Vec1(1.0))(0);
+  EXPECT_NEAR(y, 1.0, 2e-9);
 }
 
 TEST(LowPassFilterTest, ResetGivesSteadyStateAndZeroCutoffPassesThrough) {
@@ -170,11 +177,13 @@ TEST(DifferentiatorTest, SineMatchesAnalyticChainAndTrueDerivative) {
   // Against the true derivative w cos(w t): the backward difference has gain sin(wT/2)/(wT/2)
   // = 1 - 2.6e-4 at 1 Hz and 80 Hz, the 20 Hz Butterworth 1 - (f/fc)^4/2 = 1 - 3e-6, so the
   // amplitude is within 1e-3 of w; the lag is half a sample (T/2 = 6.25 ms) plus the filter's
-  // low-frequency group delay sqrt(2)/wc (11.3 ms), checked to within 1 ms.
+  // low-frequency group delay sqrt(2)/wc with the pre-warped wc = (2/T) tan(pi fc T) = 160 /s
+  // (8.84 ms). Higher-order phase terms are of relative size (w/wc)^2 = 1.5e-3: 0.1 ms.
   const double w = 2.0 * kPi * f_hz;
   EXPECT_NEAR(std::abs(hv) / w, 1.0, 1e-3);
   const double lag_s = -(std::arg(hv) - kPi / 2.0) / w;
-  EXPECT_NEAR(lag_s, period / 2.0 + std::sqrt(2.0) / (2.0 * kPi * 20.0), 1e-3);
+  const double wc_v = 2.0 / period * std::tan(kPi * 20.0 * period);
+  EXPECT_NEAR(lag_s, period / 2.0 + std::sqrt(2.0) / wc_v, 1e-4);
 
   Differentiator<1> v2(20.0, period);
   Differentiator<1> a2(10.0, period);
