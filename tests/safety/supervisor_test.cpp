@@ -296,7 +296,7 @@ TEST(SafetySupervisorTest, WallsPushBackBeforeTheLimit) {
   c.torque_rate_limit_nm_per_s = 1e6;
   Bench b(c);
   // Walls at +-(1 - 0.1) = +-0.9 rad. SC1 0.05 rad into the upper wall, moving in at 0.2 rad/s;
-  // SH1 0.05 into the lower wall moving out (no damping term); EL1 inside: no wall.
+  // SH1 0.05 into the lower wall moving out at 0.3 rad/s (damped too); EL1 inside: no wall.
   b.in.q(0) = 0.95;
   b.in.qd(0) = 0.2;
   b.in.q(2) = -0.95;
@@ -306,7 +306,7 @@ TEST(SafetySupervisorTest, WallsPushBackBeforeTheLimit) {
   b.Step();
   ASSERT_EQ(b.sup.state(), SupervisorState::kRunning);
   EXPECT_NEAR(b.out.tau(0), 1.0 - 100.0 * 0.05 - 5.0 * 0.2, 1e-12);
-  EXPECT_NEAR(b.out.tau(2), 1.0 + 100.0 * 0.05, 1e-12);
+  EXPECT_NEAR(b.out.tau(2), 1.0 + 100.0 * 0.05 - 5.0 * 0.3, 1e-12);
   EXPECT_EQ(b.out.tau(4), 1.0);
   EXPECT_LT(b.out.tau(0), 0.0);  // pushes back against the law
   EXPECT_GT(b.sup.stats().wall_active, 0U);
@@ -316,6 +316,47 @@ TEST(SafetySupervisorTest, WallsPushBackBeforeTheLimit) {
   EXPECT_EQ(b.sup.state(), SupervisorState::kHold);
   EXPECT_EQ(b.sup.cause(), FaultKind::kPositionLimit);
   EXPECT_LT(b.out.tau(0), -100.0 * 0.1);
+}
+
+TEST(SafetySupervisorTest, WallStopsAJointBeforeTheHardStop) {
+  // Closed loop on a rigid joint, I qdd = tau, integrated in 0.5 ms sub-steps; the command of
+  // cycle k acts during cycle k+1 (the drives apply it at the next SYNC). EL1 (default wall
+  // 50 N m/rad, 2 N m s/rad; I = 0.05 kg m^2) starts at 0.85 rad, 1.5 rad/s towards its upper
+  // limit (1 rad, wall at 0.9 rad) while the law pushes on with 0.2 N m: it enters the wall at
+  // v = sqrt(1.5^2 + 2 x 4 x 0.05) = 1.63 rad/s. Energy bound without the damper:
+  // 0.5 K x^2 = 0.5 I v^2 + 0.2 x gives x = 0.055 rad < the 0.1 rad margin, so it must stop
+  // inside the limit, then come to rest at the equilibrium 0.9 + 0.2/50 = 0.904 rad. Without
+  // the wall it passes 1 rad. (With damping only inward this loop bounced past the URDF
+  // limit within 2 s: the reason the damper acts both ways.)
+  for (const bool wall : {true, false}) {
+    SafetyConfig c;
+    if (!wall) c.wall_stiffness_nm_per_rad.setZero();
+    if (!wall) c.wall_damping_nm_s_per_rad.setZero();
+    Bench b(c);
+    const int j = 4;
+    const double inertia = 0.05;
+    double q = 0.85, qd = 1.5, tau_applied = 0.0, q_max = q;
+    b.in.tau_cmd.setZero();
+    b.in.tau_cmd(j) = 0.2;
+    for (int k = 0; k < 1600 && q < 1.0; ++k) {
+      b.in.q(j) = q;
+      b.in.qd(j) = qd;
+      ASSERT_EQ(b.Step(), SupervisorState::kRunning) << k;
+      for (int sub = 0; sub < 25; ++sub) {
+        qd += tau_applied / inertia * 0.0005;
+        q += qd * 0.0005;
+        q_max = std::max(q_max, q);
+      }
+      tau_applied = b.out.tau(j);
+    }
+    if (wall) {
+      EXPECT_LT(q_max, 0.9 + 0.056);
+      EXPECT_GT(q_max, 0.9 + 0.03);  // the damper took some of it, not most
+      EXPECT_NEAR(q, 0.904, 0.005);
+    } else {
+      EXPECT_GE(q_max, 1.0);
+    }
+  }
 }
 
 TEST(SafetySupervisorTest, TorqueLimitAndRateLimitHold) {

@@ -544,15 +544,17 @@ void SafetySupervisor::ComputeTorque(const SafetyInput& in, SafetyOutput& out) n
         hold ? in.tau_gravity(j) - config_.hold_damping_nm_s_per_rad(j) * qd : in.tau_cmd(j);
     if (!std::isfinite(tau)) tau = hold ? 0.0 : in.tau_gravity(j);
     if (!std::isfinite(tau)) tau = 0.0;
-    // Virtual walls: a spring from the wall position, damping only while moving into it.
+    // Virtual walls: a spring from the wall position and a damper, both only inside the wall
+    // zone. The damper acts both ways: damping only inward lets the spring, delayed by one
+    // cycle, pump energy into a bouncing joint (docs/safety.md, 3.2).
     if (std::isfinite(q) && std::isfinite(qd)) {
       double wall = 0.0;
       if (q > wall_hi_(j)) {
         wall = -config_.wall_stiffness_nm_per_rad(j) * (q - wall_hi_(j)) -
-               config_.wall_damping_nm_s_per_rad(j) * std::max(qd, 0.0);
+               config_.wall_damping_nm_s_per_rad(j) * qd;
       } else if (q < wall_lo_(j)) {
         wall = -config_.wall_stiffness_nm_per_rad(j) * (q - wall_lo_(j)) -
-               config_.wall_damping_nm_s_per_rad(j) * std::min(qd, 0.0);
+               config_.wall_damping_nm_s_per_rad(j) * qd;
       }
       if (wall != 0.0) ++stats_.wall_active;
       tau += wall;

@@ -8,8 +8,8 @@
 ///
 /// Torque path, every cycle, per joint i (walls and limits also in kHold):
 ///   base  = tau_cmd (kRunning) | tau_gravity - D_hold qd (kHold) | 0 (kQuickStop, kDisabled)
-///   wall  = -K_w (q - w_hi) - D_w max(qd, 0)   when q > w_hi = upper - wall_margin_rad
-///           -K_w (q - w_lo) - D_w min(qd, 0)   when q < w_lo = lower + wall_margin_rad
+///   wall  = -K_w (q - w_hi) - D_w qd   when q > w_hi = upper - wall_margin_rad
+///           -K_w (q - w_lo) - D_w qd   when q < w_lo = lower + wall_margin_rad, else 0
 ///   tau   = clamp(base + wall, +-torque_limit), then |tau - tau_prev| <= rate T
 /// (in kQuickStop / kDisabled tau = 0 at once, not rate-limited: the drive brakes itself).
 ///
