@@ -150,6 +150,26 @@ TEST(SignalChainTest, DifferentiatedVelocityOfRampAndHeldSample) {
   EXPECT_EQ(chain.stats().position_held[3], 1U);
 }
 
+TEST(SignalChainTest, LateFirstPositionGivesNoVelocitySpike) {
+  // WR1's first TPDO1 comes in the 4th cycle, at 1.2 rad: that is the joint's start, not a
+  // jump of 1.2 rad in one cycle (which would read 96 rad/s at 80 Hz).
+  SignalConfig c;
+  c.velocity_cutoff_hz = 0.0;
+  SignalChain chain(c, kPeriod);
+  ControlInput in;
+  SignalSample s = AllFresh(Wrench::Zero(), Wrench::Zero(), Wrench::Zero());
+  s.joints[6].position_fresh = false;
+  for (int k = 0; k < 3; ++k) chain.Update(s, in);
+  s.joints[6].position_fresh = true;
+  s.joints[6].position_rad = 1.2;
+  EXPECT_EQ(chain.Update(s, in), SignalStatus::kTaring);  // no "moved" refusal either
+  EXPECT_EQ(in.qd(6), 0.0);
+  EXPECT_EQ(in.q(6), 1.2);
+  s.joints[6].position_rad = 1.2 + 0.01;
+  chain.Update(s, in);
+  EXPECT_NEAR(in.qd(6), 0.01 / kPeriod, 1e-9);
+}
+
 TEST(SignalChainTest, DriveVelocitySourceUsesVelocityActual) {
   SignalConfig c;
   c.velocity_source = VelocitySource::kDrive;

@@ -240,6 +240,7 @@ SignalChain::SignalChain(const SignalConfig& config, double period_s)
 
 void SignalChain::Reset() noexcept {
   started_ = false;
+  seen_.fill(false);
   stats_ = SignalStats{};
   RestartTare();
 }
@@ -296,7 +297,7 @@ SignalStatus SignalChain::Update(const SignalSample& sample, ControlInput& out) 
   }
 
   if (!started_) {
-    // Filters at rest at the first sample (a position never seen counts as 0 rad).
+    // Filters at rest at the first sample.
     started_ = true;
     velocity_from_position_.Reset(q_);
     velocity_filter_.Reset(qd_drive_);
@@ -306,10 +307,22 @@ SignalStatus SignalChain::Update(const SignalSample& sample, ControlInput& out) 
     gap_.setOnes();
   }
 
+  // A joint's first position is no difference: it seeds the differentiator (and the tare's
+  // start position), so that a drive whose first frame comes late gives no velocity spike.
+  Eigen::Matrix<bool, kJoints, 1> differentiate = fresh;
+  for (int j = 0; j < kJoints; ++j) {
+    if (fresh(j) && !seen_[j]) {
+      seen_[j] = true;
+      differentiate(j) = false;
+      velocity_from_position_.Seed(j, q_(j));
+      q_start_(j) = q_(j);
+    }
+  }
+
   // Velocity.
   JointVector qd;
   if (config_.velocity_source == VelocitySource::kDifferentiated) {
-    qd = velocity_from_position_.Step(q_, fresh, gap_);
+    qd = velocity_from_position_.Step(q_, differentiate, gap_);
   } else {
     qd = velocity_filter_.Step(qd_drive_);
   }

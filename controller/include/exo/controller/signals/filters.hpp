@@ -96,6 +96,12 @@ class Differentiator {
     raw_ = Vector::Zero();
     filter_.Reset(raw_);
   }
+  /// Starts channel `i` again at `x` (no difference to the previous value): raw derivative 0;
+  /// the low-pass state is kept.
+  void Seed(int i, double x) noexcept {
+    previous_(i) = x;
+    raw_(i) = 0.0;
+  }
   /// Channel-wise: where `fresh(i)` the difference to the last fresh sample over gap(i) periods;
   /// elsewhere the last raw difference is kept. Returns the filtered derivative [unit/s].
   Vector Step(const Vector& x, const Eigen::Matrix<bool, Channels, 1>& fresh,

@@ -191,6 +191,7 @@ class SignalChain {
   double period_s_;
   bool started_ = false;
   bool joints_moved_ = false;
+  std::array<bool, kJoints> seen_{};  ///< a fresh position of the joint has been taken
   std::array<SensorTare, kCuffs> tare_;
   std::array<LowPassFilter<6>, kCuffs> ft_filter_;
   std::array<Wrench, kCuffs> last_wrench_{};  ///< last good raw reading
