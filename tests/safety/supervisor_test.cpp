@@ -136,6 +136,22 @@ TEST(SafetySupervisorTest, SensorTimeoutHoldsOnMissNPlusOne) {
   EXPECT_TRUE(b.Logged(FaultKind::kMissedFrame));
 }
 
+TEST(SafetySupervisorTest, MissedFramesOfDriveAndSensorAreLoggedApart) {
+  Bench b;
+  b.Step();
+  b.in.drives[0].tpdo1_fresh = false;
+  b.in.sensors[0].fresh = false;
+  EXPECT_EQ(b.Step(), SupervisorState::kRunning);
+  ASSERT_EQ(b.sup.log().size(), 2U);
+  EXPECT_EQ(b.sup.log()[0].kind, FaultKind::kMissedFrame);
+  EXPECT_EQ(b.sup.log()[0].source, FaultSource::kJoint);
+  EXPECT_EQ(b.sup.log()[1].kind, FaultKind::kMissedFrame);
+  EXPECT_EQ(b.sup.log()[1].source, FaultSource::kSensor);
+  EXPECT_EQ(b.sup.log()[1].index, 0);
+  b.Step();  // the second miss of the same runs: not logged again
+  EXPECT_EQ(b.sup.log().size(), 2U);
+}
+
 TEST(SafetySupervisorTest, SingleMissingFramesNeverTrip) {
   Bench b;
   for (int i = 0; i < 300; ++i) {

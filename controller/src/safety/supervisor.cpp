@@ -339,7 +339,9 @@ void SafetySupervisor::Condition(bool active, FaultKind kind, FaultSource source
                                  int axis, double value) noexcept {
   if (!active) return;
   const int k = static_cast<int>(kind);
-  const int i = std::clamp(index, 0, kMaxIndex - 1);
+  // Sensors share kinds with joints (missed frame): their edge slots lie above the joints'.
+  const int slot = source == FaultSource::kSensor ? index + kJoints : index;
+  const int i = std::clamp(slot, 0, kMaxIndex - 1);
   active_[k][i] = true;
   if (!was_active_[k][i]) {
     // Logged on the rising edge only; the state request stands every cycle it is active.
