@@ -22,13 +22,14 @@
 /// | wall_damping_nm_s_per_rad | 5 5 5 5 2 2 0.1 0.1 0.1 | D_w [N m s/rad], >= 0 |
 /// | hold_damping_nm_s_per_rad | 2 2 2 2 1 1 0.1 0.1 0.1 | D_hold [N m s/rad], >= 0 |
 /// | velocity_limit_rad_s | 5.0 | |qd| limit [rad/s] (min with the URDF's), > 0 |
-/// | torque_limit_nm | 0 (= the limits') | per-joint torque limit [N m] (min with SafetyLimits), >=
-/// 0 | | torque_rate_limit_nm_per_s | 200 | |dtau/dt| limit [N m/s], > 0 | | max_missed_cycles | 2
-/// | consecutive missing cycles tolerated (held); N+1 trips, >= 0 | | stuck_cycles | 80 | identical
-/// readings for a stuck sensor (0 = check off), >= 0 | | force_range_n | 50.0 | sensor force range
-/// [N], > 0 | | torque_range_nm | 5.0 | sensor torque range [N m], > 0 | | hold_velocity_cycles |
-/// 40 | cycles in hold above the velocity limit before quick stop, >= 1 | | quick_stop_cycles | 80
-/// | cycles in quick stop before disable voltage, >= 1 |
+/// | torque_limit_nm | 0 | per-joint torque limit [N m], min with SafetyLimits; 0 = those |
+/// | torque_rate_limit_nm_per_s | 200 | |dtau/dt| limit [N m/s], > 0 |
+/// | max_missed_cycles | 2 | consecutive missing cycles tolerated (held); N+1 trips, >= 0 |
+/// | stuck_cycles | 80 | identical readings for a stuck sensor (0 = check off), >= 0 |
+/// | force_range_n | 50.0 | sensor force range [N], > 0 |
+/// | torque_range_nm | 5.0 | sensor torque range [N m], > 0 |
+/// | hold_velocity_cycles | 40 | cycles in hold above the velocity limit -> quick stop, >= 1 |
+/// | quick_stop_cycles | 80 | cycles in quick stop before disable voltage, >= 1 |
 
 #include <array>
 #include <cstdint>

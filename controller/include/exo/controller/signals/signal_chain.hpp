@@ -17,15 +17,15 @@
 /// | key | default | meaning |
 /// |---|---|---|
 /// | ft_cutoff_hz | 10.0 | F/T low-pass cutoff [Hz], 0 = off, < 1/(2T) |
-/// | velocity_source | differentiated | `differentiated` (of 0x6064, as the paper) or `drive`
-/// (0x606C) | | velocity_cutoff_hz | 20.0 | low-pass on qd [Hz], 0 = off, < 1/(2T) | |
-/// acceleration_cutoff_hz | 10.0 | low-pass on qdd [Hz], 0 = off, < 1/(2T) | | tare_samples | 40 |
-/// readings averaged for the bias, >= 1 (0.5 s at 80 Hz) | | tare_max_force_spread_n | 1.0 | max -
-/// min of each force axis during tare [N], > 0 | | tare_max_torque_spread_nm | 0.1 | max - min of
-/// each torque axis during tare [N m], > 0 | | tare_max_joint_motion_rad | 0.02 | largest |q -
-/// q_start| of any joint during tare [rad], > 0 | | force_range_n | 50.0 | sensor force range [N];
-/// a value with |F| >= it is saturated, > 0 | | torque_range_nm | 5.0 | sensor torque range [N m],
-/// > 0 |
+/// | velocity_source | differentiated | `differentiated` (0x6064, the paper) or `drive` (0x606C) |
+/// | velocity_cutoff_hz | 20.0 | low-pass on qd [Hz], 0 = off, < 1/(2T) |
+/// | acceleration_cutoff_hz | 10.0 | low-pass on qdd [Hz], 0 = off, < 1/(2T) |
+/// | tare_samples | 40 | readings averaged for the bias, >= 1 (0.5 s at 80 Hz) |
+/// | tare_max_force_spread_n | 1.0 | max - min of each force axis during tare [N], > 0 |
+/// | tare_max_torque_spread_nm | 0.1 | max - min of each torque axis during tare [N m], > 0 |
+/// | tare_max_joint_motion_rad | 0.02 | largest joint motion during tare [rad], > 0 |
+/// | force_range_n | 50.0 | sensor force range [N]; |F| >= it is saturated, > 0 |
+/// | torque_range_nm | 5.0 | sensor torque range [N m], > 0 |
 
 #include <array>
 #include <cstdint>
