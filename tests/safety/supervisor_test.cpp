@@ -321,13 +321,19 @@ TEST(SafetySupervisorTest, WallsPushBackBeforeTheLimit) {
   b.in.tau_cmd.setConstant(1.0);
   b.Step();
   ASSERT_EQ(b.sup.state(), SupervisorState::kRunning);
-  EXPECT_NEAR(b.out.tau(0), 1.0 - 100.0 * 0.05 - 5.0 * 0.2, 1e-12);
-  EXPECT_NEAR(b.out.tau(2), 1.0 + 100.0 * 0.05 - 5.0 * 0.3, 1e-12);
+  // Default walls: SC1 100 N m/rad, 3 N m s/rad; SH1 30 N m/rad, 0.8 N m s/rad.
+  EXPECT_NEAR(b.out.tau(0), 1.0 - 100.0 * 0.05 - 3.0 * 0.2, 1e-12);
+  EXPECT_NEAR(b.out.tau(2), 1.0 + 30.0 * 0.05 - 0.8 * 0.3, 1e-12);
   EXPECT_EQ(b.out.tau(4), 1.0);
   EXPECT_LT(b.out.tau(0), 0.0);  // pushes back against the law
   EXPECT_GT(b.sup.stats().wall_active, 0U);
-  // Beyond the URDF limit itself: the wall did not hold -> hold (walls stay on).
-  b.in.q(0) = 1.01;
+  // At the hard stop (the URDF limit) and up to position_limit_tolerance_rad (0.05) beyond it:
+  // still running, the wall pushing.
+  b.in.q(0) = 1.04;
+  b.Step();
+  EXPECT_EQ(b.sup.state(), SupervisorState::kRunning);
+  // Further beyond the URDF limit: implausible (calibration, encoder) -> hold (walls stay on).
+  b.in.q(0) = 1.06;
   b.Step();
   EXPECT_EQ(b.sup.state(), SupervisorState::kHold);
   EXPECT_EQ(b.sup.cause(), FaultKind::kPositionLimit);
@@ -336,24 +342,25 @@ TEST(SafetySupervisorTest, WallsPushBackBeforeTheLimit) {
 
 TEST(SafetySupervisorTest, WallStopsAJointBeforeTheHardStop) {
   // Closed loop on a rigid joint, I qdd = tau, integrated in 0.5 ms sub-steps; the command of
-  // cycle k acts during cycle k+1 (the drives apply it at the next SYNC). EL1 (default wall
-  // 50 N m/rad, 2 N m s/rad; I = 0.05 kg m^2) starts at 0.85 rad, 1.5 rad/s towards its upper
-  // limit (1 rad, wall at 0.9 rad) while the law pushes on with 0.2 N m: it enters the wall at
-  // v = sqrt(1.5^2 + 2 x 4 x 0.05) = 1.63 rad/s. Energy bound without the damper:
-  // 0.5 K x^2 = 0.5 I v^2 + 0.2 x gives x = 0.055 rad < the 0.1 rad margin, so it must stop
-  // inside the limit, then come to rest at the equilibrium 0.9 + 0.2/50 = 0.904 rad. Without
-  // the wall it passes 1 rad. (With damping only inward this loop bounced past the URDF
-  // limit within 2 s: the reason the damper acts both ways.)
+  // cycle k acts during cycle k+1 (the drives apply it at the next SYNC). SC2 (default wall
+  // 100 N m/rad, 3 N m s/rad; I = 0.19 kg m^2, its effective inertia) starts at 0.85 rad,
+  // 1.5 rad/s towards its upper limit (1 rad, wall at 0.9 rad) while the law pushes on with
+  // 0.5 N m: it enters the wall at v = sqrt(1.5^2 + 2 x 2.6 x 0.05) = 1.58 rad/s. Energy
+  // estimate without damper, delay and rate limit: 0.5 K x^2 = 0.5 I v^2 + 0.5 x, x = 0.074
+  // rad; the one-cycle delay and the 2.5 N m per cycle rate limit let it go a little further
+  // (0.079 rad in a separate simulation), still inside the 0.1 rad margin. Then it rests at the
+  // equilibrium 0.9 + 0.5/100 = 0.905 rad. Without the wall it passes 1 rad. (With damping only
+  // inward this loop bounced past the URDF limit within 6 s: the damper acts both ways.)
   for (const bool wall : {true, false}) {
     SafetyConfig c;
     if (!wall) c.wall_stiffness_nm_per_rad.setZero();
     if (!wall) c.wall_damping_nm_s_per_rad.setZero();
     Bench b(c);
-    const int j = 4;
-    const double inertia = 0.05;
+    const int j = 1;
+    const double inertia = 0.19;
     double q = 0.85, qd = 1.5, tau_applied = 0.0, q_max = q;
     b.in.tau_cmd.setZero();
-    b.in.tau_cmd(j) = 0.2;
+    b.in.tau_cmd(j) = 0.5;
     for (int k = 0; k < 1600 && q < 1.0; ++k) {
       b.in.q(j) = q;
       b.in.qd(j) = qd;
@@ -366,12 +373,42 @@ TEST(SafetySupervisorTest, WallStopsAJointBeforeTheHardStop) {
       tau_applied = b.out.tau(j);
     }
     if (wall) {
-      EXPECT_LT(q_max, 0.9 + 0.056);
-      EXPECT_GT(q_max, 0.9 + 0.03);  // the damper took some of it, not most
-      EXPECT_NEAR(q, 0.904, 0.005);
+      EXPECT_LT(q_max, 0.9 + 0.085);
+      EXPECT_GT(q_max, 0.9 + 0.05);
+      EXPECT_NEAR(q, 0.905, 0.002);
     } else {
       EXPECT_GE(q_max, 1.0);
     }
+  }
+}
+
+TEST(SafetySupervisorTest, RefusesGainsUnstableForTheInertia) {
+  // WR3's effective inertia 0.0009 kg m^2 at 12.5 ms: D T / I >= 1 from D = 0.072 N m s/rad.
+  SafetyLimits l = TestLimits();
+  l.inertia = JointVector::Constant(0.0009);
+  EXPECT_THROW(SafetySupervisor(SafetyConfig{}, l, kPeriod), SafetyConfigError);  // SC1 100
+  l.inertia =
+      (JointVector() << 0.27, 0.19, 0.061, 0.13, 0.0069, 0.012, 0.0036, 0.0031, 0.0009).finished();
+  EXPECT_NO_THROW(SafetySupervisor(SafetyConfig{}, l, kPeriod));  // the defaults fit
+  SafetyConfig c;
+  c.hold_damping_nm_s_per_rad(8) = 0.1;  // the first defaults' value: D T / I = 1.4
+  try {
+    SafetySupervisor s(c, l, kPeriod);
+    ADD_FAILURE();
+  } catch (const SafetyConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("safety.hold_damping_nm_s_per_rad[8 WR3]"),
+              std::string::npos)
+        << e.what();
+  }
+  c = {};
+  c.wall_stiffness_nm_per_rad(4) = 50.0;  // EL1: (D T + K T^2) / I = 1.28
+  try {
+    SafetySupervisor s(c, l, kPeriod);
+    ADD_FAILURE();
+  } catch (const SafetyConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("safety.wall_stiffness_nm_per_rad[4 EL1]"),
+              std::string::npos)
+        << e.what();
   }
 }
 

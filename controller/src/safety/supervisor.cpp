@@ -162,6 +162,10 @@ void ValidateSafetyConfig(const SafetyConfig& c) {
               "a damping >= 0 N m s/rad");
   CheckJoints(p + "hold_damping_nm_s_per_rad", c.hold_damping_nm_s_per_rad, true,
               "a damping >= 0 N m s/rad");
+  if (!std::isfinite(c.position_limit_tolerance_rad) || c.position_limit_tolerance_rad < 0.0) {
+    Fail(p + "position_limit_tolerance_rad", Format(c.position_limit_tolerance_rad),
+         "a tolerance >= 0 rad");
+  }
   CheckPositive(p + "velocity_limit_rad_s", c.velocity_limit_rad_s, "a velocity > 0 rad/s");
   CheckJoints(p + "torque_limit_nm", c.torque_limit_nm, true,
               "a torque limit >= 0 N m (0 = the drive's and URDF's)");
@@ -188,8 +192,37 @@ void ValidateSafetyLimits(const SafetyLimits& l, const SafetyConfig& c) {
     }
     CheckPositive("limits.velocity" + at, l.velocity(j), "a velocity limit > 0 rad/s");
     CheckPositive("limits.torque" + at, l.torque(j), "a torque limit > 0 N m");
+    if (!std::isfinite(l.inertia(j)) || l.inertia(j) < 0.0) {
+      Fail("limits.inertia" + at, Format(l.inertia(j)), "an inertia >= 0 kg m^2 (0 = unknown)");
+    }
   }
 }
+
+namespace {
+/// A spring-damper acting one cycle late on inertia I: unstable once (D T + K T^2) / I >= 1.
+void CheckStability(const SafetyConfig& c, const SafetyLimits& l, double t) {
+  for (int j = 0; j < kJoints; ++j) {
+    const double inertia = l.inertia(j);
+    if (!(inertia > 0.0)) continue;
+    const std::string at = "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]";
+    const std::string why = " (unstable: D T / I >= 1 with the one-cycle delay, T = " + Format(t) +
+                            " s, I = " + Format(inertia) + " kg m^2)";
+    if (c.hold_damping_nm_s_per_rad(j) * t / inertia >= 1.0) {
+      Fail("safety.hold_damping_nm_s_per_rad" + at, Format(c.hold_damping_nm_s_per_rad(j)),
+           "less than " + Format(inertia / t) + " N m s/rad" + why);
+    }
+    const double wall =
+        (c.wall_damping_nm_s_per_rad(j) * t + c.wall_stiffness_nm_per_rad(j) * t * t) / inertia;
+    if (wall >= 1.0) {
+      Fail("safety.wall_stiffness_nm_per_rad" + at,
+           Format(c.wall_stiffness_nm_per_rad(j)) + " with wall_damping_nm_s_per_rad " +
+               Format(c.wall_damping_nm_s_per_rad(j)),
+           "(D T + K T^2) / I < 1 (it is " + Format(wall) + ", T = " + Format(t) +
+               " s, I = " + Format(inertia) + " kg m^2)");
+    }
+  }
+}
+}  // namespace
 
 SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_view section) {
   const std::string where = file.string();
@@ -244,6 +277,8 @@ SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_vie
       c.wall_damping_nm_s_per_rad = joints(key, v);
     } else if (name == "hold_damping_nm_s_per_rad") {
       c.hold_damping_nm_s_per_rad = joints(key, v);
+    } else if (name == "position_limit_tolerance_rad") {
+      c.position_limit_tolerance_rad = number(key, v);
     } else if (name == "velocity_limit_rad_s") {
       c.velocity_limit_rad_s = number(key, v);
     } else if (name == "torque_limit_nm") {
@@ -265,7 +300,8 @@ SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_vie
     } else {
       FailAt(where, key,
              "unknown key (expected wall_margin_rad, wall_stiffness_nm_per_rad, "
-             "wall_damping_nm_s_per_rad, hold_damping_nm_s_per_rad, velocity_limit_rad_s, "
+             "wall_damping_nm_s_per_rad, hold_damping_nm_s_per_rad, position_limit_tolerance_rad, "
+             "velocity_limit_rad_s, "
              "torque_limit_nm, torque_rate_limit_nm_per_s, max_missed_cycles, stuck_cycles, "
              "force_range_n, torque_range_nm, hold_velocity_cycles, quick_stop_cycles)");
     }
@@ -289,6 +325,7 @@ SafetySupervisor::SafetySupervisor(const SafetyConfig& config, const SafetyLimit
   if (!std::isfinite(period_s) || !(period_s > 0.0)) {
     Fail("cycle period", Format(period_s), "a period > 0 s");
   }
+  CheckStability(config, limits, period_s);
   torque_limit_ = limits.torque;
   for (int j = 0; j < kJoints; ++j) {
     if (config.torque_limit_nm(j) > 0.0) {
@@ -405,8 +442,9 @@ void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
     if (finite) {
       Condition(std::abs(in.qd(j)) > velocity_limit_(j), FaultKind::kVelocityLimit,
                 FaultSource::kJoint, j, 0, in.qd(j));
-      Condition(in.q(j) < limits_.lower(j) || in.q(j) > limits_.upper(j), FaultKind::kPositionLimit,
-                FaultSource::kJoint, j, 0, in.q(j));
+      const double tol = config_.position_limit_tolerance_rad;
+      Condition(in.q(j) < limits_.lower(j) - tol || in.q(j) > limits_.upper(j) + tol,
+                FaultKind::kPositionLimit, FaultSource::kJoint, j, 0, in.q(j));
     }
     Condition(!std::isfinite(in.tau_cmd(j)), FaultKind::kCommandNonFinite, FaultSource::kJoint, j,
               0, in.tau_cmd(j));

@@ -18,9 +18,10 @@
 /// | key | default | meaning |
 /// |---|---|---|
 /// | wall_margin_rad | 0.1 | walls start this far inside the URDF limits [rad], > 0 |
-/// | wall_stiffness_nm_per_rad | 100 100 100 100 50 50 10 10 10 | K_w [N m/rad], >= 0 |
-/// | wall_damping_nm_s_per_rad | 5 5 5 5 2 2 0.1 0.1 0.1 | D_w [N m s/rad], >= 0 |
-/// | hold_damping_nm_s_per_rad | 2 2 2 2 1 1 0.1 0.1 0.1 | D_hold [N m s/rad], >= 0 |
+/// | wall_stiffness_nm_per_rad | 100 100 30 60 4 7 2 2 0.5 | K_w [N m/rad], >= 0 |
+/// | wall_damping_nm_s_per_rad | 3 3 0.8 1.5 0.08 0.15 0.04 0.03 0.01 | D_w [N m s/rad], >= 0 |
+/// | hold_damping_nm_s_per_rad | 2 2 0.5 1 0.05 0.1 0.03 0.02 0.008 | D_hold [N m s/rad], >= 0 |
+/// | position_limit_tolerance_rad | 0.05 | q this far beyond a URDF limit is a fault [rad], >= 0 |
 /// | velocity_limit_rad_s | 5.0 | |qd| limit [rad/s] (min with the URDF's), > 0 |
 /// | torque_limit_nm | 0 | per-joint torque limit [N m], min with SafetyLimits; 0 = those |
 /// | torque_rate_limit_nm_per_s | 200 | |dtau/dt| limit [N m/s], > 0 |
@@ -30,6 +31,11 @@
 /// | torque_range_nm | 5.0 | sensor torque range [N m], > 0 |
 /// | hold_velocity_cycles | 40 | cycles in hold above the velocity limit -> quick stop, >= 1 |
 /// | quick_stop_cycles | 80 | cycles in quick stop before disable voltage, >= 1 |
+///
+/// The gains are tuned for the 12.5 ms cycle and the exoskeleton's effective joint inertias
+/// I = 1 / (M^-1)_jj at q = 0 (docs/safety.md 3.2): D T / I and K T^2 / I about 0.1 to 0.2.
+/// The constructor refuses gains for which a one-cycle-late spring-damper is unstable:
+/// D_hold T / I >= 1 or (D_w T + K_w T^2) / I >= 1 (when SafetyLimits::inertia is known).
 
 #include <array>
 #include <cstdint>
@@ -39,6 +45,7 @@
 #include <string_view>
 
 #include "exo/controller/law/control_law.hpp"
+#include "exo/controller/model/dynamics.hpp"
 #include "exo/controller/model/model.hpp"
 #include "exo/controller/safety/fault_log.hpp"
 #include "exo/controller/signals/signal_chain.hpp"
@@ -57,11 +64,12 @@ class SafetyConfigError : public std::runtime_error {
 struct SafetyConfig {
   double wall_margin_rad = 0.1;
   JointVector wall_stiffness_nm_per_rad =
-      (JointVector() << 100, 100, 100, 100, 50, 50, 10, 10, 10).finished();
+      (JointVector() << 100, 100, 30, 60, 4, 7, 2, 2, 0.5).finished();
   JointVector wall_damping_nm_s_per_rad =
-      (JointVector() << 5, 5, 5, 5, 2, 2, 0.1, 0.1, 0.1).finished();
+      (JointVector() << 3, 3, 0.8, 1.5, 0.08, 0.15, 0.04, 0.03, 0.01).finished();
   JointVector hold_damping_nm_s_per_rad =
-      (JointVector() << 2, 2, 2, 2, 1, 1, 0.1, 0.1, 0.1).finished();
+      (JointVector() << 2, 2, 0.5, 1, 0.05, 0.1, 0.03, 0.02, 0.008).finished();
+  double position_limit_tolerance_rad = 0.05;
   double velocity_limit_rad_s = 5.0;
   JointVector torque_limit_nm = JointVector::Zero();  ///< 0 = use SafetyLimits::torque only
   double torque_rate_limit_nm_per_s = 200.0;
@@ -91,15 +99,24 @@ struct SafetyLimits {
   /// Torque limit [N m]: the smaller of the URDF effort limit and the drive's maximum torque
   /// (rated torque 0x6076 x max torque 0x6072 x gear ratio) — the runtime takes the minimum.
   JointVector torque = JointVector::Constant(1.0);
+  /// Effective inertia of each joint, 1 / (M^-1)_jj at q = 0 (the exoskeleton alone, every
+  /// other joint free) [kg m^2], for the stability check of the gains; 0 = unknown (no check).
+  JointVector inertia = JointVector::Zero();
 };
 /// lower/upper/velocity/effort limits of the model (torque = effort; take the minimum with the
-/// drives' maximum torque afterwards).
+/// drives' maximum torque afterwards) and the effective inertias at q = 0.
 [[nodiscard]] inline SafetyLimits LimitsFromModel(const Model<kJoints>& model) {
   SafetyLimits l;
   l.lower = model.lower_limit();
   l.upper = model.upper_limit();
   l.velocity = model.velocity_limit();
   l.torque = model.effort_limit();
+  Data<kJoints> data;
+  const Eigen::Matrix<double, kJoints, kJoints> inverse =
+      MassMatrix(model, data, JointVector::Zero())
+          .ldlt()
+          .solve(Eigen::Matrix<double, kJoints, kJoints>::Identity());
+  for (int j = 0; j < kJoints; ++j) l.inertia(j) = inverse(j, j) > 0.0 ? 1.0 / inverse(j, j) : 0.0;
   return l;
 }
 /// @throws SafetyConfigError "limits.<what>[<joint>]" when a limit is not finite, lower >=
