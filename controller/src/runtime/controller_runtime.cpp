@@ -7,6 +7,7 @@
 
 #include "exo/controller/law/law_config.hpp"
 #include "exo/controller/law/methods.hpp"
+#include "exo/controller/model/dynamics.hpp"
 #include "exo/controller/model/exoskeleton_config.hpp"
 
 namespace exo::controller {
@@ -49,6 +50,7 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
   const auto urdf = LoadConfiguredExoskeleton(config_.exoskeleton.string());
   model_ = std::make_unique<Model<kJoints>>(
       Model<kJoints>::FromUrdf(*urdf, config_.exoskeleton.string()));
+  data_ = std::make_unique<Data<kJoints>>();
   const ControlLawConfig law_config = LoadControlLawConfig(config_.law_config);
   law_ = MakeControlLaw(config_.method, law_config, *model_);
 
@@ -82,6 +84,7 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
   ho.quick_stop_cycles = config_.quick_stop_cycles;
   ho.disable_cycles = config_.disable_cycles;
   ho.lock_step = config_.pacing == Pacing::kLockStep;
+  ho.frame_timeout_ns = std::int64_t{config_.frame_timeout_ms} * 1'000'000;
   hardware_ = std::make_unique<ExoskeletonHardware>(ho, std::move(factory));
   hardware_->Configure();
 
@@ -108,9 +111,15 @@ ControllerRuntime::~ControllerRuntime() = default;
 
 bool ControllerRuntime::Activate(RuntimeClock& clock,
                                  const std::function<void(std::string_view)>& progress) {
-  if (!hardware_->Activate(clock, progress)) return false;
+  // During the CiA 402 walk the drives get gravity compensation g(q) (zero when passive): the
+  // arm is held from the cycle each drive is enabled, not left to fall until the run starts.
+  const ExoskeletonHardware::HoldTorque hold = [this](const JointVector& q, JointVector& tau) {
+    tau = options_.passive ? JointVector::Zero() : JointVector(Gravity(*model_, *data_, q));
+  };
+  if (!hardware_->Activate(clock, progress, hold)) return false;
   signals_->Reset();
-  supervisor_->Reset(JointVector::Zero());
+  // The rate limit starts from what the drives apply now.
+  supervisor_->Reset(hardware_->LastTorque());
   summary_ = RunSummary{};
   return true;
 }
@@ -118,7 +127,11 @@ bool ControllerRuntime::Activate(RuntimeClock& clock,
 void ControllerRuntime::DrainFaults() noexcept {
   FaultRecord rec;
   while (supervisor_->log().Pop(rec)) {
-    ++summary_.faults_total;
+    if (SafeState(rec.kind) == SupervisorState::kRunning) {
+      ++summary_.warnings_total;  // bus error-passive, a frame missed but within the tolerance
+    } else {
+      ++summary_.faults_total;
+    }
     ++summary_.faults[static_cast<std::size_t>(rec.kind)];
     const std::string_view kind = ToString(rec.kind);
     const std::string_view source = ToString(rec.source);
@@ -158,14 +171,19 @@ void ControllerRuntime::Cycle() noexcept {
     summary_.sensor_missed[c] = s.missed;
   }
   SignalStatus status = signals_->Update(sample_, input_);
-  if (status == SignalStatus::kTareFailed && tare_restarts_ < 3) {
-    // A refused tare (someone moved, a sensor saturated) starts again; the law runs on zero
-    // wrenches (feed-forward only) meanwhile. After three refusals it stays refused.
+  if (status == SignalStatus::kTareFailed && state_.cycle <= kTareRetryCycles) {
+    // A refused tare (the arm still settling into the gravity compensation, someone moving, a
+    // reading saturated) starts again, for the first kTareRetryCycles cycles; the law runs on
+    // zero wrenches (feed-forward only) meanwhile. After that the refusal stands.
     ++tare_restarts_;
-    const std::string_view why = ToString(signals_->tare_status());
-    std::fprintf(stderr,
-                 "exo-controller: [cycle %" PRIu64 "] tare refused (%.*s), restarting it (%d/3)\n",
-                 state_.cycle, static_cast<int>(why.size()), why.data(), tare_restarts_);
+    if (tare_restarts_ == 1 || state_.cycle == kTareRetryCycles) {
+      const std::string_view why = ToString(signals_->tare_status());
+      std::fprintf(stderr,
+                   "exo-controller: [cycle %" PRIu64 "] tare refused (%.*s), %s\n", state_.cycle,
+                   static_cast<int>(why.size()), why.data(),
+                   state_.cycle == kTareRetryCycles ? "giving up: no force feedback this run"
+                                                    : "restarting it until it holds still");
+    }
     signals_->RestartTare();
   }
   if (status == SignalStatus::kReady && summary_.tare != TareStatus::kDone) {
@@ -215,7 +233,9 @@ void ControllerRuntime::Cycle() noexcept {
   for (std::size_t j = 0; j < static_cast<std::size_t>(kJoints); ++j) {
     command_.controlword[j] = Controlword(safety_out_.drive_command[j]);
   }
-  command_.torque_nm = safety_out_.tau;
+  // Passive: the unpowered baseline sends zero torque whatever the supervisor's state (walls and
+  // hold damping included); the supervisor still detects and logs.
+  command_.torque_nm = options_.passive ? JointVector::Zero() : safety_out_.tau;
   hardware_->Write(command_);
   const double us = static_cast<double>(SteadyNs() - t0) * 1e-3;
   summary_.compute_max_us = std::max(summary_.compute_max_us, us);
@@ -241,7 +261,7 @@ void ControllerRuntime::Cycle() noexcept {
     record_.t_s = static_cast<double>(state_.cycle) * period_s_;
     record_.input = input_;
     record_.terms = terms_;
-    record_.tau_out = safety_out_.tau;
+    record_.tau_out = command_.torque_nm;
     record_.state = st;
     record_.cause = safety_out_.cause;
     record_.signal_status = SignalStatusNumber(status);
@@ -330,8 +350,8 @@ void ControllerRuntime::PrintSummary(std::FILE* out) const {
                "; real-time overruns %" PRIu64 "\n",
                t1, t2, sm, s.incomplete_cycles, s.realtime_overruns);
   const std::string_view tare = ToString(s.tare);
-  std::fprintf(out, "exo-controller: summary: tare %.*s at cycle %" PRIu64 "\n",
-               static_cast<int>(tare.size()), tare.data(), s.tare_cycle);
+  std::fprintf(out, "exo-controller: summary: tare %.*s at cycle %" PRIu64 " (%d restart(s))\n",
+               static_cast<int>(tare.size()), tare.data(), s.tare_cycle, tare_restarts_);
   for (int c = 0; c < kCuffs; ++c) {
     const CuffFigures& f = s.cuffs[static_cast<std::size_t>(c)];
     std::fprintf(out,
@@ -343,9 +363,9 @@ void ControllerRuntime::PrintSummary(std::FILE* out) const {
   const std::string_view state = ToString(s.final_state);
   const std::string_view cause = ToString(s.final_cause);
   std::fprintf(out,
-               "exo-controller: summary: supervisor faults %" PRIu64 ", final state %.*s (cause "
-               "%.*s), first trip at cycle %" PRIu64 "\n",
-               s.faults_total, static_cast<int>(state.size()), state.data(),
+               "exo-controller: summary: supervisor faults %" PRIu64 ", warnings %" PRIu64
+               ", final state %.*s (cause %.*s), first trip at cycle %" PRIu64 "\n",
+               s.faults_total, s.warnings_total, static_cast<int>(state.size()), state.data(),
                static_cast<int>(cause.size()), cause.data(), s.first_trip_cycle);
   for (int k = 1; k < kFaultKinds; ++k) {
     if (s.faults[static_cast<std::size_t>(k)] == 0) continue;

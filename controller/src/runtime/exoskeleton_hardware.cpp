@@ -54,6 +54,8 @@ struct ExoskeletonHardware::Bus {
   std::unique_ptr<hil::DriveBringup> bringup;
   std::vector<int> sensors;  // cuff indices on this bus
   hil::BringupPhase last_phase = hil::BringupPhase::kWaitBoot;
+  std::int64_t last_cycle_ns = 0;  // the bring-up's last cycle (lock-step gate)
+  std::vector<std::pair<std::uint8_t, std::uint64_t>> tpdo1_at_cycle;  // node, count at it
 };
 
 // One drive, in chain order.
@@ -199,6 +201,37 @@ void ExoskeletonHardware::Configure() {
   configured_ = true;
 }
 
+bool ExoskeletonHardware::BusFramesIn(const Bus& bus) const noexcept {
+  for (const auto& [node, count] : bus.tpdo1_at_cycle) {
+    if (bus.master->TpdoStatus(node, 1).received == count) return false;
+  }
+  return true;
+}
+
+void ExoskeletonHardware::NoteBusCycle(Bus& bus) {
+  bus.tpdo1_at_cycle.clear();
+  bus.tpdo1_at_cycle.reserve(joints_.size());
+  for (const auto& j : joints_) {
+    if (buses_[static_cast<std::size_t>(j->bus)].get() == &bus) {
+      bus.tpdo1_at_cycle.emplace_back(j->entry->node, bus.master->TpdoStatus(j->entry->node, 1).received);
+    }
+  }
+}
+
+void ExoskeletonHardware::CollectCycle(RuntimeClock& clock, std::int64_t start) noexcept {
+  // Lock-step: until every frame is in or the frame timeout; real time: one period.
+  const std::int64_t period = std::int64_t{options_.bringup.cycle_period_us} * 1000;
+  const std::int64_t limit = options_.lock_step ? options_.frame_timeout_ns : period;
+  while (!CycleComplete() && clock.Now() - start < limit) {
+    clock.Wait(*this, 200'000);
+    Spin(clock.Now());
+  }
+  while (!options_.lock_step && clock.Now() - start < period) {
+    clock.Wait(*this, 200'000);
+    Spin(clock.Now());
+  }
+}
+
 void ExoskeletonHardware::Fail(std::uint8_t node, std::string reason) {
   if (failure_.empty()) {
     failure_ = std::move(reason);
@@ -207,13 +240,24 @@ void ExoskeletonHardware::Fail(std::uint8_t node, std::string reason) {
 }
 
 bool ExoskeletonHardware::Activate(RuntimeClock& clock,
-                                   const std::function<void(std::string_view)>& progress) {
+                                   const std::function<void(std::string_view)>& progress,
+                                   const HoldTorque& hold_torque) {
   if (!configured_) throw std::logic_error("ExoskeletonHardware::Activate() before Configure()");
   const auto tell = [&](const std::string& text) {
     if (progress) progress(text);
   };
+  // 0. Sensors: start command 0x0B now. Every cycle the drives spend enabled at zero torque is
+  // a cycle the exoskeleton hangs on the person unsupported, so the sensors' first readings
+  // should come with the SYNCs of the walk, not after it.
+  for (auto& s : sensors_) {
+    Bus& bus = *buses_[static_cast<std::size_t>(s->bus)];
+    if (bus.channel->Send(s->profile->StartCommand()) != hil::SendStatus::kOk) {
+      Fail(0, "sensor " + s->entry->name + ": start command 0x0B on " +
+                  hil::HexText(s->profile->CommandId(), 3) + " could not be sent on " + bus.iface);
+    }
+  }
   // 1. Drives: every bus's bring-up in parallel.
-  bool all_done = false;
+  bool all_done = !failure_.empty();
   while (!all_done) {
     if (clock.StopRequested()) {
       Fail(0, "interrupted by a signal during the bring-up");
@@ -227,10 +271,39 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
     for (auto& bus : buses_) {
       if (!bus->bringup) continue;
       const hil::BringupPhase p = bus->bringup->Step(now);
-      if (bus->bringup->CycleDue(now, options_.lock_step)) {
+      if (p == hil::BringupPhase::kEnabling && hold_torque) {
+        // Step() wrote the walk's controlword and zero torque into the mirrors; replace the
+        // torque (a drive applies it only once enabled).
+        JointVector q = JointVector::Zero();
+        for (std::size_t i = 0; i < joints_.size(); ++i) {
+          q(static_cast<int>(i)) = joints_[i]->entry->CountsToRad(
+              joints_[i]->image->Get<std::int32_t>(kPosition, 0).value_or(0));
+        }
+        JointVector tau = JointVector::Zero();
+        hold_torque(q, tau);
+        for (std::size_t i = 0; i < joints_.size(); ++i) {
+          Joint& j = *joints_[i];
+          if (buses_[static_cast<std::size_t>(j.bus)].get() != bus.get()) continue;
+          const double lim = j.max_per_mille;
+          const double pm = std::clamp(std::round(tau(static_cast<int>(i)) * j.per_mille_per_nm),
+                                       -lim, lim);
+          (void)j.image->Set<std::int16_t>(kTargetTorque, 0,
+                                           std::isfinite(pm) ? static_cast<std::int16_t>(pm) : 0);
+          last_torque_(static_cast<int>(i)) = std::isfinite(pm) ? pm / j.per_mille_per_nm : 0.0;
+        }
+      }
+      // DriveBringup paces the walk's cycles by the period even in lock-step (a cycle is due
+      // one period after the last at the latest). A simulator slower than real time would then
+      // get SYNCs faster than it answers, and each SYNC advances its physics with zero torque:
+      // in lock-step a cycle also waits for every drive's TPDO1 of the previous one (or the
+      // frame timeout).
+      if (bus->bringup->CycleDue(now, options_.lock_step) &&
+          (!options_.lock_step || BusFramesIn(*bus) || now - bus->last_cycle_ns >= options_.frame_timeout_ns)) {
         bus->master->SendRpdos();
         bus->master->SendSync(now);
         bus->bringup->CycleSent(now);
+        bus->last_cycle_ns = now;
+        NoteBusCycle(*bus);
       }
       if (p != bus->last_phase) {
         bus->last_phase = p;
@@ -249,20 +322,14 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
     return false;
   }
 
-  // 2. Sensors: start command 0x0B, then every sensor must answer within sensor_start_cycles
-  // cycles of zero torque (the drives are enabled and hold 0x000F, 0 per mille).
-  for (auto& s : sensors_) {
-    Bus& bus = *buses_[static_cast<std::size_t>(s->bus)];
-    if (bus.channel->Send(s->profile->StartCommand()) != hil::SendStatus::kOk) {
-      Fail(0, "sensor " + s->entry->name + ": start command 0x0B on " +
-                  hil::HexText(s->profile->CommandId(), 3) + " could not be sent on " + bus.iface);
-    }
-  }
+  // 2. Sensors: they were started before the drives (below), so that the SYNCs of the CiA 402
+  // walk already carry their readings; wait (zero torque, drives enabled) only for those that
+  // have not answered yet.
   HardwareCommand hold;
   hold.controlword.fill(0x000F);
+  hold.torque_nm = last_torque_;  // keep what the walk ended with
   active_ = true;
   cycle_ = 0;
-  const std::int64_t period = std::int64_t{options_.bringup.cycle_period_us} * 1000;
   int cycles = 0;
   const auto sensors_streaming = [&] {
     return std::all_of(sensors_.begin(), sensors_.end(),
@@ -282,7 +349,8 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
                       hil::HexText(s->profile->ResponseIds()[1], 3) + " on " +
                       buses_[static_cast<std::size_t>(s->bus)]->iface + "): no reading within " +
                       std::to_string(options_.sensor_start_cycles) +
-                      " cycles after the start command 0x0B");
+                      " cycles after the drives were enabled (start command 0x0B sent before "
+                      "the bring-up)");
           break;
         }
       }
@@ -292,14 +360,7 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
     const std::int64_t start = clock.Now();
     StartCycle(start);
     ++cycles;
-    while (!CycleComplete() && clock.Now() - start < period) {
-      clock.Wait(*this, 200'000);
-      Spin(clock.Now());
-    }
-    while (clock.Now() - start < period && !options_.lock_step) {
-      clock.Wait(*this, 200'000);
-      Spin(clock.Now());
-    }
+    CollectCycle(clock, start);
     HardwareState st;
     Read(st);
     for (int j = 0; j < kJoints; ++j) {
@@ -463,6 +524,7 @@ void ExoskeletonHardware::Write(const HardwareCommand& command) noexcept {
     }
     (void)j.image->Set<std::uint16_t>(kControlword, 0, command.controlword[i]);
     (void)j.image->Set<std::int16_t>(kTargetTorque, 0, static_cast<std::int16_t>(pm));
+    last_torque_(static_cast<int>(i)) = pm / j.per_mille_per_nm;
   }
   for (auto& b : buses_) b->master->SendRpdos();
 }
@@ -491,19 +553,10 @@ bool ExoskeletonHardware::AllEnabled() const noexcept {
 
 void ExoskeletonHardware::SafeCycles(RuntimeClock& clock, int max_cycles,
                                      const std::function<bool()>& done) noexcept {
-  const std::int64_t period = std::int64_t{options_.bringup.cycle_period_us} * 1000;
   for (int k = 0; k < max_cycles; ++k) {
     const std::int64_t start = clock.Now();
     StartCycle(start);
-    // Lock-step or not, a shutdown cycle waits for its frames at most one period.
-    while (!CycleComplete() && clock.Now() - start < period) {
-      clock.Wait(*this, 200'000);
-      Spin(clock.Now());
-    }
-    while (!options_.lock_step && clock.Now() - start < period) {
-      clock.Wait(*this, 200'000);
-      Spin(clock.Now());
-    }
+    CollectCycle(clock, start);
     HardwareState st;
     Read(st);
     if (done()) return;

@@ -37,8 +37,9 @@ namespace exo::controller {
 struct RuntimeOptions {
   std::vector<std::string> interfaces;  ///< per bus; empty = the bus map's names
   std::uint64_t max_cycles = 0;         ///< stop after this many cycles; 0 = until a signal
-  /// Send zero torque whatever the law computes (the law and supervisor still run): the
-  /// unpowered baseline the closed-loop test compares against.
+  /// Send zero torque whatever the law and the supervisor compute (both still run; the
+  /// supervisor's walls and hold damping are not sent either): the unpowered baseline the
+  /// closed-loop test compares against.
   bool passive = false;
 };
 
@@ -62,7 +63,8 @@ struct RunSummary {
   std::array<std::uint64_t, kCuffs> sensor_missed{};
   std::array<CuffFigures, kCuffs> cuffs{};
   std::array<std::uint64_t, kFaultKinds> faults{};  ///< supervisor records per kind
-  std::uint64_t faults_total = 0;
+  std::uint64_t faults_total = 0;    ///< records whose kind leads to hold or worse
+  std::uint64_t warnings_total = 0;  ///< records of warnings (missed frame, bus error passive)
   SupervisorState final_state = SupervisorState::kDisabled;
   FaultKind final_cause = FaultKind::kNone;
   std::uint64_t first_trip_cycle = 0;  ///< first cycle the supervisor left kRunning (0: never)
@@ -115,6 +117,7 @@ class ControllerRuntime {
   ControllerConfig config_;
   RuntimeOptions options_;
   std::unique_ptr<Model<kJoints>> model_;
+  std::unique_ptr<Data<kJoints>> data_;  // workspace of the walk's gravity compensation
   std::unique_ptr<ControlLaw> law_;
   std::unique_ptr<SignalChain> signals_;
   std::unique_ptr<SafetySupervisor> supervisor_;
@@ -133,6 +136,8 @@ class ControllerRuntime {
   SignalRecord record_;
   std::array<EmcyEvent, kJoints * 8> emcy_{};
   std::array<hil::BusState, kMaxBuses> bus_states_{};
+  /// A refused tare is restarted during the first this many cycles (2 s at 80 Hz).
+  static constexpr std::uint64_t kTareRetryCycles = 160;
   int tare_restarts_ = 0;
   RunSummary summary_;
 };

@@ -11,10 +11,12 @@
 ///    one canopen::Master and one hil::DriveBringup per bus; maps each drive to its joint in
 ///    chain order (SC1 .. WR3) and each F/T sensor to its cuff (UA, FA, HA). Throws
 ///    std::runtime_error subclasses naming the file, key or interface.
-///  - Activate(): the bring-up of every drive of every bus (DriveBringup: boot-up, identity,
-///    device type, rated torque, SDO configuration with 0x60C2, PDO remap, NMT start, CiA 402
-///    walk with zero torque; fault reset only when allowed), then start command 0x0B to every
-///    F/T sensor and a wait for each one's first reading. Blocking. Refuses (returns false and
+///  - Activate(): start command 0x0B to every F/T sensor, then the bring-up of every drive of
+///    every bus (DriveBringup: boot-up, identity, device type, rated torque, SDO configuration
+///    with 0x60C2, PDO remap, NMT start, CiA 402 walk with zero torque; fault reset only when
+///    allowed), then, with the drives enabled at zero torque, a wait of at most
+///    sensor_start_cycles for the sensors that have not sent a reading during the walk's SYNCs
+///    (so the run starts the cycle the drives are enabled). Blocking. Refuses (returns false and
 ///    FailureReason() names the node or sensor and why) when any check fails on any bus; then
 ///    every drive has been sent disable voltage (0x0000) with zero torque and none is enabled.
 ///  - run: per cycle StartCycle() (SYNC on every bus), Spin() until CycleComplete() or a
@@ -122,11 +124,14 @@ struct HardwareOptions {
   std::vector<std::string> interfaces;
   hil::BringupOptions bringup;         ///< cycle period, timeouts, fault reset, heartbeats
   std::int64_t sdo_timeout_ns = 500'000'000;  ///< SDO response timeout [ns]
-  /// Cycles after the sensors' start command within which every sensor must have answered.
+  /// Cycles after the drives were enabled within which every sensor must have answered (the
+  /// start command goes out before the bring-up).
   int sensor_start_cycles = 20;
   int quick_stop_cycles = 40;  ///< Deactivate(): quick stop at most this many cycles
   int disable_cycles = 20;     ///< Deactivate(): disable voltage at most this many cycles
   bool lock_step = true;       ///< bring-up and shutdown cycles paced by the frames
+  /// Lock-step: longest wait for a cycle's frames before the next cycle [ns].
+  std::int64_t frame_timeout_ns = 100'000'000;
 };
 
 class ExoskeletonHardware;
@@ -180,9 +185,18 @@ class ExoskeletonHardware {
   /// (interface cannot be opened), std::invalid_argument (the map lacks a joint or cuff, or has
   /// a joint or cuff the controller does not know, or a wrong number of interfaces).
   void Configure();
+  /// Torque [N m] to command during the CiA 402 walk from the joint positions [rad] the drives
+  /// report (e.g. gravity compensation), so that a drive holds the arm from the cycle it is
+  /// enabled instead of letting it fall for the rest of the walk. Not real-time.
+  using HoldTorque = std::function<void(const JointVector& q, JointVector& tau)>;
+
   /// The bring-up; true when every drive is in Operation enabled and every sensor streams.
-  /// `progress` (may be empty) is told each phase change of each bus.
-  bool Activate(RuntimeClock& clock, const std::function<void(std::string_view)>& progress = {});
+  /// `progress` (may be empty) is told each phase change of each bus; `hold` (may be empty:
+  /// zero torque) gives the torque of the walk's cycles.
+  bool Activate(RuntimeClock& clock, const std::function<void(std::string_view)>& progress = {},
+                const HoldTorque& hold = {});
+  /// The joint torque [N m] of the last Write() or walk cycle (what the drives apply next).
+  [[nodiscard]] const JointVector& LastTorque() const noexcept { return last_torque_; }
   /// The safe state on the bus; see the file comment. Safe to call in any state.
   DeactivateResult Deactivate(RuntimeClock& clock) noexcept;
 
@@ -229,6 +243,9 @@ class ExoskeletonHardware {
   struct Sensor;
   void Fail(std::uint8_t node, std::string reason);
   void SafeCycles(RuntimeClock& clock, int max_cycles, const std::function<bool()>& done) noexcept;
+  void CollectCycle(RuntimeClock& clock, std::int64_t start) noexcept;
+  [[nodiscard]] bool BusFramesIn(const Bus& bus) const noexcept;
+  void NoteBusCycle(Bus& bus);
 
   HardwareOptions options_;
   ChannelFactory factory_;
@@ -238,6 +255,7 @@ class ExoskeletonHardware {
   std::array<std::unique_ptr<Sensor>, kCuffs> sensors_;
   std::unique_ptr<hil::SocketCanPoller> poller_;  // when every channel is a SocketCanChannel
   WriteStats write_stats_;
+  JointVector last_torque_ = JointVector::Zero();
   std::uint64_t cycle_ = 0;
   std::int64_t sync_ns_ = 0;
   bool configured_ = false;
