@@ -27,6 +27,18 @@ FtSensorParams WithDeviceRanges(FtSensorParams p, const hil::SensorEntry& entry)
   return p;
 }
 
+/// The wire's full scale: int16 counts / counts per unit.
+constexpr double kFullScaleN = 32767.0 / hil::rft::kRftForceCountsPerN;
+constexpr double kFullScaleNm = 32767.0 / hil::rft::kRftTorqueCountsPerNm;
+
+/// splitmix64 (Steele, Lea, Flood 2014): a small, seedable, well-mixed generator.
+std::uint64_t SplitMix64(std::uint64_t& state) noexcept {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31U);
+}
+
 }  // namespace
 
 SimFtSensor::SimFtSensor(const hil::SensorEntry& entry, FtSensorParams model,
@@ -34,7 +46,13 @@ SimFtSensor::SimFtSensor(const hil::SensorEntry& entry, FtSensorParams model,
     : entry_(entry),
       profile_(MakeProfile(entry)),
       model_(WithDeviceRanges(std::move(model), entry)),
-      sink_(&sink) {}
+      sink_(&sink),
+      garbage_state_(model_.params().seed ^ 0xFA17'0000'0000ULL) {
+  hil::rft::RftParams wide = entry.rft;
+  wide.force_range_n = kFullScaleN;
+  wide.torque_range_nm = kFullScaleNm;
+  garbage_encoder_ = std::make_unique<hil::rft::RobotousRft>(wide);
+}
 
 SimFtSensor::~SimFtSensor() = default;
 
@@ -59,10 +77,49 @@ void SimFtSensor::Update(double time_s, const Wrench& true_wrench) noexcept {
   model_.Update(time_s, true_wrench);
 }
 
+void SimFtSensor::SetFault(SensorFault fault) noexcept {
+  if (fault == SensorFault::kStuck && fault_ != SensorFault::kStuck && last_frames_ == 0) {
+    // Nothing sent yet: the sensor sticks at the reading it holds now.
+    last_frames_ = profile_->EncodeReading(model_.output().wrench, last_).frames;
+  }
+  fault_ = fault;
+}
+
 void SimFtSensor::OnSync() noexcept {
   if (!streaming_) return;
+  if (fault_ != SensorFault::kNone) ++stats_.faulted;
+  if (fault_ == SensorFault::kSilent) return;
   std::array<hil::CanFrame, hil::rft::kMaxResponseFrames> frames;
-  const hil::rft::EncodeResult r = profile_->EncodeReading(model_.output().wrench, frames);
+  hil::rft::EncodeResult r;
+  const hil::rft::Wrench& held = model_.output().wrench;
+  if (fault_ == SensorFault::kStuck) {
+    frames = last_;
+    r.frames = static_cast<std::uint8_t>(last_frames_);
+  } else if (fault_ == SensorFault::kSaturated) {
+    hil::rft::Wrench w{};
+    for (std::size_t a = 0; a < w.size(); ++a) {
+      const double range = a < 3 ? entry_.rft.force_range_n : entry_.rft.torque_range_nm;
+      w[a] = (held[a] < 0.0 ? -2.0 : 2.0) * range;  // far beyond: the encoder clips and flags
+    }
+    r = profile_->EncodeReading(w, frames);
+  } else if (fault_ == SensorFault::kGarbage) {
+    // Every axis beyond its range by a pseudo-random margin, within the wire's int16: encoded
+    // with a range of the wire's full scale so no overload flag is set.
+    hil::rft::Wrench w{};
+    for (std::size_t a = 0; a < w.size(); ++a) {
+      const double range = a < 3 ? entry_.rft.force_range_n : entry_.rft.torque_range_nm;
+      const double full = a < 3 ? kFullScaleN : kFullScaleNm;
+      const std::uint64_t u = SplitMix64(garbage_state_);
+      const double frac = static_cast<double>(u >> 11U) * 0x1.0p-53;  // [0, 1)
+      const double mag = range + (0.05 + 0.9 * frac) * (full - range);
+      w[a] = (u & 1U) != 0 ? -mag : mag;
+    }
+    r = garbage_encoder_->EncodeReading(w, frames);
+  } else {
+    r = profile_->EncodeReading(held, frames);
+    last_ = frames;
+    last_frames_ = r.frames;
+  }
   bool ok = r.frames > 0;
   for (std::size_t i = 0; i < r.frames; ++i) {
     if (sink_->Send(frames[i]) != hil::SendStatus::kOk) {
@@ -71,7 +128,9 @@ void SimFtSensor::OnSync() noexcept {
     }
   }
   if (ok) ++stats_.readings_sent;
-  if ((r.overload_mask | model_.output().overload_mask) != 0) ++stats_.overloads;
+  if ((r.overload_mask | (fault_ == SensorFault::kNone ? model_.output().overload_mask : 0)) != 0) {
+    ++stats_.overloads;
+  }
 }
 
 }  // namespace exo::sim::devices

@@ -18,6 +18,10 @@ struct SimBus::Bus {
    public:
     explicit Sink(Bus& bus) noexcept : bus_(bus) {}
     hil::SendStatus Send(const hil::CanFrame& frame) noexcept override {
+      if (bus_.muted) {
+        ++bus_.frames_muted;
+        return hil::SendStatus::kOk;  // the device cannot tell: its frame is lost on the wire
+      }
       const hil::SendStatus s = bus_.channel->Send(frame);
       if (s == hil::SendStatus::kOk) {
         bus_.meter.Add(frame);
@@ -42,6 +46,8 @@ struct SimBus::Bus {
   std::vector<std::size_t> sensors;  // indices into sensors_
   std::uint64_t syncs = 0;
   std::uint64_t tx_failed = 0;
+  std::uint64_t frames_muted = 0;
+  bool muted = false;  // bus_off injected: no device frame reaches the bus
   bool held = false;
   hil::CanFrame held_frame;
   [[nodiscard]] bool member() const noexcept { return !drives.empty() || !sensors.empty(); }
@@ -89,7 +95,7 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
   drives_.reserve(map.drives.size());
   for (const hil::DriveEntry& d : map.drives) {
     const std::string what = "drive " + d.joint + " (node " + std::to_string(d.node) + ")";
-    DriveSlot slot;
+    DriveSlot slot(params.i2t);
     slot.entry = d;
     slot.bus = bus_index(d.bus, what);
     int joint = -1;
@@ -102,8 +108,11 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
     slot.plant = std::make_unique<SimDrivePlant>(DriveScaling::FromEntry(d), world.drive(joint));
     const std::filesystem::path eds = eds_dir / d.eds;
     try {
-      slot.drive = std::make_unique<hil::cia402::Cia402Drive>(eds, d.node, buses_[slot.bus]->sink,
-                                                              params.drive);
+      slot.gate = std::make_unique<DriveOutputGate>(buses_[slot.bus]->sink, d.node);
+      slot.drive =
+          std::make_unique<hil::cia402::Cia402Drive>(eds, d.node, *slot.gate, params.drive);
+      slot.torque_actual = slot.drive->od().Ref<std::int16_t>(0x6077, 0);
+      slot.max_torque = slot.drive->od().Ref<std::uint16_t>(0x6072, 0);
     } catch (const std::exception& e) {
       throw std::runtime_error(what + ": " + e.what());
     }
@@ -186,15 +195,34 @@ void SimBus::Service(std::int64_t now_ns) noexcept {
 }
 
 void SimBus::Poll(std::int64_t now_ns) noexcept {
+  for (ScheduledFault& f : faults_) {
+    if (!f.active || f.spec.kind != FaultKind::kBusOff || f.window.end_sync == UINT64_MAX) continue;
+    const auto cycles = static_cast<std::int64_t>(f.window.end_sync - f.window.first_sync);
+    if (now_ns - f.began_ns < cycles * params_.cycle_period_ns) continue;
+    f.active = false;
+    f.done = true;
+    ++stats_.faults_ended;
+    BeginFault(f, false);
+  }
   for (DriveSlot& d : drives_) d.drive->Poll(now_ns);
   UpdatePowerStages();
   std::uint64_t failed = 0;
-  for (const auto& b : buses_) failed += b->tx_failed;
+  std::uint64_t muted = 0;
+  for (const auto& b : buses_) {
+    failed += b->tx_failed;
+    muted += b->frames_muted;
+  }
+  for (const DriveSlot& d : drives_) muted += d.gate->muted;
   stats_.tx_failed = failed;
+  stats_.frames_muted = muted;
 }
 
 void SimBus::Dispatch(std::size_t b, const hil::CanFrame& f, std::int64_t now_ns) noexcept {
   Bus& bus = *buses_[b];
+  if (f.error) {
+    ++stats_.error_frames_rx;  // a controller report, not a frame for the devices
+    return;
+  }
   const bool sync = !f.extended && !f.remote && !f.error && !f.fd && f.id == params_.sync_cob_id;
   if (sync && bus.member()) {
     if (bus.syncs > stats_.cycles) {
@@ -214,9 +242,146 @@ void SimBus::Dispatch(std::size_t b, const hil::CanFrame& f, std::int64_t now_ns
 void SimBus::OnSync(std::size_t b, const hil::CanFrame& f, std::int64_t now_ns) noexcept {
   Bus& bus = *buses_[b];
   ++bus.syncs;
+  if (!faults_.empty()) ApplyFaults(b, bus.syncs, now_ns);
   for (const std::size_t i : bus.drives) drives_[i].drive->HandleFrame(f, now_ns);
+  CheckOverCurrent(b);
   for (const std::size_t i : bus.sensors) sensors_[i].sensor->OnSync();
   TryAdvance(now_ns);
+}
+
+void SimBus::CheckOverCurrent(std::size_t b) noexcept {
+  const double period_s = static_cast<double>(params_.cycle_period_ns) * 1e-9;
+  for (const std::size_t i : buses_[b]->drives) {
+    DriveSlot& d = drives_[i];
+    const hil::canopen::ObjectDictionary& od = d.drive->od();
+    if (!d.i2t.Update(od.Get(d.torque_actual), od.Get(d.max_torque), period_s)) continue;
+    const hil::cia402::State s = d.drive->state();
+    if (s == hil::cia402::State::kFault || s == hil::cia402::State::kFaultReactionActive) continue;
+    ++stats_.overcurrent_faults;
+    d.drive->Fault(kOverCurrentCode);
+  }
+}
+
+void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
+  std::vector<ScheduledFault> out;
+  const double period_s = static_cast<double>(params_.cycle_period_ns) * 1e-9;
+  for (const FaultSpec& spec : faults) {
+    ScheduledFault f;
+    f.spec = spec;
+    f.window = WindowOf(spec, period_s);
+    bool found = false;
+    switch (TargetKindOf(spec.kind)) {
+      case FaultTargetKind::kDrive:
+        for (std::size_t i = 0; i < drives_.size() && !found; ++i) {
+          const hil::DriveEntry& e = drives_[i].entry;
+          if (e.joint == spec.target || std::to_string(e.node) == spec.target) {
+            f.device = i;
+            f.bus = drives_[i].bus;
+            found = true;
+          }
+        }
+        break;
+      case FaultTargetKind::kSensor:
+        for (std::size_t i = 0; i < sensors_.size() && !found; ++i) {
+          if (Lower(sensors_[i].sensor->entry().name) == Lower(spec.target)) {
+            f.device = i;
+            f.bus = sensors_[i].bus;
+            found = true;
+          }
+        }
+        break;
+      case FaultTargetKind::kBus:
+        for (std::size_t i = 0; i < buses_.size() && !found; ++i) {
+          if (buses_[i]->entry.name == spec.target || buses_[i]->channel->Name() == spec.target) {
+            f.device = i;
+            f.bus = i;
+            found = true;
+          }
+        }
+        if (found && !emitter_) {
+          throw std::invalid_argument("fault '" + spec.text +
+                                      "': bus faults need an error-frame emitter");
+        }
+        break;
+    }
+    if (!found) {
+      const char* what = TargetKindOf(spec.kind) == FaultTargetKind::kDrive
+                             ? "no drive with that joint name or node id"
+                         : TargetKindOf(spec.kind) == FaultTargetKind::kSensor
+                             ? "no sensor of that name"
+                             : "no bus of that name";
+      throw std::invalid_argument("fault '" + spec.text + "': target '" + spec.target +
+                                  "': " + what + " in the bus map");
+    }
+    out.push_back(std::move(f));
+  }
+  faults_ = std::move(out);
+}
+
+void SimBus::ApplyFaults(std::size_t b, std::uint64_t sync, std::int64_t now_ns) noexcept {
+  for (ScheduledFault& f : faults_) {
+    if (f.bus != b || f.done) continue;
+    if (!f.active && sync >= f.window.first_sync && sync < f.window.end_sync) {
+      f.active = true;
+      f.began_ns = now_ns;
+      ++stats_.faults_begun;
+      BeginFault(f, true);
+    }
+    // A master whose controller is bus-off sends no SYNC: bus_off ends on the clock (Poll()).
+    if (f.active && f.spec.kind != FaultKind::kBusOff && sync >= f.window.end_sync) {
+      f.active = false;
+      f.done = true;
+      ++stats_.faults_ended;
+      BeginFault(f, false);
+    }
+  }
+}
+
+void SimBus::BeginFault(ScheduledFault& f, bool begin) noexcept {
+  constexpr auto kWarning =
+      static_cast<std::uint8_t>(hil::can_err::kCtrlRxWarning | hil::can_err::kCtrlTxWarning);
+  constexpr auto kPassive =
+      static_cast<std::uint8_t>(hil::can_err::kCtrlRxPassive | hil::can_err::kCtrlTxPassive);
+  const int step = begin ? 1 : -1;
+  const auto sensor_fault = [&](SensorFault kind) {
+    sensors_[f.device].sensor->SetFault(begin ? kind : SensorFault::kNone);
+  };
+  const auto error_frame = [&](std::uint32_t cls, std::uint8_t ctrl) {
+    hil::CanFrame e;
+    e.error = true;
+    e.id = cls;
+    e.len = 8;
+    e.data[1] = ctrl;
+    if (!emitter_ || !emitter_(f.bus, e)) ++stats_.error_frames_failed;
+  };
+  switch (f.spec.kind) {
+    case FaultKind::kDriveEmcy: {
+      hil::cia402::Cia402Drive& d = *drives_[f.device].drive;
+      if (begin) {
+        d.Fault(f.spec.code, f.window.end_sync != UINT64_MAX);
+      } else {
+        d.ClearFaultCondition();
+      }
+      break;
+    }
+    case FaultKind::kDriveSilent: drives_[f.device].gate->silent += step; break;
+    case FaultKind::kDriveNoTpdo: drives_[f.device].gate->no_tpdo += step; break;
+    case FaultKind::kDriveNoHeartbeat: drives_[f.device].gate->no_heartbeat += step; break;
+    case FaultKind::kSensorSilent: sensor_fault(SensorFault::kSilent); break;
+    case FaultKind::kSensorStuck: sensor_fault(SensorFault::kStuck); break;
+    case FaultKind::kSensorSaturated: sensor_fault(SensorFault::kSaturated); break;
+    case FaultKind::kSensorGarbage: sensor_fault(SensorFault::kGarbage); break;
+    case FaultKind::kBusWarning:
+      error_frame(hil::can_err::kCtrl, begin ? kWarning : hil::can_err::kCtrlActive);
+      break;
+    case FaultKind::kBusPassive:
+      error_frame(hil::can_err::kCtrl, begin ? kPassive : hil::can_err::kCtrlActive);
+      break;
+    case FaultKind::kBusOff:
+      error_frame(begin ? hil::can_err::kBusOff : hil::can_err::kRestarted, 0);
+      buses_[f.bus]->muted = begin;
+      break;
+  }
 }
 
 void SimBus::TryAdvance(std::int64_t now_ns) noexcept {

@@ -113,8 +113,9 @@ SimConfig ParseSimConfig(const std::string& yaml_text, const std::string& source
   c.subjects = base / "subjects.yaml";
   c.scenarios = base / "scenarios";
   if (root.IsNull()) return c;
-  r.CheckKeys(root, "",
-              {"paths", "cycle_period_us", "physics", "human", "sensors", "drives", "report"});
+  r.CheckKeys(
+      root, "",
+      {"paths", "cycle_period_us", "physics", "human", "sensors", "drives", "report", "faults"});
   if (const YAML::Node p = root["paths"]) {
     r.CheckKeys(p, "paths.", {"bus_map", "exoskeleton", "subjects", "scenarios"});
     if (p["bus_map"]) c.bus_map = base / r.String(p["bus_map"], "paths.bus_map");
@@ -155,9 +156,30 @@ SimConfig ParseSimConfig(const std::string& yaml_text, const std::string& source
       c.seed = static_cast<std::uint64_t>(r.Integer(s["seed"], "sensors.seed", 0, 9e15));
   }
   if (const YAML::Node d = root["drives"]) {
-    r.CheckKeys(d, "drives.", {"sdo_timeout_ms"});
+    r.CheckKeys(d, "drives.",
+                {"sdo_timeout_ms", "overload_continuous_ratio", "overload_peak_time_s"});
     if (d["sdo_timeout_ms"]) {
       c.sdo_timeout_ms = r.Integer(d["sdo_timeout_ms"], "drives.sdo_timeout_ms", 1, 3.6e6);
+    }
+    if (d["overload_continuous_ratio"]) {
+      c.i2t.continuous_ratio =
+          r.Number(d["overload_continuous_ratio"], "drives.overload_continuous_ratio", 0.01, 10);
+    }
+    if (d["overload_peak_time_s"]) {
+      c.i2t.peak_time_s =
+          r.Number(d["overload_peak_time_s"], "drives.overload_peak_time_s", 0, 3600);
+    }
+  }
+  if (const YAML::Node f = root["faults"]) {
+    if (!f.IsSequence()) r.Fail(f, "faults", "expected a list of " + std::string(kFaultSyntax));
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const std::string key = "faults[" + std::to_string(i) + "]";
+      const std::string text = r.String(f[i], key);
+      try {
+        c.faults.push_back(ParseFaultSpec(text));
+      } catch (const std::invalid_argument& e) {
+        r.Fail(f[i], key, e.what());
+      }
     }
   }
   if (const YAML::Node p = root["report"]) {

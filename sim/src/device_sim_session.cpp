@@ -86,8 +86,13 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
   bp.sensor.bias = config.sensor_bias;
   bp.sensor.rate_hz = config.sensor_rate_hz;
   bp.sensor.seed = seed_;
+  bp.i2t = config.i2t;
   bus_ = std::make_unique<SimBus>(map_, config.bus_map.parent_path(), *world_, std::move(channels),
                                   bp);
+  std::vector<FaultSpec> faults = config.faults;
+  faults.insert(faults.end(), options.faults.begin(), options.faults.end());
+  if (options.error_frames) bus_->SetErrorFrameEmitter(options.error_frames);
+  bus_->SetFaults(faults);
 
   if (!options.truth_path.empty()) {
     truth_ = std::make_unique<GroundTruthWriter>(

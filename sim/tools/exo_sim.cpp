@@ -1,13 +1,23 @@
 // exo-sim: the Bullet physics server that is the hardware on the bus. The exoskeleton, one
 // subject's arm inside it and the three straps, and every drive and sensor of the bus map on
 // SocketCAN, driven by the master's SYNC. See --help and docs/simulator.md.
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -24,7 +34,7 @@ namespace dev = exo::sim::devices;
 
 constexpr std::string_view kUsage =
     R"(usage: exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
-               [--log-truth FILE] [--seed N] [--duration S]
+               [--log-truth FILE] [--seed N] [--duration S] [--fault SPEC]...
 
 Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
 precision), and emulates every device of the bus map on SocketCAN: the CiA 402 drives (object
@@ -48,11 +58,60 @@ options:
   --log-truth FILE    write the ground truth, one row per SYNC (docs/simulator.md)
   --seed N            sensor noise seed; default: the configuration's sensors.seed
   --duration S        exit after S seconds; default: run until SIGINT / SIGTERM
+  --fault SPEC        inject a fault (repeatable; added to the configuration's `faults`):
+                      KIND[=CODE]:TARGET@START[+DURATION], START and DURATION in simulated
+                      seconds (SYNC count x cycle period; no DURATION: to the end). KIND:
+                        emcy[=CODE]   drive fault: EMCY CODE (default 0x1000) + Fault; fault
+                                      resets refused until DURATION is over
+                        drive_silent  the drive sends nothing (TPDO, heartbeat, EMCY, SDO)
+                        no_tpdo       the drive's TPDOs are not sent
+                        no_heartbeat  the drive's heartbeats are not sent
+                        sensor_silent / sensor_stuck (same bytes again) / sensor_saturated
+                                      (range limit, overload flags) / sensor_garbage
+                                      (values beyond the range, flags clear)
+                        bus_warning / bus_passive / bus_off   error frames on the bus (bus_off:
+                                      the bus's devices are mute until the restart frame)
+                      TARGET: drive joint or node id (EL2, 6), sensor (UA), bus (vcan0).
+                      e.g. --fault emcy=0x2310:EL2@2.5 --fault sensor_stuck:UA@3+1
   -h, --help          this text
 
 exit status: 0 stopped by signal or --duration (every log flushed); 2 bad usage, configuration
 or scenario (the message names the file and key); 1 runtime error.
 )";
+
+/// A raw CAN socket that only sends error frames (CAN_ERR_FLAG): a SocketCanChannel refuses
+/// them, and the kernel passes them to every other socket on the interface whose error mask
+/// has the class, as it would a controller's report (vcan included).
+class ErrorFrameSocket {
+ public:
+  explicit ErrorFrameSocket(const std::string& iface) {
+    fd_ = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+    if (fd_ < 0) throw std::runtime_error("error-frame socket: " + std::string(strerror(errno)));
+    ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, nullptr, 0);  // receive nothing
+    sockaddr_can addr{};
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = static_cast<int>(::if_nametoindex(iface.c_str()));
+    if (addr.can_ifindex == 0 ||
+        ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {  // NOLINT
+      const std::string why = strerror(errno);
+      ::close(fd_);
+      throw std::runtime_error("error-frame socket on " + iface + ": " + why);
+    }
+  }
+  ~ErrorFrameSocket() { ::close(fd_); }
+  ErrorFrameSocket(const ErrorFrameSocket&) = delete;
+  ErrorFrameSocket& operator=(const ErrorFrameSocket&) = delete;
+  bool Send(const exo::hil::CanFrame& f) const noexcept {
+    can_frame cf{};
+    cf.can_id = (f.id & CAN_ERR_MASK) | CAN_ERR_FLAG;
+    cf.len = CAN_ERR_DLC;
+    std::memcpy(cf.data, f.data.data(), CAN_ERR_DLC);
+    return ::write(fd_, &cf, sizeof cf) == static_cast<ssize_t>(sizeof cf);
+  }
+
+ private:
+  int fd_ = -1;
+};
 
 struct Options {
   std::filesystem::path config;
@@ -112,6 +171,8 @@ Options ParseArgs(int argc, char** argv) {
       o.session.truth_path = value();
     } else if (a == "--seed") {
       o.session.seed = static_cast<std::uint64_t>(ParseInteger(value(), "--seed", 0));
+    } else if (a == "--fault") {
+      o.session.faults.push_back(dev::ParseFaultSpec(value()));
     } else if (a == "--duration") {
       const std::string v = value();
       std::size_t used = 0;
@@ -172,6 +233,18 @@ int main(int argc, char** argv) {
   boost::asio::io_context io;
   exo::hil::SocketCanPoller poller;
   std::unique_ptr<dev::SimSession> session;
+  std::vector<std::unique_ptr<ErrorFrameSocket>> error_sockets;
+  bool bus_faults = false;
+  for (const auto& list : {config.faults, opt.session.faults}) {
+    for (const dev::FaultSpec& f : list) {
+      bus_faults = bus_faults || dev::TargetKindOf(f.kind) == dev::FaultTargetKind::kBus;
+    }
+  }
+  if (bus_faults) {
+    opt.session.error_frames = [&](std::size_t bus, const exo::hil::CanFrame& f) {
+      return bus < error_sockets.size() && error_sockets[bus]->Send(f);
+    };
+  }
   try {
     std::size_t next_bus = 0;
     std::size_t bus_count = 0;
@@ -188,6 +261,7 @@ int main(int argc, char** argv) {
       }
       auto ch = std::make_unique<exo::hil::SocketCanChannel>(io, iface);
       poller.Add(*ch);
+      if (bus_faults) error_sockets.push_back(std::make_unique<ErrorFrameSocket>(iface));
       return ch;
     };
     session = std::make_unique<dev::SimSession>(config, opt.session, open);
@@ -212,6 +286,16 @@ int main(int argc, char** argv) {
                static_cast<double>(config.cycle_period_ns) * 1e-6, bus.sub_steps_per_cycle(),
                session->world().params().world.sub_step_s * 1e3);
 
+  for (const dev::ScheduledFault& f : bus.faults()) {
+    std::fprintf(stderr, "exo-sim: fault %s: SYNC %" PRIu64 " of %s", f.spec.text.c_str(),
+                 f.window.first_sync, bus.bus_name(f.bus).c_str());
+    if (f.window.end_sync != UINT64_MAX) {
+      std::fprintf(stderr, " until SYNC %" PRIu64, f.window.end_sync);
+    }
+    std::fprintf(stderr, "\n");
+  }
+  std::vector<std::uint8_t> fault_told(bus.faults().size(), 0);
+
   const std::int64_t start = MonotonicNs();
   bus.Start(start);
   for (std::size_t b = 0; b < bus.num_buses(); ++b) bus.load(b).Roll(start);
@@ -229,6 +313,14 @@ int main(int argc, char** argv) {
     if (opt.duration_s > 0 && now - start > static_cast<std::int64_t>(opt.duration_s * 1e9)) break;
     poller.Wait(std::chrono::milliseconds(1));
     bus.Service(MonotonicNs());
+    for (std::size_t i = 0; i < fault_told.size(); ++i) {
+      const dev::ScheduledFault& f = bus.faults()[i];
+      const std::uint8_t phase = f.done ? 2 : f.active ? 1 : 0;
+      if (phase <= fault_told[i]) continue;
+      std::fprintf(stderr, "exo-sim: fault %s %s at SYNC %" PRIu64 "\n", f.spec.text.c_str(),
+                   phase == 2 ? "ended" : "began", bus.syncs(f.bus));
+      fault_told[i] = phase;
+    }
     if (now >= next_report) {
       const double window = static_cast<double>(now - last_report) * 1e-9;
       Report(*session, static_cast<double>(now - start) * 1e-9, window,
@@ -274,9 +366,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, " by signal %d", exo::hil::tool::StopSignal());
   std::fprintf(stderr,
                "; cycles %" PRIu64 ", simulated %.3f s, frames rx %" PRIu64 ", tx failed %" PRIu64
-               ", SYNCs held at the barrier %" PRIu64 "\n",
+               ", SYNCs held at the barrier %" PRIu64 "; faults begun %" PRIu64
+               ", frames muted %" PRIu64 ", over-current trips %" PRIu64 "\n",
                st.cycles, session->world().time_s(), st.frames_received, st.tx_failed,
-               st.held_syncs);
+               st.held_syncs, st.faults_begun, st.frames_muted, st.overcurrent_faults);
   for (std::size_t i = 0; i < bus.num_drives(); ++i) {
     const auto& d = bus.drive(i);
     std::fprintf(stderr, "  node %u %s: NMT %s, %s, SYNCs %" PRIu64 "\n",

@@ -24,12 +24,29 @@
 ///    SimBusStats::held_syncs).
 /// Simulated time is therefore cycles x T, however fast or slow the SYNCs come.
 ///
+/// Faults (SetFaults(); fault_injection.hpp, docs/simulator.md "Fault injection"): each fault
+/// begins at SYNC k0 of its target's bus and ends at SYNC k1, both applied when that SYNC
+/// arrives and before the devices answer it. Drive output faults drop the drive's frames at
+/// its own sink (counted in SimBusStats::frames_muted); the drive itself keeps listening and
+/// running. Bus faults put one error frame on the bus at k0 and one at k1 through the
+/// ErrorFrameEmitter (a CanChannel does not send error frames: exo-sim uses a raw socket, tests
+/// VirtualBus::InjectError); during bus_off every device of the bus is mute. Error frames the
+/// bus receives are counted and never given to the devices. bus_off is the one fault that ends
+/// on the clock (DURATION after its onset, of the `now_ns` given to Service()/Poll()): a master
+/// whose controller is bus-off cannot send the SYNC it would otherwise wait for, as a real
+/// controller restarts after its restart-ms.
+///
+/// Over-current (SimBusParams::i2t, I2tMonitor): after every drive has answered SYNC k, its
+/// 0x6077 and 0x6072 feed its I²t monitor; a trip calls Cia402Drive::Fault(0x2310) (EMCY after
+/// the TPDOs of SYNC k, Fault in the TPDO of SYNC k + 1) unless the drive is already faulted.
+///
 /// Configuration (the constructor) throws std::runtime_error naming the bus map entry and what
 /// is wrong. Service(), Poll() and the accessors are noexcept and allocate nothing. Single
 /// threaded: one thread calls Start(), Service() and Poll() with one monotonic clock [ns].
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,6 +55,7 @@
 #include "exo/hil/can_channel.hpp"
 #include "exo/hil/cia402/drive.hpp"
 #include "exo/sim/devices/bus_load.hpp"
+#include "exo/sim/devices/fault_injection.hpp"
 #include "exo/sim/devices/sim_drive_plant.hpp"
 #include "exo/sim/devices/sim_ft_sensor.hpp"
 #include "exo/sim/ft_sensor_model.hpp"
@@ -57,6 +75,23 @@ struct SimBusParams {
   FtSensorParams sensor;
   /// SYNC COB-ID (CiA 301 default 0x080).
   std::uint32_t sync_cob_id = 0x080;
+  /// Over-current protection of every drive.
+  I2tParams i2t;
+};
+
+/// Puts one error frame (CanFrame::error, classes can_err::k*) on bus `bus`; returns false when
+/// it could not. Called from Service() (real-time path: must not block or throw).
+using ErrorFrameEmitter = std::function<bool(std::size_t bus, const hil::CanFrame& frame)>;
+
+/// One fault of SetFaults(), resolved to its device and SYNC window.
+struct ScheduledFault {
+  FaultSpec spec;
+  FaultWindow window;
+  std::size_t bus = 0;     ///< the target's bus
+  std::size_t device = 0;  ///< drive, sensor or bus index, by TargetKindOf(spec.kind)
+  bool active = false;
+  bool done = false;
+  std::int64_t began_ns = 0;  ///< the service time it began at
 };
 
 /// What the observer gets at each cycle.
@@ -78,11 +113,17 @@ class CycleObserver {
 
 /// Counters of a SimBus (monotonic).
 struct SimBusStats {
-  std::uint64_t cycles = 0;           ///< physics cycles done (= SYNC count of every bus)
-  std::uint64_t held_syncs = 0;       ///< SYNCs that waited for the other buses
-  std::uint64_t frames_received = 0;  ///< frames taken from the channels
-  std::uint64_t tx_failed = 0;        ///< frames a channel refused
-  std::uint64_t sub_steps = 0;        ///< physics sub-steps done
+  std::uint64_t cycles = 0;               ///< physics cycles done (= SYNC count of every bus)
+  std::uint64_t held_syncs = 0;           ///< SYNCs that waited for the other buses
+  std::uint64_t frames_received = 0;      ///< frames taken from the channels
+  std::uint64_t tx_failed = 0;            ///< frames a channel refused
+  std::uint64_t sub_steps = 0;            ///< physics sub-steps done
+  std::uint64_t faults_begun = 0;         ///< injected faults that began
+  std::uint64_t faults_ended = 0;         ///< injected faults that ended
+  std::uint64_t frames_muted = 0;         ///< device frames dropped by an injected fault
+  std::uint64_t error_frames_rx = 0;      ///< error frames received (not given to devices)
+  std::uint64_t error_frames_failed = 0;  ///< error frames the emitter could not send
+  std::uint64_t overcurrent_faults = 0;   ///< I²t trips (EMCY 0x2310)
 };
 
 /// See the file comment. Not copyable or movable (devices hold references into it).
@@ -104,6 +145,17 @@ class SimBus {
 
   /// Sets the cycle observer (null: none); it must outlive its use.
   void SetObserver(CycleObserver* observer) noexcept { observer_ = observer; }
+
+  /// Sets the emitter of bus faults' error frames (see the file comment).
+  void SetErrorFrameEmitter(ErrorFrameEmitter emitter) { emitter_ = std::move(emitter); }
+  /// Schedules `faults` (replacing any before). Targets: a drive by joint name or node id, a
+  /// sensor by name, a bus by bus-map name or channel name.
+  /// @throws std::invalid_argument naming the fault: unknown target, a bus fault without an
+  ///         emitter
+  void SetFaults(const std::vector<FaultSpec>& faults);
+  [[nodiscard]] const std::vector<ScheduledFault>& faults() const noexcept { return faults_; }
+  /// The I²t monitor of drive i.
+  [[nodiscard]] const I2tMonitor& i2t(std::size_t i) const noexcept { return drives_[i].i2t; }
 
   /// Power-on of every device: drive boot-ups, sensors sample the initial state.
   void Start(std::int64_t now_ns) noexcept;
@@ -153,10 +205,15 @@ class SimBus {
  private:
   struct Bus;
   struct DriveSlot {
+    explicit DriveSlot(const I2tParams& p) : i2t(p) {}
     hil::DriveEntry entry;
     std::size_t bus = 0;
+    std::unique_ptr<DriveOutputGate> gate;
     std::unique_ptr<SimDrivePlant> plant;
     std::unique_ptr<hil::cia402::Cia402Drive> drive;
+    I2tMonitor i2t;
+    hil::canopen::EntryRef<std::int16_t> torque_actual;
+    hil::canopen::EntryRef<std::uint16_t> max_torque;
   };
   struct SensorSlot {
     std::size_t bus = 0;
@@ -171,6 +228,9 @@ class SimBus {
   void StepPhysics() noexcept;
   void UpdateSensors() noexcept;
   void UpdatePowerStages() noexcept;
+  void ApplyFaults(std::size_t bus, std::uint64_t sync, std::int64_t now_ns) noexcept;
+  void BeginFault(ScheduledFault& f, bool begin) noexcept;
+  void CheckOverCurrent(std::size_t bus) noexcept;
 
   SimBusParams params_;
   SimWorld* world_;
@@ -178,6 +238,8 @@ class SimBus {
   std::vector<DriveSlot> drives_;
   std::vector<SensorSlot> sensors_;
   CycleObserver* observer_ = nullptr;
+  ErrorFrameEmitter emitter_;
+  std::vector<ScheduledFault> faults_;
   int sub_steps_per_cycle_ = 1;
   SimBusStats stats_;
 };

@@ -12,8 +12,9 @@
 /// human: {enabled: true, hold_s: 0.5, lead_in_s: 1.0, feedforward_scale: 1.0}
 /// sensors: {rate_hz: 1000, noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002],
 ///           bias: [0, 0, 0, 0, 0, 0], seed: 1}
-/// drives: {sdo_timeout_ms: 1000}
+/// drives: {sdo_timeout_ms: 1000, overload_continuous_ratio: 1.0, overload_peak_time_s: 1.0}
 /// report: {period_s: 1.0}
+/// faults: []                    # e.g. ["emcy=0x2310:EL2@2.0+0.5", "sensor_stuck:UA@3"]
 /// ```
 /// Errors throw SimConfigError "<file>:<line>: <key>: <what was expected>".
 
@@ -22,6 +23,9 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "exo/sim/devices/fault_injection.hpp"
 
 namespace exo::sim::devices {
 
@@ -53,6 +57,10 @@ struct SimConfig {
   std::uint64_t seed = 1;              ///< sensor noise seed (--seed overrides)
   std::int64_t sdo_timeout_ms = 1000;  ///< segmented SDO idle timeout of the drives, > 0
   double report_period_s = 1.0;        ///< bus-load report period, > 0
+  /// Drive over-current protection (I²t): c in (0, 10], t_peak [s] in [0, 3600], 0 = off.
+  I2tParams i2t;
+  /// Faults injected on demand (fault_injection.hpp syntax); exo-sim --fault adds to them.
+  std::vector<FaultSpec> faults;
 
   /// The physics sub-step: T / ceil(T / max_sub_step_s) [s] (a whole number per cycle).
   [[nodiscard]] double SubStep() const noexcept;

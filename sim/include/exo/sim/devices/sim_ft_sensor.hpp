@@ -13,6 +13,16 @@
 /// Time: Update() is called by the simulator after every physics sub-step with the true wrench
 /// in the sensor frame; the model samples at its own rate (sample-and-hold) and OnSync() sends
 /// what it holds. HandleFrame(), Update() and OnSync() are noexcept and allocation-free.
+///
+/// Injected faults (SetFault(); fault_injection.hpp), applied at OnSync() while output is on:
+///  - kSilent: nothing is sent;
+///  - kStuck: the frames of the last reading sent before the fault began are sent again, byte
+///    for byte (the reading held at the onset when none was sent yet);
+///  - kSaturated: every axis reads its range limit (the sign of the true value, + for 0) with
+///    all six overload flags set, as a sensor driven far beyond its range reports;
+///  - kGarbage: implausible values: every axis a pseudo-random value beyond its range (and
+///    within int16) with the overload flags clear, new values every SYNC (a seeded generator,
+///    so lock-step runs stay deterministic); byte 0 stays the answered command 0x0B.
 
 #include <array>
 #include <cstdint>
@@ -33,7 +43,11 @@ struct FtDeviceStats {
   std::uint64_t readings_sent = 0;   ///< readings put on the bus (all their frames accepted)
   std::uint64_t tx_failed = 0;       ///< response frames the sink refused
   std::uint64_t overloads = 0;       ///< readings sent with an overload bit set
+  std::uint64_t faulted = 0;         ///< SYNCs answered under an injected fault (or not at all)
 };
+
+/// An injected sensor fault (see the file comment).
+enum class SensorFault : std::uint8_t { kNone, kSilent, kStuck, kSaturated, kGarbage };
 
 /// See the file comment. Not copyable.
 class SimFtSensor {
@@ -56,6 +70,9 @@ class SimFtSensor {
   void OnSync() noexcept;
   /// Power-on state again (output off).
   void Reset() noexcept { streaming_ = false; }
+  /// Injects `fault` from the next OnSync() on (kNone: healthy again).
+  void SetFault(SensorFault fault) noexcept;
+  [[nodiscard]] SensorFault fault() const noexcept { return fault_; }
 
   [[nodiscard]] bool streaming() const noexcept { return streaming_; }
   [[nodiscard]] const hil::SensorEntry& entry() const noexcept { return entry_; }
@@ -72,6 +89,11 @@ class SimFtSensor {
   hil::canopen::FrameSink* sink_;
   Wrench true_wrench_{};
   bool streaming_ = false;
+  SensorFault fault_ = SensorFault::kNone;
+  std::array<hil::CanFrame, hil::rft::kMaxResponseFrames> last_{};  // last reading sent
+  std::size_t last_frames_ = 0;
+  std::uint64_t garbage_state_ = 0;                             // splitmix64 state of kGarbage
+  std::unique_ptr<hil::rft::FtSensorProfile> garbage_encoder_;  // RFT with the wire's full scale
   FtDeviceStats stats_;
 };
 

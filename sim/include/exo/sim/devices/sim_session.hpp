@@ -44,6 +44,11 @@ struct SessionOptions {
   int subject = 0;                    ///< config/subjects.yaml id; 0 = the scenario's
   std::optional<std::uint64_t> seed;  ///< sensor noise seed; empty = the configuration's
   std::filesystem::path truth_path;   ///< ground-truth file; empty = none
+  /// Faults injected in addition to the configuration's `faults` (exo-sim --fault).
+  std::vector<FaultSpec> faults;
+  /// Puts bus faults' error frames on the bus (SimBus::SetErrorFrameEmitter); may be empty
+  /// when no bus fault is configured.
+  ErrorFrameEmitter error_frames;
 };
 
 /// Opens the channel of one bus-map bus (SocketCanChannel, a VirtualBus channel, ...).

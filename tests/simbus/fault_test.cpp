@@ -1,0 +1,618 @@
+// Faults on demand and the drive's reactions, proved from the frames on the bus: exo::sim's
+// SimBus on a VirtualBus, driven frame by frame by a hand-written master (NMT, SDO, RPDO1,
+// SYNC: the bytes of docs/protocol.md, not the project's Master), and every frame the
+// simulator sends captured with the SYNC count it followed. The references are the protocol's
+// bytes and the CiA 402 statusword masks, computed here, not taken from the code under test.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "exo/hil/candump_log.hpp"
+#include "exo/hil/rft/robotous_rft.hpp"
+#include "exo/hil/virtual_bus.hpp"
+#include "exo/sim/devices/fault_injection.hpp"
+#include "exo/sim/devices/sim_session.hpp"
+
+namespace exo::sim::devices {
+namespace {
+
+using hil::CanFrame;
+using ::testing::HasSubstr;
+
+constexpr double kT = 0.0125;  // config/sim.yaml cycle_period_us
+
+// CiA 402 statusword states (canopen-facts.md: mask -> value).
+bool IsSwitchOnDisabled(int sw) { return (sw & 0x4F) == 0x40; }
+bool IsReadyToSwitchOn(int sw) { return (sw & 0x6F) == 0x21; }
+bool IsSwitchedOn(int sw) { return (sw & 0x6F) == 0x23; }
+bool IsOperationEnabled(int sw) { return (sw & 0x6F) == 0x27; }
+bool IsQuickStopActive(int sw) { return (sw & 0x6F) == 0x07; }
+bool IsFaultReactionActive(int sw) { return (sw & 0x4F) == 0x0F; }
+bool IsFault(int sw) { return (sw & 0x4F) == 0x08; }
+
+SimConfig FaultConfig() {
+  SimConfig c = LoadSimConfig(std::string(EXO_SOURCE_DIR) + "/config/sim.yaml");
+  c.human = false;  // the exoskeleton alone: the devices are what is tested here
+  return c;
+}
+
+struct Logged {
+  std::uint64_t sync = 0;  // SYNCs seen before this frame
+  std::int64_t time_ns = 0;
+  CanFrame frame;
+};
+
+/// The simulator on a VirtualBus, a host channel (the master) and a sniffer.
+class Rig {
+ public:
+  explicit Rig(const std::vector<std::string>& faults, SimConfig config = FaultConfig()) {
+    host_ = vbus_.Open();
+    sniff_ = vbus_.Open();
+    SessionOptions so;
+    so.scenario = "elbow_flexion@1.5";
+    for (const std::string& f : faults) so.faults.push_back(ParseFaultSpec(f));
+    so.error_frames = [this](std::size_t, const CanFrame& f) {
+      vbus_.InjectError(f);
+      return true;
+    };
+    session_ = std::make_unique<SimSession>(config, so,
+                                            [this](const hil::BusEntry&) { return vbus_.Open(); });
+    session_->bus().Start(now_);
+    Pump();
+  }
+
+  SimBus& bus() { return session_->bus(); }
+  hil::CanChannel& host() { return *host_; }
+  std::int64_t now() const { return now_; }
+  std::uint64_t syncs() const { return syncs_; }
+  const std::vector<Logged>& log() const { return log_; }
+
+  /// Lets `dt_ns` of time pass (the simulator services its channel and timers).
+  void Pump(std::int64_t dt_ns = 100'000) {
+    now_ += dt_ns;
+    session_->bus().Service(now_);
+    hil::ReceivedFrame rf;
+    while (sniff_->Receive(rf)) {
+      if (!rf.frame.error && rf.frame.id == 0x80) ++syncs_;
+      log_.push_back({syncs_, now_, rf.frame});
+    }
+    while (host_->Receive(rf)) {
+    }
+  }
+  /// Lets `ns` pass in 1 ms steps (heartbeat timers run).
+  void Wait(std::int64_t ns) {
+    for (std::int64_t t = 0; t < ns; t += 1'000'000) Pump(1'000'000);
+  }
+  hil::SendStatus Send(const CanFrame& f) {
+    const hil::SendStatus s = host_->Send(f);
+    Pump();
+    return s;
+  }
+  void Sync() { Send(CanFrame::Classic(0x80, {})); }
+  void Rpdo(int node, int controlword, int torque) {
+    const auto u = static_cast<std::uint16_t>(torque);
+    Send(CanFrame::Classic(
+        0x200 + static_cast<std::uint32_t>(node),
+        {static_cast<std::uint8_t>(controlword & 0xFF), static_cast<std::uint8_t>(controlword >> 8),
+         static_cast<std::uint8_t>(u & 0xFF), static_cast<std::uint8_t>(u >> 8)}));
+  }
+  /// Expedited SDO download of `size` bytes; expects the 0x60 confirmation.
+  void Sdo(int node, int index, int sub, std::uint32_t value, int size) {
+    const auto cs = static_cast<std::uint8_t>(size == 1 ? 0x2F : size == 2 ? 0x2B : 0x23);
+    const auto n = static_cast<std::uint32_t>(node);
+    const std::size_t before = log_.size();
+    Send(CanFrame::Classic(
+        0x600 + n,
+        {cs, static_cast<std::uint8_t>(index & 0xFF), static_cast<std::uint8_t>(index >> 8),
+         static_cast<std::uint8_t>(sub), static_cast<std::uint8_t>(value & 0xFF),
+         static_cast<std::uint8_t>((value >> 8) & 0xFF),
+         static_cast<std::uint8_t>((value >> 16) & 0xFF), static_cast<std::uint8_t>(value >> 24)}));
+    bool confirmed = false;
+    for (std::size_t i = before; i < log_.size(); ++i) {
+      confirmed = confirmed || (log_[i].frame.id == 0x580 + n && log_[i].frame.data[0] == 0x60);
+    }
+    EXPECT_TRUE(confirmed) << "SDO write 0x" << std::hex << index << ":" << sub << " node "
+                           << std::dec << node;
+  }
+  /// NMT start of every node, CST mode (0x6060 = 10) by SDO.
+  void StartAll() {
+    for (int n = 1; n <= 9; ++n) Sdo(n, 0x6060, 0, 10, 1);
+    Send(CanFrame::Classic(0x000, {0x01, 0x00}));
+  }
+  /// Shutdown, switch on, enable operation: one SYNC each (SYNC k+1..k+3).
+  void EnableAll() {
+    for (const int cw : {0x06, 0x07, 0x0F}) {
+      for (int n = 1; n <= 9; ++n) Rpdo(n, cw, 0);
+      Sync();
+    }
+  }
+
+  /// Frames with id `id` that followed SYNC k (before SYNC k + 1).
+  std::vector<CanFrame> After(std::uint64_t k, std::uint32_t id) const {
+    std::vector<CanFrame> out;
+    for (const Logged& l : log_) {
+      if (l.sync == k && !l.frame.error && l.frame.id == id) out.push_back(l.frame);
+    }
+    return out;
+  }
+  /// Statusword of node n in the TPDO1 after SYNC k; -1 when there is none.
+  int Statusword(std::uint64_t k, int n) const {
+    const auto f = After(k, 0x180 + static_cast<std::uint32_t>(n));
+    if (f.size() != 1) return -1;
+    return f[0].data[0] | (f[0].data[1] << 8);
+  }
+  /// Position in the log of the first frame `id` after SYNC k; -1 when none.
+  long IndexAfter(std::uint64_t k, std::uint32_t id) const {
+    for (std::size_t i = 0; i < log_.size(); ++i) {
+      if (log_[i].sync == k && !log_[i].frame.error && log_[i].frame.id == id) {
+        return static_cast<long>(i);
+      }
+    }
+    return -1;
+  }
+
+ private:
+  hil::VirtualBus vbus_{"vcan0"};
+  std::unique_ptr<hil::VirtualBus::Channel> host_;
+  std::unique_ptr<hil::VirtualBus::Channel> sniff_;
+  std::unique_ptr<SimSession> session_;
+  std::int64_t now_ = 0;
+  std::uint64_t syncs_ = 0;
+  std::vector<Logged> log_;
+};
+
+std::string Hex(const CanFrame& f) { return hil::FormatCanFrame(f); }
+
+// ---- syntax ---------------------------------------------------------------------------------
+
+TEST(FaultSpecTest, ParsesKindCodeTargetStartAndDuration) {
+  const FaultSpec a = ParseFaultSpec("emcy=0x2310:EL2@2.5+0.5");
+  EXPECT_EQ(a.kind, FaultKind::kDriveEmcy);
+  EXPECT_EQ(a.code, 0x2310);
+  EXPECT_EQ(a.target, "EL2");
+  EXPECT_DOUBLE_EQ(a.start_s, 2.5);
+  EXPECT_DOUBLE_EQ(a.duration_s, 0.5);
+  const FaultSpec b = ParseFaultSpec("sensor_stuck:UA@3");
+  EXPECT_EQ(b.kind, FaultKind::kSensorStuck);
+  EXPECT_LT(b.duration_s, 0.0);
+  EXPECT_EQ(ParseFaultSpec("emcy:6@0").code, 0x1000);  // default: generic error
+  EXPECT_EQ(ParseFaultSpec("bus_off:vcan0@1+0.1").kind, FaultKind::kBusOff);
+  const auto error = [](const std::string& s) {
+    try {
+      ParseFaultSpec(s);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(error("emcy:EL2"), HasSubstr("fault 'emcy:EL2': expected KIND:TARGET@START"));
+  EXPECT_THAT(error("melt:EL2@1"), HasSubstr("unknown kind 'melt' (expected one of: emcy, "));
+  EXPECT_THAT(error("no_tpdo=5:EL2@1"), HasSubstr("only emcy takes =CODE"));
+  EXPECT_THAT(error("emcy=0x10000:EL2@1"), HasSubstr("CODE: expected an EMCY error code"));
+  EXPECT_THAT(error("emcy=:EL2@1"), HasSubstr("CODE: expected"));
+  EXPECT_THAT(error("emcy:EL2@-1"), HasSubstr("START: expected seconds"));
+  EXPECT_THAT(error("emcy:EL2@1+0"), HasSubstr("DURATION: expected seconds > 0"));
+  EXPECT_THAT(error("emcy:@1"), HasSubstr("empty TARGET"));
+  EXPECT_THAT(error("emcy:EL2@1s"), HasSubstr("(syntax KIND[=CODE]:TARGET@START[+DURATION])"));
+}
+
+TEST(FaultSpecTest, WindowCountsSyncsOfTheCyclePeriod) {
+  // SYNC k samples simulated time (k - 1) T: a fault at 0.1 s begins at SYNC 9 (0.1 / 0.0125
+  // + 1) and lasting 0.05 s (4 cycles) ends at SYNC 13.
+  const FaultWindow w = WindowOf(ParseFaultSpec("no_tpdo:EL2@0.1+0.05"), kT);
+  EXPECT_EQ(w.first_sync, 9U);
+  EXPECT_EQ(w.end_sync, 13U);
+  EXPECT_EQ(WindowOf(ParseFaultSpec("no_tpdo:EL2@0"), kT).first_sync, 1U);
+  EXPECT_EQ(WindowOf(ParseFaultSpec("no_tpdo:EL2@0"), kT).end_sync, UINT64_MAX);
+  // A duration shorter than a cycle still lasts one cycle.
+  EXPECT_EQ(WindowOf(ParseFaultSpec("no_tpdo:EL2@0+0.001"), kT).end_sync, 2U);
+}
+
+TEST(FaultSpecTest, ConfigurationListAndUnknownTargetsAreErrors) {
+  const SimConfig c = ParseSimConfig("faults:\n  - emcy=0x2310:EL2@1\n  - sensor_silent:UA@2+1\n",
+                                     "test.yaml", ".");
+  ASSERT_EQ(c.faults.size(), 2U);
+  EXPECT_EQ(c.faults[1].kind, FaultKind::kSensorSilent);
+  try {
+    ParseSimConfig("faults:\n  - emcy=0x2310:EL2\n", "test.yaml", ".");
+    ADD_FAILURE() << "no error";
+  } catch (const SimConfigError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("test.yaml:2: faults[0]: fault 'emcy=0x2310:EL2'"));
+  }
+  EXPECT_THROW(ParseSimConfig("faults: emcy:EL2@1\n", "test.yaml", "."), SimConfigError);
+  for (const char* bad : {"emcy:EL9@1", "no_tpdo:12@1", "sensor_stuck:XX@1", "bus_off:can7@1"}) {
+    try {
+      Rig rig({bad});
+      ADD_FAILURE() << bad << ": no error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_THAT(e.what(), HasSubstr(std::string("fault '") + bad + "': target"));
+    }
+  }
+}
+
+// ---- drive faults ---------------------------------------------------------------------------
+
+TEST(SimFaultTest, EmcyFaultSendsTheCodeThenFaultAndRefusesResetWhileItLasts) {
+  Rig rig({"emcy=0x2310:EL2@0.1+0.1"});  // SYNC 9 .. 16, ends at SYNC 17
+  rig.StartAll();
+  rig.EnableAll();  // SYNC 1..3
+  EXPECT_TRUE(IsReadyToSwitchOn(rig.Statusword(1, 6))) << std::hex << rig.Statusword(1, 6);
+  EXPECT_TRUE(IsSwitchedOn(rig.Statusword(2, 6))) << std::hex << rig.Statusword(2, 6);
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(3, 6))) << std::hex << rig.Statusword(3, 6);
+  for (int k = 4; k <= 10; ++k) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+    rig.Sync();
+  }
+  EXPECT_TRUE(rig.After(8, 0x86).empty()) << "no EMCY before the fault";
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(8, 6)));
+  // SYNC 9: EMCY 0x2310, register 0x03 (generic + current), before node 6's TPDO1, which shows
+  // Fault: the reaction (power stage off) completes at that SYNC, before the TPDOs are sampled.
+  const auto emcy = rig.After(9, 0x86);
+  ASSERT_EQ(emcy.size(), 1U);
+  EXPECT_EQ(Hex(emcy[0]), "086#1023030000000000");
+  EXPECT_LT(rig.IndexAfter(9, 0x86), rig.IndexAfter(9, 0x186));
+  EXPECT_TRUE(IsFault(rig.Statusword(9, 6))) << std::hex << rig.Statusword(9, 6);
+  EXPECT_FALSE(IsFaultReactionActive(rig.Statusword(9, 6)));
+  EXPECT_TRUE(IsFault(rig.Statusword(10, 6))) << std::hex << rig.Statusword(10, 6);
+  EXPECT_EQ(rig.bus().drive(5).od().Get<std::uint8_t>(0x1001, 0).value_or(0), 0x03);
+  for (int n = 1; n <= 9; ++n) {
+    if (n != 6) {
+      EXPECT_TRUE(IsOperationEnabled(rig.Statusword(10, n))) << "node " << n;
+    }
+  }
+  // SYNC 11: fault reset while the fault lasts: refused.
+  rig.Rpdo(6, 0x80, 0);
+  rig.Sync();
+  EXPECT_TRUE(IsFault(rig.Statusword(11, 6)));
+  for (int k = 12; k <= 16; ++k) {
+    rig.Rpdo(6, 0x00, 0);
+    rig.Sync();
+  }
+  EXPECT_TRUE(IsFault(rig.Statusword(16, 6)));
+  // SYNC 17: the fault is over; a fault reset edge -> Switch on disabled and the error-reset EMCY.
+  rig.Rpdo(6, 0x80, 0);
+  rig.Sync();
+  EXPECT_TRUE(IsSwitchOnDisabled(rig.Statusword(17, 6))) << std::hex << rig.Statusword(17, 6);
+  const auto reset = rig.After(17, 0x86);
+  ASSERT_EQ(reset.size(), 1U);
+  EXPECT_EQ(Hex(reset[0]), "086#0000000000000000");
+  EXPECT_EQ(rig.bus().stats().faults_begun, 1U);
+  EXPECT_EQ(rig.bus().stats().faults_ended, 1U);
+}
+
+TEST(SimFaultTest, SilentDriveSendsNothingWhileTheOthersAnswer) {
+  Rig rig({"drive_silent:EL2@0.1+0.05"});  // SYNC 9 .. 12
+  rig.StartAll();
+  rig.EnableAll();
+  for (int k = 4; k <= 14; ++k) {
+    if (k == 10) {
+      // SDO upload of 0x6041 during the fault: node 6 stays silent, node 5 answers.
+      rig.Send(CanFrame::Classic(0x606, {0x40, 0x41, 0x60, 0, 0, 0, 0, 0}));
+      rig.Send(CanFrame::Classic(0x605, {0x40, 0x41, 0x60, 0, 0, 0, 0, 0}));
+    }
+    rig.Sync();
+  }
+  for (std::uint64_t k = 4; k <= 14; ++k) {
+    const bool silent = k >= 9 && k <= 12;
+    EXPECT_EQ(rig.After(k, 0x186).size(), silent ? 0U : 1U) << "TPDO1 node 6, SYNC " << k;
+    EXPECT_EQ(rig.After(k, 0x286).size(), silent ? 0U : 1U) << "TPDO2 node 6, SYNC " << k;
+    EXPECT_EQ(rig.After(k, 0x185).size(), 1U) << "TPDO1 node 5, SYNC " << k;
+  }
+  EXPECT_TRUE(rig.After(9, 0x586).empty());
+  EXPECT_EQ(rig.After(9, 0x585).size(), 1U);
+  // It kept listening: the TPDO after the fault shows it still in Operation enabled.
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(13, 6)));
+  EXPECT_GE(rig.bus().stats().frames_muted, 9U);  // 4 x 2 TPDOs + the SDO response
+}
+
+TEST(SimFaultTest, NoTpdoAndNoHeartbeatDropOnlyThoseFrames) {
+  Rig rig({"no_tpdo:EL2@0.1+0.05", "no_heartbeat:SH1@0.1+0.05"});  // SYNC 9 .. 12
+  rig.StartAll();
+  for (int n = 1; n <= 9; ++n) rig.Sdo(n, 0x1017, 0, 20, 2);  // heartbeat every 20 ms
+  rig.EnableAll();
+  for (int k = 4; k <= 14; ++k) {
+    rig.Sync();
+    rig.Wait(60'000'000);  // three heartbeat periods after every SYNC
+  }
+  for (std::uint64_t k = 5; k <= 14; ++k) {
+    const bool on = k >= 9 && k <= 12;
+    EXPECT_EQ(rig.After(k, 0x186).size(), on ? 0U : 1U) << "TPDO1 node 6, SYNC " << k;
+    EXPECT_GE(rig.After(k, 0x706).size(), 2U) << "heartbeat node 6, SYNC " << k;
+    EXPECT_EQ(rig.After(k, 0x183).size(), 1U) << "TPDO1 node 3, SYNC " << k;
+    if (on) {
+      EXPECT_TRUE(rig.After(k, 0x703).empty()) << "heartbeat node 3, SYNC " << k;
+    } else {
+      EXPECT_GE(rig.After(k, 0x703).size(), 2U) << "heartbeat node 3, SYNC " << k;
+    }
+  }
+  EXPECT_EQ(Hex(rig.After(13, 0x703).at(0)), "703#05");  // operational again on the wire
+}
+
+// ---- sensor faults --------------------------------------------------------------------------
+
+struct Decoded {
+  hil::rft::FtReading reading;
+  bool ok = false;
+};
+
+Decoded DecodeAfter(const Rig& rig, std::uint64_t k, const hil::SensorEntry& s) {
+  const hil::rft::RobotousRft host(s.rft);
+  hil::rft::FtDecodeState st;
+  Decoded d;
+  const auto a = rig.After(k, s.rft.ids.response1);
+  const auto b = rig.After(k, s.rft.ids.response2);
+  if (a.size() != 1 || b.size() != 1) return d;
+  host.Decode(a[0], st, d.reading);
+  d.ok = host.Decode(b[0], st, d.reading) == hil::rft::DecodeStatus::kReading;
+  return d;
+}
+
+TEST(SimFaultTest, SensorSilentStuckSaturatedAndGarbageOnTheWire) {
+  Rig rig({"sensor_silent:UA@0.1+0.05", "sensor_stuck:FA@0.1+0.05", "sensor_saturated:HA@0.1+0.05",
+           "sensor_garbage:UA@0.2+0.05"});  // SYNC 9 .. 12; garbage 17 .. 20
+  const hil::BusMap& map = hil::DefaultBusMap();
+  const hil::SensorEntry& ua = map.sensors[0];
+  const hil::SensorEntry& fa = map.sensors[1];
+  const hil::SensorEntry& ha = map.sensors[2];
+  for (const hil::SensorEntry& s : map.sensors) {
+    rig.Send(hil::rft::RobotousRft(s.rft).StartCommand());
+  }
+  for (int k = 1; k <= 22; ++k) rig.Sync();
+  for (std::uint64_t k = 1; k <= 22; ++k) {
+    const bool on = k >= 9 && k <= 12;
+    EXPECT_EQ(rig.After(k, ua.rft.ids.response1).size(), on ? 0U : 1U) << "UA SYNC " << k;
+    EXPECT_EQ(rig.After(k, ua.rft.ids.response2).size(), on ? 0U : 1U) << "UA SYNC " << k;
+  }
+  // FA stuck: SYNC 9..12 repeat SYNC 8 byte for byte; healthy readings differ (the noise,
+  // 0.05 N = 2.5 counts std), so the comparison can fail.
+  const auto fa8 =
+      Hex(rig.After(8, fa.rft.ids.response1).at(0)) + Hex(rig.After(8, fa.rft.ids.response2).at(0));
+  const auto fa_at = [&](std::uint64_t k) {
+    return Hex(rig.After(k, fa.rft.ids.response1).at(0)) +
+           Hex(rig.After(k, fa.rft.ids.response2).at(0));
+  };
+  EXPECT_NE(fa_at(7), fa8);
+  for (std::uint64_t k = 9; k <= 12; ++k) EXPECT_EQ(fa_at(k), fa8) << "SYNC " << k;
+  EXPECT_NE(fa_at(13), fa8);
+  // HA saturated: every axis at its range with all six overload flags (status byte 13).
+  for (std::uint64_t k = 8; k <= 13; ++k) {
+    const Decoded d = DecodeAfter(rig, k, ha);
+    ASSERT_TRUE(d.ok) << "SYNC " << k;
+    const bool on = k >= 9 && k <= 12;
+    EXPECT_EQ(d.reading.overload_mask, on ? 0x3F : 0x00) << "SYNC " << k;
+    EXPECT_EQ(rig.After(k, ha.rft.ids.response2).at(0).data[5], on ? 0x3F : 0x00);
+    if (on) {
+      for (std::size_t a = 0; a < 6; ++a) {
+        const double range = a < 3 ? ha.rft.force_range_n : ha.rft.torque_range_nm;
+        EXPECT_DOUBLE_EQ(std::abs(d.reading.wrench[a]), range) << "axis " << a;
+      }
+    }
+  }
+  // UA garbage: every axis beyond its range, no overload flag, new values each SYNC.
+  for (std::uint64_t k = 16; k <= 21; ++k) {
+    const Decoded d = DecodeAfter(rig, k, ua);
+    ASSERT_TRUE(d.ok) << "SYNC " << k;
+    const bool on = k >= 17 && k <= 20;
+    EXPECT_EQ(d.reading.overload_mask, 0) << "SYNC " << k;
+    for (std::size_t a = 0; a < 6; ++a) {
+      const double range = a < 3 ? ua.rft.force_range_n : ua.rft.torque_range_nm;
+      if (on) {
+        EXPECT_GT(std::abs(d.reading.wrench[a]), range) << "SYNC " << k << " axis " << a;
+      } else {
+        EXPECT_LT(std::abs(d.reading.wrench[a]), 1.0) << "no arm: zero + noise";
+      }
+    }
+    EXPECT_EQ(rig.After(k, ua.rft.ids.response1).at(0).data[0], 0x0B);
+  }
+  EXPECT_NE(Hex(rig.After(17, ua.rft.ids.response1).at(0)),
+            Hex(rig.After(18, ua.rft.ids.response1).at(0)));
+}
+
+// ---- bus faults -----------------------------------------------------------------------------
+
+TEST(SimFaultTest, BusErrorFramesSetTheHostChannelsStateAndBusOffMutesTheDevices) {
+  Rig rig({"bus_passive:vcan0@0.1+0.05", "bus_warning:vcan0@0.2+0.025", "bus_off:vcan0@0.3+0.05"});
+  rig.StartAll();
+  const auto error_frames_after = [&](std::uint64_t k) {
+    std::vector<CanFrame> out;
+    for (const Logged& l : rig.log()) {
+      if (l.sync == k && l.frame.error) out.push_back(l.frame);
+    }
+    return out;
+  };
+  std::vector<hil::BusState> state(40, hil::BusState::kErrorActive);
+  for (std::uint64_t k = 1; k <= 24; ++k) {
+    rig.Sync();
+    state[k] = rig.host().State();
+  }
+  EXPECT_EQ(state[8], hil::BusState::kErrorActive);
+  for (std::uint64_t k = 9; k <= 12; ++k) EXPECT_EQ(state[k], hil::BusState::kErrorPassive) << k;
+  EXPECT_EQ(state[13], hil::BusState::kErrorActive);
+  EXPECT_EQ(state[17], hil::BusState::kErrorWarning);
+  EXPECT_EQ(state[19], hil::BusState::kErrorActive);
+  // The error frames themselves (classes in the id, controller status in data[1]).
+  ASSERT_EQ(error_frames_after(9).size(), 1U);
+  EXPECT_EQ(error_frames_after(9)[0].id, hil::can_err::kCtrl);
+  EXPECT_EQ(error_frames_after(9)[0].data[1], 0x30);   // rx + tx passive
+  EXPECT_EQ(error_frames_after(13)[0].data[1], 0x40);  // back to error active
+  EXPECT_EQ(error_frames_after(17)[0].data[1], 0x0C);  // rx + tx warning
+  // Bus-off at SYNC 25: no device frame after it; the host cannot send while bus-off.
+  rig.Sync();
+  EXPECT_EQ(rig.host().State(), hil::BusState::kBusOff);
+  EXPECT_EQ(error_frames_after(25).at(0).id, hil::can_err::kBusOff);
+  EXPECT_TRUE(rig.After(25, 0x181).empty());
+  EXPECT_EQ(rig.Send(CanFrame::Classic(0x80, {})), hil::SendStatus::kBusOff);
+  // Recovery is timed on the simulator's clock (no SYNC can come): 0.05 s after the onset.
+  rig.Wait(40'000'000);
+  EXPECT_EQ(rig.host().State(), hil::BusState::kBusOff);
+  rig.Wait(20'000'000);
+  EXPECT_EQ(rig.host().State(), hil::BusState::kErrorActive);
+  EXPECT_EQ(error_frames_after(25).back().id, hil::can_err::kRestarted);
+  rig.Sync();
+  EXPECT_EQ(rig.After(26, 0x181).size(), 1U) << "the devices answer again";
+  EXPECT_EQ(rig.bus().stats().faults_ended, 3U);
+}
+
+// ---- over-current (I²t) ---------------------------------------------------------------------
+
+TEST(I2tMonitorTest, TripsAfterPeakTimeAtMaxTorqueAndNeverAtContinuous) {
+  // c = 1, t_peak = 0.5 s, 0x6072 = 2000: X = (4 - 1) x 0.5 = 1.5.
+  I2tMonitor m({1.0, 0.5});
+  int cycles = 0;
+  while (!m.Update(2000, 2000, kT) && cycles < 1000) ++cycles;
+  EXPECT_EQ(cycles + 1, 40);  // 0.5 s / 12.5 ms: exactly t_peak at r = m
+  // At r = 1.5: (4 - 1) x 0.5 / (2.25 - 1) = 1.2 s = 96 cycles.
+  I2tMonitor m2({1.0, 0.5});
+  cycles = 0;
+  while (!m2.Update(1500, 2000, kT) && cycles < 1000) ++cycles;
+  EXPECT_EQ(cycles + 1, 96);
+  // At the continuous current it never trips, nor when 0x6072 equals it.
+  I2tMonitor m3({1.0, 0.5});
+  I2tMonitor m4({1.0, 0.5});
+  bool tripped = false;
+  for (int i = 0; i < 100'000; ++i) {
+    tripped = tripped || m3.Update(1000, 2000, kT) || m4.Update(1000, 1000, kT);
+  }
+  EXPECT_FALSE(tripped);
+  // Cooling: after a trip, zero torque lowers the load by c² per second.
+  I2tMonitor m5({1.0, 0.5});
+  for (int i = 0; i < 40; ++i) m5.Update(2000, 2000, kT);
+  EXPECT_DOUBLE_EQ(m5.load(), 1.0);
+  for (int i = 0; i < 40; ++i) m5.Update(0, 2000, kT);  // 0.5 s x 1 = 0.5 of X = 1.5
+  EXPECT_NEAR(m5.load(), 1.0 / 1.5, 1e-9);
+}
+
+TEST(SimFaultTest, SustainedOverCurrentFaultsTheDriveWithEmcy2310) {
+  SimConfig config = FaultConfig();
+  config.i2t = {1.0, 0.25};  // X = (2² - 1) x 0.25 s = 0.75 s at 0x6072 = 2000
+  Rig rig({}, config);
+  rig.StartAll();
+  // SC1 (node 1: 300 mN m x 100 = 30 N m rated, URDF effort 60 N m) and EL1 (node 5) may give
+  // twice the rated torque.
+  rig.Sdo(1, 0x6072, 0, 2000, 2);
+  rig.Sdo(5, 0x6072, 0, 2000, 2);
+  rig.EnableAll();  // SYNC 1..3
+  // SC1 at 2000 per mille, EL1 at its rated torque (c: never trips).
+  std::vector<int> torque_actual(200, 0);
+  double x = 0.0;
+  std::uint64_t expected_trip = 0;
+  for (std::uint64_t k = 4; k < 120; ++k) {
+    rig.Rpdo(1, 0x0F, 2000);
+    rig.Rpdo(5, 0x0F, 1000);
+    rig.Sync();
+    const auto tpdo = rig.After(k, 0x181);
+    ASSERT_EQ(tpdo.size(), 1U);
+    const auto t = static_cast<std::int16_t>(tpdo[0].data[6] | (tpdo[0].data[7] << 8));
+    // The reference integral of docs/simulator.md, over the 0x6077 values on the wire.
+    const double r = std::abs(t) / 1000.0;
+    x = std::max(0.0, x + (r * r - 1.0) * kT);
+    if (expected_trip == 0 && x >= 0.75 * (1 - 1e-12)) expected_trip = k;
+    torque_actual[k] = t;
+  }
+  ASSERT_GT(expected_trip, 0U);
+  EXPECT_EQ(torque_actual[6], 2000) << "the joint carries the commanded 60 N m";
+  for (std::uint64_t k = 4; k < expected_trip; ++k) EXPECT_TRUE(rig.After(k, 0x81).empty()) << k;
+  const auto emcy = rig.After(expected_trip, 0x81);
+  ASSERT_EQ(emcy.size(), 1U) << "SYNC " << expected_trip;
+  EXPECT_EQ(Hex(emcy[0]), "081#1023030000000000");
+  EXPECT_TRUE(IsFault(rig.Statusword(expected_trip + 1, 1)))
+      << std::hex << rig.Statusword(expected_trip + 1, 1);
+  EXPECT_EQ(torque_actual[expected_trip + 2], 0) << "power stage off";
+  // 20 cycles of 2000 per mille reach X after the first TPDO at 2000 (SYNC 5 carries the torque
+  // of the cycle after SYNC 4).
+  EXPECT_NEAR(static_cast<double>(expected_trip), 5.0 + 0.75 / (3.0 * kT) - 1.0, 1.0);
+  for (std::uint64_t k = 4; k < 120; ++k) EXPECT_TRUE(rig.After(k, 0x85).empty());
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(119, 5)));
+  EXPECT_EQ(rig.bus().stats().overcurrent_faults, 1U);
+}
+
+// ---- 0x6007: the master's heartbeat or commands stop ---------------------------------------
+
+TEST(SimFaultTest, MasterHeartbeatLossAppliesEachDrivesAbortConnectionOption) {
+  Rig rig({});
+  rig.StartAll();
+  // Nodes 3..6 consume the master's heartbeat (node 127, 200 ms); 0x1029:1 = 1 keeps them
+  // operational (so their TPDOs show the CiA 402 reaction); 0x6007 = 0, 2, 3, 1.
+  const int option[] = {0, 0, 0, 0, 2, 3, 1};
+  for (int n = 3; n <= 6; ++n) {
+    rig.Sdo(n, 0x1016, 1, (127U << 16) | 200U, 4);
+    rig.Sdo(n, 0x1029, 1, 1, 1);
+    rig.Sdo(n, 0x6007, 0, static_cast<std::uint32_t>(option[n]), 2);
+  }
+  std::int64_t last_heartbeat = 0;
+  const auto cycle = [&](bool heartbeat) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+    rig.Sync();
+    if (heartbeat) {
+      rig.Send(CanFrame::Classic(0x77F, {0x05}));
+      last_heartbeat = rig.now();
+    }
+    rig.Wait(12'500'000);
+  };
+  rig.EnableAll();
+  for (int i = 0; i < 20; ++i) cycle(true);
+  const std::uint64_t lost_from = rig.syncs();
+  for (int n = 1; n <= 9; ++n) EXPECT_TRUE(IsOperationEnabled(rig.Statusword(lost_from, n)));
+  for (int i = 0; i < 40; ++i) cycle(false);  // 0.5 s without the master's heartbeat
+  // Each consumer sends EMCY 0x8130 (register 0x11: generic + communication, byte 3 the lost
+  // producer 0x7F) 200 ms after the last heartbeat (1 ms timer resolution here).
+  for (int n = 3; n <= 6; ++n) {
+    int seen = 0;
+    for (const Logged& l : rig.log()) {
+      if (l.frame.id != 0x80U + static_cast<std::uint32_t>(n) || l.frame.error) continue;
+      if (Hex(l.frame) != "08" + std::to_string(n) + "#3081117F00000000") continue;
+      ++seen;
+      EXPECT_GE(l.time_ns - last_heartbeat, 200'000'000) << "node " << n;
+      EXPECT_LE(l.time_ns - last_heartbeat, 202'000'000) << "node " << n;
+    }
+    EXPECT_EQ(seen, 1) << "node " << n;
+  }
+  for (const int n : {1, 2, 7, 8, 9}) {
+    for (const Logged& l : rig.log()) EXPECT_NE(l.frame.id, 0x80U + n) << "node " << n;
+  }
+  const std::uint64_t end = rig.syncs();
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(end, 3))) << "0x6007 = 0: no action";
+  EXPECT_TRUE(IsSwitchOnDisabled(rig.Statusword(end, 4))) << "0x6007 = 2: disable voltage";
+  EXPECT_TRUE(IsFault(rig.Statusword(end, 6))) << "0x6007 = 1: fault";
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(end, 1))) << "no consumer";
+  // 0x6007 = 3: quick stop (0x605A = 2: quick-stop ramp, then Switch on disabled at standstill;
+  // the joint stands still, so both happen between two SYNCs).
+  EXPECT_FALSE(IsQuickStopActive(rig.Statusword(lost_from, 5)));
+  EXPECT_TRUE(IsSwitchOnDisabled(rig.Statusword(end, 5))) << std::hex << rig.Statusword(end, 5);
+}
+
+TEST(SimFaultTest, RpdoTimeoutFaultsTheDriveWithEmcy8250) {
+  Rig rig({});
+  rig.StartAll();
+  rig.Sdo(6, 0x1400, 5, 50, 2);  // RPDO1 event timer 50 ms
+  rig.Sdo(6, 0x6007, 0, 1, 2);   // abort connection: fault
+  rig.EnableAll();
+  for (int i = 0; i < 10; ++i) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+    rig.Sync();
+    rig.Wait(12'500'000);
+  }
+  const std::uint64_t stop = rig.syncs();
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(stop, 6)));
+  for (int i = 0; i < 10; ++i) {  // SYNCs go on, node 6's RPDO does not
+    for (int n = 1; n <= 9; ++n) {
+      if (n != 6) rig.Rpdo(n, 0x0F, 0);
+    }
+    rig.Sync();
+    rig.Wait(12'500'000);
+  }
+  int seen = 0;
+  for (const Logged& l : rig.log()) seen += Hex(l.frame) == "086#5082110000000000" ? 1 : 0;
+  EXPECT_EQ(seen, 1);
+  EXPECT_TRUE(IsFault(rig.Statusword(rig.syncs(), 6)));
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(rig.syncs(), 5)));
+}
+
+}  // namespace
+}  // namespace exo::sim::devices
