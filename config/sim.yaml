@@ -31,6 +31,17 @@ sensors:
 
 drives:
   sdo_timeout_ms: 1000    # segmented SDO transfer idle timeout (abort 0x05040000)
+  # I²t over-current protection (docs/simulator.md "Drive over-current"): a drive carries
+  # c x rated current forever and its max torque 0x6072 for peak_time_s, then faults with EMCY
+  # 0x2310. With the EDS's 0x6072 = 1000 (= rated, m = c) it cannot trip.
+  overload_continuous_ratio: 1.0
+  overload_peak_time_s: 1.0  # 0 = off
 
 report:
   period_s: 1.0           # bus-load report on stderr
+
+# Faults injected on demand, in simulated seconds (docs/simulator.md "Fault injection");
+# exo-sim --fault adds to these. KIND[=CODE]:TARGET@START[+DURATION], e.g.
+#   faults: ["emcy=0x2310:EL2@2.5", "no_heartbeat:SH1@4+0.5", "sensor_stuck:UA@3+1",
+#            "bus_off:vcan0@6+0.2"]
+faults: []

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # exo-sim refuses a bad scenario, a bad scenario file and a bad configuration with exit status 2
-# and a message naming the file and the key (issue 4, item 8). Needs no CAN: the configuration
+# and a message naming the file and the key (issue 4, item 8), and a bad --fault / faults entry. Needs no CAN: the configuration
 # and the scenario are read before any interface is opened.
 # Usage: cli_errors.sh EXO_SIM SOURCE_DIR
 set -uo pipefail
@@ -34,4 +34,9 @@ printf 'paths: {bus_map: %s, exoskeleton: %s, subjects: %s, scenarios: scenarios
 expect 2 "broken.yaml:4: peak_speed: speed 4 rad/s outside" --config "$work/cfg/sim.yaml" --scenario broken@4
 expect 2 "subject" --scenario elbow_flexion@1.5 --subject 99
 expect 2 "--seed: expected an integer" --scenario elbow_flexion@1.5 --seed x
+expect 2 "fault 'melt:EL2@1': unknown kind 'melt' \(expected one of: emcy," \
+  --scenario elbow_flexion@1.5 --fault melt:EL2@1
+printf 'faults:\n  - emcy=0x2310:EL2\n' > "$work/bad3.yaml"
+expect 2 "bad3.yaml:2: faults\[0\]: fault 'emcy=0x2310:EL2': expected KIND:TARGET@START" \
+  --config "$work/bad3.yaml" --scenario elbow_flexion@1.5
 exit $fail
