@@ -177,12 +177,13 @@ int main(int argc, char** argv) {
   tool::InstallStopHandlers();
 
   const ctl::ExoskeletonHardware& hw = runtime->hardware();
-  std::printf("exo-controller: method %s, cycle %u us (%.1f Hz, %s), %d bus(es), %zu drive(s), "
-              "%zu sensor(s); bus map %s\n",
-              std::string(ctl::ToString(config.method)).c_str(), config.period_us,
-              1e6 / static_cast<double>(config.period_us),
-              std::string(ctl::ToString(config.pacing)).c_str(), hw.NumBuses(),
-              hw.Map().drives.size(), hw.Map().sensors.size(), config.bus_map.string().c_str());
+  std::printf(
+      "exo-controller: method %s, cycle %u us (%.1f Hz, %s), %d bus(es), %zu drive(s), "
+      "%zu sensor(s); bus map %s\n",
+      std::string(ctl::ToString(config.method)).c_str(), config.period_us,
+      1e6 / static_cast<double>(config.period_us),
+      std::string(ctl::ToString(config.pacing)).c_str(), hw.NumBuses(), hw.Map().drives.size(),
+      hw.Map().sensors.size(), config.bus_map.string().c_str());
   std::fflush(stdout);
 
   ctl::MonotonicClock clock;
@@ -205,31 +206,35 @@ int main(int argc, char** argv) {
                  "with target torque 0\n");
     return 1;
   }
-  std::printf("exo-controller: all %zu drives in Operation enabled, %zu sensors streaming; "
-              "running %s\n",
-              hw.Map().drives.size(), hw.Map().sensors.size(),
-              std::string(ctl::ToString(config.method)).c_str());
+  std::printf(
+      "exo-controller: all %zu drives in Operation enabled, %zu sensors streaming; "
+      "running %s\n",
+      hw.Map().drives.size(), hw.Map().sensors.size(),
+      std::string(ctl::ToString(config.method)).c_str());
   std::fflush(stdout);
 
   runtime->Run(clock);
 
   if (tool::StopRequested()) {
-    std::printf("exo-controller: signal %d: bringing every drive to a safe state (target torque "
-                "0, quick stop 0x0002, then disable voltage 0x0000)\n",
-                tool::StopSignal());
+    std::printf(
+        "exo-controller: signal %d: bringing every drive to a safe state (target torque "
+        "0, quick stop 0x0002, then disable voltage 0x0000)\n",
+        tool::StopSignal());
   } else {
-    std::printf("exo-controller: run over (%s): bringing every drive to a safe state (target "
-                "torque 0, quick stop 0x0002, then disable voltage 0x0000)\n",
-                runtime->Summary().final_state == ctl::SupervisorState::kDisabled
-                    ? "the supervisor disabled the drives"
-                    : "duration reached");
+    std::printf(
+        "exo-controller: run over (%s): bringing every drive to a safe state (target "
+        "torque 0, quick stop 0x0002, then disable voltage 0x0000)\n",
+        runtime->Summary().final_state == ctl::SupervisorState::kDisabled
+            ? "the supervisor disabled the drives"
+            : "duration reached");
   }
   std::fflush(stdout);
   const ctl::DeactivateResult off = runtime->Shutdown(clock);
   if (off.confirmed) {
-    std::printf("exo-controller: every drive disabled (statusword confirmed, %d shutdown "
-                "cycles), sensors stopped (0x0C), nodes pre-operational\n",
-                off.cycles);
+    std::printf(
+        "exo-controller: every drive disabled (statusword confirmed, %d shutdown "
+        "cycles), sensors stopped (0x0C), nodes pre-operational\n",
+        off.cycles);
   } else {
     std::fprintf(stderr, "exo-controller: DRIVES NOT CONFIRMED DISABLED after %d cycles: %s\n",
                  off.cycles, off.detail.c_str());

@@ -46,12 +46,14 @@ echo
 
 for m in passive ff vmc bas fcm bas+fcm; do
   [ -f "$work/$m/result.txt" ] || continue
-  [ "$(val "$m" controller_exit)" = 0 ] || { echo "FAIL $m: exo-controller exit $(val "$m" controller_exit)"; fail=1; }
   [ "$(val "$m" nodes_enabled)" = 9 ] || { echo "FAIL $m: $(val "$m" nodes_enabled)/9 drives enabled"; fail=1; }
   [ "$(val "$m" decode_exit)" = 0 ] || { echo "FAIL $m: exo-candecode exit $(val "$m" decode_exit)"; fail=1; }
-  [ "$(val "$m" faults)" = 0 ] || { echo "FAIL $m: $(val "$m" faults) supervisor faults"; fail=1; }
   [ "$(val "$m" cycles)" = 400 ] || { echo "FAIL $m: $(val "$m" cycles) cycles, expected 400"; fail=1; }
+  # The passive baseline is not controlled: the arm sags onto SC1's hard stop unsupported and
+  # the supervisor trips (position/velocity limit); it still sends zero torque throughout.
   [ "$m" = passive ] && continue
+  [ "$(val "$m" controller_exit)" = 0 ] || { echo "FAIL $m: exo-controller exit $(val "$m" controller_exit)"; fail=1; }
+  [ "$(val "$m" faults)" = 0 ] || { echo "FAIL $m: $(val "$m" faults) supervisor faults"; fail=1; }
   for c in UA FA HA; do
     bad=$(/usr/bin/python3 -c "import sys; r, p, mx = map(float, sys.argv[1:]); \
 print('rms' if r > 1.2 * p + 1.0 else ('max' if mx >= 60.0 else ''))" \

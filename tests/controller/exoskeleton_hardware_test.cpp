@@ -173,8 +173,8 @@ TEST(ExoskeletonHardwareTest, ReadsJointAndSensorValuesInSiUnits) {
   b.Create();
   ASSERT_TRUE(b.hw().Activate(b)) << b.hw().FailureReason();
   // docs/protocol.md section 2: 16384 counts x gear 100 = 1 638 400 counts per joint turn.
-  b.Drive(5).plant.position_counts = 409'600;     // a quarter turn: pi/2 rad
-  b.Drive(5).plant.velocity_counts_s = -163'840;  // -0.1 turn/s: -0.2 pi rad/s
+  b.Drive(5).plant.position_counts = 409'600;                   // a quarter turn: pi/2 rad
+  b.Drive(5).plant.velocity_counts_s = -163'840;                // -0.1 turn/s: -0.2 pi rad/s
   b.Sensor(0).wrench = {1.0, -2.5, 49.98, 0.5, -1.25, 4.9995};  // the golden RFT reading
   b.Cycle();  // the plant's values are sampled at the next SYNC
   const HardwareState st = b.Cycle();

@@ -11,6 +11,8 @@
 set -euo pipefail
 bin=${1:?usage}; closure=${2:?usage}; src=${3:?usage}; sim=${4:?usage}
 fail=0
+work=$(mktemp -d /tmp/exo-link-check.XXXXXX)
+trap 'rm -rf "$work"' EXIT
 
 bullet_libs() { { readelf -d "$1" | grep NEEDED; ldd "$1" 2>/dev/null || true; } |
   grep -Ei 'libBullet|libLinearMath|exo_sim' || true; }
@@ -23,14 +25,17 @@ if [ -n "$found" ]; then echo "FAIL: exo-controller links Bullet/exo::sim librar
 found=$(sim_symbols "$bin")
 if [ -n "$found" ]; then echo "FAIL: exo-controller contains exo::sim or Bullet symbols:"; echo "$found"; fail=1; fi
 
-# Compilation units: every object linked in names its source file in DW_AT_name.
-if readelf --debug-dump=info "$bin" 2>/dev/null | grep -q DW_AT_name; then
-  cus=$(readelf --debug-dump=info "$bin" 2>/dev/null |
-    awk '/DW_TAG_compile_unit/ {cu = 1; next} cu && /DW_AT_name/ {print $NF; cu = 0}' |
-    grep -E "^$src/sim/|/sim/(src|tools|include)/" || true)
+# Compilation units: every object linked in names its source file in DW_AT_name (depth 1 = the
+# compile-unit DIEs only).
+readelf --debug-dump=info --dwarf-depth=1 "$bin" > "$work/cus.txt" 2>/dev/null || true
+if grep -q DW_TAG_compile_unit "$work/cus.txt"; then
+  awk '/DW_TAG_compile_unit/ {cu = 1; next} cu && /DW_AT_name/ {print $NF; cu = 0}' "$work/cus.txt" \
+    > "$work/cu_names.txt"
+  cus=$(grep -E "^$src/sim/|/sim/(src|tools|include)/" "$work/cu_names.txt" || true)
   if [ -n "$cus" ]; then echo "FAIL: objects from sim/ are linked in:"; echo "$cus"; fail=1; fi
-  ncu=$(readelf --debug-dump=info "$bin" 2>/dev/null | grep -c DW_TAG_compile_unit || true)
-  echo "exo-controller: $ncu compilation units, none from sim/"
+  ncu=$(grep -c "^$src/" "$work/cu_names.txt" || true)
+  echo "exo-controller: $(wc -l < "$work/cu_names.txt") compilation units ($ncu from this source tree), none from sim/"
+  [ "$ncu" -gt 0 ] || { echo "FAIL: no compilation unit of this tree found (DWARF format?)"; fail=1; }
 else
   echo "note: no debug info in $bin; compilation-unit check skipped"
 fi

@@ -13,10 +13,8 @@ namespace exo::controller {
 
 std::string_view ToString(Pacing p) noexcept {
   switch (p) {
-    case Pacing::kLockStep:
-      return "lock-step";
-    case Pacing::kRealTime:
-      return "real-time";
+    case Pacing::kLockStep: return "lock-step";
+    case Pacing::kRealTime: return "real-time";
   }
   return "?";
 }
@@ -75,9 +73,10 @@ class Reader {
   }
 
   /// Calls `on(key, value)` for each entry of mapping `node`; keys not in `known` are errors.
-  void Section(const YAML::Node& node, const std::string& prefix,
-               const std::map<std::string, std::function<void(const YAML::Node&,
-                                                              const std::string&)>>& known) const {
+  void Section(
+      const YAML::Node& node, const std::string& prefix,
+      const std::map<std::string, std::function<void(const YAML::Node&, const std::string&)>>&
+          known) const {
     if (!node.IsMap()) Fail(node, prefix, "expected a mapping");
     for (const auto& kv : node) {
       const std::string k = kv.first.as<std::string>();
@@ -96,8 +95,7 @@ class Reader {
   std::filesystem::path file_;
 };
 
-using Handlers =
-    std::map<std::string, std::function<void(const YAML::Node&, const std::string&)>>;
+using Handlers = std::map<std::string, std::function<void(const YAML::Node&, const std::string&)>>;
 
 }  // namespace
 

@@ -22,12 +22,9 @@ std::int64_t SteadyNs() noexcept {
 
 std::uint8_t SignalStatusNumber(SignalStatus s) noexcept {
   switch (s) {
-    case SignalStatus::kTaring:
-      return 0;
-    case SignalStatus::kReady:
-      return 1;
-    case SignalStatus::kTareFailed:
-      return 2;
+    case SignalStatus::kTaring: return 0;
+    case SignalStatus::kReady: return 1;
+    case SignalStatus::kTareFailed: return 2;
   }
   return 3;
 }
@@ -94,8 +91,7 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
   for (int j = 0; j < kJoints; ++j) {
     const hil::DriveEntry& d = hardware_->DriveOf(j);
     const double drive_max = static_cast<double>(d.rated_torque_mnm) * 1e-3 *
-                             static_cast<double>(hardware_->MaxPerMille(j)) * 1e-3 *
-                             d.gear_ratio;
+                             static_cast<double>(hardware_->MaxPerMille(j)) * 1e-3 * d.gear_ratio;
     limits.torque(j) = std::min(limits.torque(j), drive_max);
   }
   supervisor_ = std::make_unique<SafetySupervisor>(safety_config, limits, period_s_);
@@ -138,7 +134,8 @@ void ControllerRuntime::DrainFaults() noexcept {
     const std::string_view to = ToString(SafeState(rec.kind));
     // stderr is unbuffered: no allocation. Faults are rare events, not per-cycle output.
     std::fprintf(stderr,
-                 "exo-controller: [cycle %" PRIu64 "] supervisor: %.*s (%.*s %u, axis %u, value "
+                 "exo-controller: [cycle %" PRIu64
+                 "] supervisor: %.*s (%.*s %u, axis %u, value "
                  "%.6g) -> %.*s\n",
                  rec.cycle, static_cast<int>(kind.size()), kind.data(),
                  static_cast<int>(source.size()), source.data(), unsigned{rec.index},
@@ -178,9 +175,8 @@ void ControllerRuntime::Cycle() noexcept {
     ++tare_restarts_;
     if (tare_restarts_ == 1 || state_.cycle == kTareRetryCycles) {
       const std::string_view why = ToString(signals_->tare_status());
-      std::fprintf(stderr,
-                   "exo-controller: [cycle %" PRIu64 "] tare refused (%.*s), %s\n", state_.cycle,
-                   static_cast<int>(why.size()), why.data(),
+      std::fprintf(stderr, "exo-controller: [cycle %" PRIu64 "] tare refused (%.*s), %s\n",
+                   state_.cycle, static_cast<int>(why.size()), why.data(),
                    state_.cycle == kTareRetryCycles ? "giving up: no force feedback this run"
                                                     : "restarting it until it holds still");
     }
@@ -289,7 +285,12 @@ void ControllerRuntime::Run(RuntimeClock& clock) noexcept {
   std::int64_t next_sync = wall0;
   while (!clock.StopRequested()) {
     if (options_.max_cycles != 0 && summary_.cycles >= options_.max_cycles) break;
-    if (summary_.final_state == SupervisorState::kDisabled && summary_.cycles > 0) break;
+    // Nothing more to do once the supervisor disabled every drive (the passive baseline runs its
+    // cycles to the end: its torque is zero in every state).
+    if (!options_.passive && summary_.final_state == SupervisorState::kDisabled &&
+        summary_.cycles > 0) {
+      break;
+    }
     if (!lock_step) {
       // Until the tick: keep the bus serviced (heartbeats in, the master's heartbeat out).
       for (std::int64_t now = clock.Now(); now < next_sync; now = clock.Now()) {
@@ -312,8 +313,7 @@ void ControllerRuntime::Run(RuntimeClock& clock) noexcept {
       const std::int64_t now = clock.Now();
       if (next_sync <= now) {
         // Late (not scheduled in time): skip the missed ticks instead of bursting SYNCs.
-        summary_.realtime_overruns +=
-            static_cast<std::uint64_t>((now - next_sync) / period) + 1;
+        summary_.realtime_overruns += static_cast<std::uint64_t>((now - next_sync) / period) + 1;
         next_sync = now + period;
       }
     }
@@ -339,7 +339,8 @@ void ControllerRuntime::PrintSummary(std::FILE* out) const {
   for (const auto v : s.sensor_missed) sm += v;
   const std::string_view method = ToString(config_.method);
   std::fprintf(out,
-               "exo-controller: summary: method %.*s%s, %" PRIu64 " cycles (%.3f s at %.1f Hz, "
+               "exo-controller: summary: method %.*s%s, %" PRIu64
+               " cycles (%.3f s at %.1f Hz, "
                "%s), run time %.2f s\n",
                static_cast<int>(method.size()), method.data(), options_.passive ? " (passive)" : "",
                s.cycles, static_cast<double>(s.cycles) * period_s_, 1.0 / period_s_,

@@ -65,7 +65,7 @@ struct ExoskeletonHardware::Joint {
   hil::canopen::ObjectDictionary* image = nullptr;
   bool has_tpdo2 = false;
   int max_per_mille = 1000;
-  double per_mille_per_nm = 0.0;  // 1000 / (rated [N m] x gear)
+  double per_mille_per_nm = 0.0;                 // 1000 / (rated [N m] x gear)
   std::uint64_t tpdo1_seen = 0, tpdo2_seen = 0;  // TpdoStatus().received at StartCycle()
   std::uint64_t emcy_seen = 0;
   DriveState state;
@@ -164,8 +164,9 @@ void ExoskeletonHardware::Configure() {
     if (dynamic_cast<hil::SocketCanChannel*>(bus->channel.get()) == nullptr) all_socketcan = false;
     bus->sink = std::make_unique<hil::canopen::ChannelSink>(*bus->channel);
     bus->master = std::make_unique<hil::canopen::Master>(*bus->sink, mo);
-    const bool has_drive = std::any_of(map_.drives.begin(), map_.drives.end(),
-                                       [&](const hil::DriveEntry& d) { return d.bus == entry.name; });
+    const bool has_drive =
+        std::any_of(map_.drives.begin(), map_.drives.end(),
+                    [&](const hil::DriveEntry& d) { return d.bus == entry.name; });
     if (has_drive) {
       bus->bringup = std::make_unique<hil::DriveBringup>(
           *bus->master, map_, entry.name, options_.bus_map.parent_path(), options_.bringup);
@@ -213,7 +214,8 @@ void ExoskeletonHardware::NoteBusCycle(Bus& bus) {
   bus.tpdo1_at_cycle.reserve(joints_.size());
   for (const auto& j : joints_) {
     if (buses_[static_cast<std::size_t>(j->bus)].get() == &bus) {
-      bus.tpdo1_at_cycle.emplace_back(j->entry->node, bus.master->TpdoStatus(j->entry->node, 1).received);
+      bus.tpdo1_at_cycle.emplace_back(j->entry->node,
+                                      bus.master->TpdoStatus(j->entry->node, 1).received);
     }
   }
 }
@@ -285,8 +287,8 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
           Joint& j = *joints_[i];
           if (buses_[static_cast<std::size_t>(j.bus)].get() != bus.get()) continue;
           const double lim = j.max_per_mille;
-          const double pm = std::clamp(std::round(tau(static_cast<int>(i)) * j.per_mille_per_nm),
-                                       -lim, lim);
+          const double pm =
+              std::clamp(std::round(tau(static_cast<int>(i)) * j.per_mille_per_nm), -lim, lim);
           (void)j.image->Set<std::int16_t>(kTargetTorque, 0,
                                            std::isfinite(pm) ? static_cast<std::int16_t>(pm) : 0);
           last_torque_(static_cast<int>(i)) = std::isfinite(pm) ? pm / j.per_mille_per_nm : 0.0;
@@ -298,7 +300,8 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
       // in lock-step a cycle also waits for every drive's TPDO1 of the previous one (or the
       // frame timeout).
       if (bus->bringup->CycleDue(now, options_.lock_step) &&
-          (!options_.lock_step || BusFramesIn(*bus) || now - bus->last_cycle_ns >= options_.frame_timeout_ns)) {
+          (!options_.lock_step || BusFramesIn(*bus) ||
+           now - bus->last_cycle_ns >= options_.frame_timeout_ns)) {
         bus->master->SendRpdos();
         bus->master->SendSync(now);
         bus->bringup->CycleSent(now);
@@ -366,10 +369,10 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
     for (int j = 0; j < kJoints; ++j) {
       const DriveState& d = st.drives[static_cast<std::size_t>(j)];
       if (d.tpdo1_fresh && (d.statusword & 0x6F) != 0x27) {
-        Fail(d.node, "node " + std::to_string(d.node) + " (" +
-                         std::string(hil::kDefaultJoints[static_cast<std::size_t>(j)]) +
-                         "): left Operation enabled while the sensors started: " +
-                         StateText(d.statusword));
+        Fail(d.node,
+             "node " + std::to_string(d.node) + " (" +
+                 std::string(hil::kDefaultJoints[static_cast<std::size_t>(j)]) +
+                 "): left Operation enabled while the sensors started: " + StateText(d.statusword));
       }
     }
   }
@@ -455,9 +458,9 @@ void ExoskeletonHardware::Read(HardwareState& out) noexcept {
     }
     if (j.has_tpdo2 && d.tpdo2_fresh) {
       // Counts/s scale as counts: rad/s = value x 2 pi / (counts_per_rev x gear).
-      d.velocity_rad_s =
-          static_cast<double>(j.image->Get<std::int32_t>(kVelocity, 0).value_or(0)) * 2.0 *
-          3.14159265358979323846 / (j.entry->counts_per_rev * j.entry->gear_ratio);
+      d.velocity_rad_s = static_cast<double>(j.image->Get<std::int32_t>(kVelocity, 0).value_or(0)) *
+                         2.0 * 3.14159265358979323846 /
+                         (j.entry->counts_per_rev * j.entry->gear_ratio);
     } else if (j.has_tpdo2) {
       ++d.tpdo2_missed;
       complete = false;
@@ -517,7 +520,8 @@ void ExoskeletonHardware::Write(const HardwareCommand& command) noexcept {
     } else {
       ++write_stats_.non_finite;
     }
-    const double limit = std::min<double>(j.max_per_mille, std::numeric_limits<std::int16_t>::max());
+    const double limit =
+        std::min<double>(j.max_per_mille, std::numeric_limits<std::int16_t>::max());
     if (pm > limit || pm < -limit) {
       pm = std::clamp(pm, -limit, limit);
       ++write_stats_.clamped[i];

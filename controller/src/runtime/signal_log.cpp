@@ -35,8 +35,7 @@ std::string SignalLog::Header() {
     for (const char* a : kAxes) h += std::string(",w_") + c + "_" + a;
   }
   for (const char* c : kCuffNames) {
-    h += std::string(",kf_") + c + "_y," + "kf_" + c + "_z," + "kt_" + c + "_z," + "kt_" + c +
-         "_y";
+    h += std::string(",kf_") + c + "_y," + "kf_" + c + "_z," + "kt_" + c + "_z," + "kt_" + c + "_y";
   }
   h += ",kc_elbow,kc_wrist,intent_elbow,intent_wrist,pc_elbow,pc_wrist";
   JointColumns(h, "tau_com_");
@@ -58,8 +57,8 @@ SignalLog::SignalLog(const std::filesystem::path& path, std::size_t capacity)
     : ring_(std::max<std::size_t>(capacity, 16) + 1) {
   file_ = std::fopen(path.string().c_str(), "w");
   if (file_ == nullptr) {
-    throw std::runtime_error("log: " + path.string() + ": cannot be opened for writing: " +
-                             std::strerror(errno));
+    throw std::runtime_error("log: " + path.string() +
+                             ": cannot be opened for writing: " + std::strerror(errno));
   }
   std::fprintf(file_, "# exo-controller signal log, format 1 (docs/controller.md)\n%s\n",
                Header().c_str());
@@ -126,10 +125,10 @@ void SignalLog::WriteRow(const SignalRecord& r) noexcept {
   Joints(f, r.terms.qd_virtual);
   const std::string_view state = ToString(r.state);
   const std::string_view cause = ToString(r.cause);
-  const int n = std::fprintf(f, ",%.*s,%.*s,%u,%u,%u\n", static_cast<int>(state.size()),
-                             state.data(), static_cast<int>(cause.size()), cause.data(),
-                             unsigned{r.signal_status}, unsigned{r.drives_fresh},
-                             unsigned{r.sensors_fresh});
+  const int n =
+      std::fprintf(f, ",%.*s,%.*s,%u,%u,%u\n", static_cast<int>(state.size()), state.data(),
+                   static_cast<int>(cause.size()), cause.data(), unsigned{r.signal_status},
+                   unsigned{r.drives_fresh}, unsigned{r.sensors_fresh});
   if (n < 0) write_error_ = true;
   written_.fetch_add(1, std::memory_order_relaxed);
 }

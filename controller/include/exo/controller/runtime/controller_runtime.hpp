@@ -63,13 +63,13 @@ struct RunSummary {
   std::array<std::uint64_t, kCuffs> sensor_missed{};
   std::array<CuffFigures, kCuffs> cuffs{};
   std::array<std::uint64_t, kFaultKinds> faults{};  ///< supervisor records per kind
-  std::uint64_t faults_total = 0;    ///< records whose kind leads to hold or worse
+  std::uint64_t faults_total = 0;                   ///< records whose kind leads to hold or worse
   std::uint64_t warnings_total = 0;  ///< records of warnings (missed frame, bus error passive)
   SupervisorState final_state = SupervisorState::kDisabled;
   FaultKind final_cause = FaultKind::kNone;
   std::uint64_t first_trip_cycle = 0;  ///< first cycle the supervisor left kRunning (0: never)
   TareStatus tare = TareStatus::kCollecting;
-  std::uint64_t tare_cycle = 0;  ///< cycle the tare completed
+  std::uint64_t tare_cycle = 0;         ///< cycle the tare completed
   std::uint64_t realtime_overruns = 0;  ///< real-time pacing: ticks missed
   double compute_max_us = 0.0;          ///< longest signals+law+supervisor+write [us]
   double compute_sum_us = 0.0;

@@ -57,14 +57,14 @@ inline constexpr int kMaxBuses = 8;
 
 /// One drive's state as read this cycle (joint side, chain order).
 struct DriveState {
-  std::uint8_t node = 0;          ///< CANopen node id
-  std::uint8_t bus = 0;           ///< index into HardwareState::buses
-  double position_rad = 0.0;      ///< 0x6064 -> joint angle [rad] (counts_per_rev, gear ratio)
-  double velocity_rad_s = 0.0;    ///< 0x606C -> joint velocity [rad/s]
-  double torque_nm = 0.0;         ///< 0x6077 per mille -> joint torque [N m] (rated torque, gear)
-  std::uint16_t statusword = 0;   ///< 0x6041
-  bool tpdo1_fresh = false;       ///< TPDO1 (statusword, position, torque) arrived this cycle
-  bool tpdo2_fresh = false;       ///< TPDO2 (velocity) arrived this cycle
+  std::uint8_t node = 0;         ///< CANopen node id
+  std::uint8_t bus = 0;          ///< index into HardwareState::buses
+  double position_rad = 0.0;     ///< 0x6064 -> joint angle [rad] (counts_per_rev, gear ratio)
+  double velocity_rad_s = 0.0;   ///< 0x606C -> joint velocity [rad/s]
+  double torque_nm = 0.0;        ///< 0x6077 per mille -> joint torque [N m] (rated torque, gear)
+  std::uint16_t statusword = 0;  ///< 0x6041
+  bool tpdo1_fresh = false;      ///< TPDO1 (statusword, position, torque) arrived this cycle
+  bool tpdo2_fresh = false;      ///< TPDO2 (velocity) arrived this cycle
   std::uint32_t tpdo1_missed_in_row = 0;  ///< consecutive cycles without TPDO1
   std::uint64_t tpdo1_missed = 0;         ///< cycles without TPDO1 since activation
   std::uint64_t tpdo2_missed = 0;         ///< cycles without TPDO2 since activation
@@ -79,9 +79,9 @@ struct DriveState {
 
 /// One F/T sensor's reading of this cycle (sensor frame).
 struct SensorState {
-  Wrench wrench = Wrench::Zero();  ///< newest reading [N, N m] (held when none came)
-  std::uint8_t overload_mask = 0;  ///< the profile's overload bits of that reading
-  bool fresh = false;              ///< a complete reading arrived this cycle
+  Wrench wrench = Wrench::Zero();   ///< newest reading [N, N m] (held when none came)
+  std::uint8_t overload_mask = 0;   ///< the profile's overload bits of that reading
+  bool fresh = false;               ///< a complete reading arrived this cycle
   std::uint32_t missed_in_row = 0;  ///< consecutive cycles without a reading
   std::uint64_t missed = 0;         ///< cycles without a reading since activation
   std::uint64_t dropped = 0;        ///< frames the decoder dropped (orphan, unpaired, malformed)
@@ -96,8 +96,8 @@ struct BusStatus {
 
 /// Everything Read() reports. Fixed size, no heap memory.
 struct HardwareState {
-  std::uint64_t cycle = 0;        ///< cycles (SYNCs) since activation, 1 = the first
-  std::int64_t sync_ns = 0;       ///< time StartCycle() sent this cycle's SYNC [ns, monotonic]
+  std::uint64_t cycle = 0;   ///< cycles (SYNCs) since activation, 1 = the first
+  std::int64_t sync_ns = 0;  ///< time StartCycle() sent this cycle's SYNC [ns, monotonic]
   std::array<DriveState, kJoints> drives{};
   std::array<SensorState, kCuffs> sensors{};
   std::array<BusStatus, kMaxBuses> buses{};
@@ -108,7 +108,7 @@ struct HardwareState {
 /// What Write() sends: one controlword and one joint torque per drive (chain order).
 struct HardwareCommand {
   std::array<std::uint16_t, kJoints> controlword{};  ///< 0x6040
-  JointVector torque_nm = JointVector::Zero();        ///< joint torque [N m] -> 0x6071
+  JointVector torque_nm = JointVector::Zero();       ///< joint torque [N m] -> 0x6071
 };
 
 /// Counters of Write().
@@ -122,7 +122,7 @@ struct HardwareOptions {
   std::filesystem::path bus_map;  ///< the bus map YAML (EDS paths are relative to its folder)
   /// Interface per bus, in the bus map's order; empty = the buses' own names.
   std::vector<std::string> interfaces;
-  hil::BringupOptions bringup;         ///< cycle period, timeouts, fault reset, heartbeats
+  hil::BringupOptions bringup;                ///< cycle period, timeouts, fault reset, heartbeats
   std::int64_t sdo_timeout_ns = 500'000'000;  ///< SDO response timeout [ns]
   /// Cycles after the drives were enabled within which every sensor must have answered (the
   /// start command goes out before the bring-up).
@@ -157,9 +157,8 @@ class MonotonicClock final : public RuntimeClock {
 };
 
 /// Opens the channel of one bus: `iface` is the interface the options name for `bus`.
-using ChannelFactory =
-    std::function<std::unique_ptr<hil::CanChannel>(const hil::BusEntry& bus,
-                                                   const std::string& iface)>;
+using ChannelFactory = std::function<std::unique_ptr<hil::CanChannel>(const hil::BusEntry& bus,
+                                                                      const std::string& iface)>;
 
 /// Result of Deactivate().
 struct DeactivateResult {

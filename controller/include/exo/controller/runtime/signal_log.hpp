@@ -27,7 +27,7 @@ namespace exo::controller {
 /// One row of the log.
 struct SignalRecord {
   std::uint64_t cycle = 0;
-  double t_s = 0.0;  ///< cycle x T [s] (simulated time in lock-step, run time in real time)
+  double t_s = 0.0;    ///< cycle x T [s] (simulated time in lock-step, run time in real time)
   ControlInput input;  ///< q, qd, qdd, the wrenches (tared, filtered) the law was given
   ControlTerms terms;  ///< everything the law computed
   JointVector tau_out = JointVector::Zero();  ///< what went to the drives [N m]
