@@ -616,3 +616,39 @@ TEST(SimFaultTest, RpdoTimeoutFaultsTheDriveWithEmcy8250) {
 
 }  // namespace
 }  // namespace exo::sim::devices
+
+namespace exo::sim::devices {
+namespace {
+
+/// The frames of a lock-step run with faults: the same host frames every time.
+std::vector<std::string> FaultRun(const std::vector<std::string>& faults) {
+  Rig rig(faults);
+  rig.StartAll();
+  for (const hil::SensorEntry& s : hil::DefaultBusMap().sensors) {
+    rig.Send(hil::rft::RobotousRft(s.rft).StartCommand());
+  }
+  rig.EnableAll();
+  for (int k = 0; k < 30; ++k) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, k == 12 ? 0x80 : 0x0F, 0);
+    rig.Sync();
+  }
+  std::vector<std::string> out;
+  for (const Logged& l : rig.log()) out.push_back(std::to_string(l.sync) + " " + Hex(l.frame));
+  return out;
+}
+
+TEST(SimFaultTest, LockStepRunsWithFaultsAreIdenticalFrameForFrame) {
+  const std::vector<std::string> faults{"emcy=0x2310:EL2@0.05+0.05", "sensor_garbage:UA@0.1+0.05",
+                                        "sensor_stuck:FA@0.05", "no_tpdo:SH1@0.2+0.02"};
+  const auto a = FaultRun(faults);
+  const auto b = FaultRun(faults);
+  ASSERT_GT(a.size(), 30U * 30U);
+  EXPECT_TRUE(a == b) << "two runs with the same faults differ";
+  // One cycle later is another log (the comparison can fail).
+  const auto c = FaultRun({"emcy=0x2310:EL2@0.0625+0.05", "sensor_garbage:UA@0.1+0.05",
+                           "sensor_stuck:FA@0.05", "no_tpdo:SH1@0.2+0.02"});
+  EXPECT_FALSE(a == c);
+}
+
+}  // namespace
+}  // namespace exo::sim::devices
