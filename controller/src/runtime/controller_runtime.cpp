@@ -232,10 +232,12 @@ void ControllerRuntime::Cycle() noexcept {
   // Passive: the unpowered baseline sends zero torque whatever the supervisor's state (walls and
   // hold damping included); the supervisor still detects and logs.
   command_.torque_nm = options_.passive ? JointVector::Zero() : safety_out_.tau;
+  const std::int64_t t1 = SteadyNs();
   hardware_->Write(command_);
-  const double us = static_cast<double>(SteadyNs() - t0) * 1e-3;
+  const double us = static_cast<double>(t1 - t0) * 1e-3;
   summary_.compute_max_us = std::max(summary_.compute_max_us, us);
   summary_.compute_sum_us += us;
+  summary_.write_sum_us += static_cast<double>(SteadyNs() - t1) * 1e-3;
 
   // Interaction figures, once the wrenches are tared.
   if (status == SignalStatus::kReady) {
@@ -377,11 +379,12 @@ void ControllerRuntime::PrintSummary(std::FILE* out) const {
   std::uint64_t clamped = 0;
   for (const auto v : hardware_->Stats().clamped) clamped += v;
   std::fprintf(out,
-               "exo-controller: summary: compute per cycle mean %.1f us, max %.1f us; torque "
-               "commands clamped to 0x6072 %" PRIu64 "; log rows %" PRIu64 " (dropped %" PRIu64
-               ")\n",
+               "exo-controller: summary: compute per cycle (read, signals, law, supervisor) mean "
+               "%.1f us, max %.1f us; write (RPDOs to the kernel) mean %.1f us; torque commands "
+               "clamped to 0x6072 %" PRIu64 "; log rows %" PRIu64 " (dropped %" PRIu64 ")\n",
                s.cycles ? s.compute_sum_us / static_cast<double>(s.cycles) : 0.0, s.compute_max_us,
-               clamped, s.log_written, s.log_dropped);
+               s.cycles ? s.write_sum_us / static_cast<double>(s.cycles) : 0.0, clamped,
+               s.log_written, s.log_dropped);
 }
 
 }  // namespace exo::controller

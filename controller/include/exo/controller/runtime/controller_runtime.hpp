@@ -71,8 +71,9 @@ struct RunSummary {
   TareStatus tare = TareStatus::kCollecting;
   std::uint64_t tare_cycle = 0;         ///< cycle the tare completed
   std::uint64_t realtime_overruns = 0;  ///< real-time pacing: ticks missed
-  double compute_max_us = 0.0;          ///< longest signals+law+supervisor+write [us]
+  double compute_max_us = 0.0;          ///< longest read+signals+law+supervisor [us]
   double compute_sum_us = 0.0;
+  double write_sum_us = 0.0;  ///< Write(): mirrors, RPDO packing and the send system calls
   double wall_s = 0.0;  ///< run time [s]
   std::uint64_t log_written = 0, log_dropped = 0;
 };
