@@ -21,7 +21,9 @@ int FindLink(const StrapParams& p, const BodyKinematics& body, const std::string
              const char* key) {
   try {
     const int index = body.body().LinkIndex(link);
-    if (index < 0) throw std::runtime_error("the root link is fixed to the world");
+    if (body.body().body_link(index) < 0) {
+      throw std::runtime_error("the root link is fixed to the world");
+    }
     return index;
   } catch (const std::runtime_error& e) {
     throw std::runtime_error("strap '" + p.name + "': " + key + " '" + link + "': " + e.what());
@@ -79,18 +81,20 @@ StrapModel::StrapModel(const StrapParams& params, const BodyKinematics& human,
       throw std::runtime_error("strap '" + params_.name + "': donning offset is not finite");
     }
   }
-  human_link_ = FindLink(params_, human, params_.human_link, "human_link");
-  cuff_link_ = FindLink(params_, exo, params_.cuff_link, "cuff_link");
-  const btTransform segment = human.UrdfFrame(human_link_);
-  const btTransform cuff = exo.UrdfFrame(cuff_link_);
+  human_frame_ = FindLink(params_, human, params_.human_link, "human_link");
+  cuff_frame_ = FindLink(params_, exo, params_.cuff_link, "cuff_link");
+  human_link_ = human.body().body_link(human_frame_);
+  cuff_link_ = exo.body().body_link(cuff_frame_);
+  const btTransform segment = human.UrdfFrame(human_frame_);
+  const btTransform cuff = exo.UrdfFrame(cuff_frame_);
   const btTransform offset(RotationFromVector(params_.offset_rotation), params_.offset_position);
   segment_to_attachment_ = segment.inverse() * cuff * offset;
   Compute(human, exo);
 }
 
 void StrapModel::Compute(const BodyKinematics& human, const BodyKinematics& exo) noexcept {
-  const btTransform attachment = human.UrdfFrame(human_link_) * segment_to_attachment_;
-  const btTransform cuff = exo.UrdfFrame(cuff_link_);
+  const btTransform attachment = human.UrdfFrame(human_frame_) * segment_to_attachment_;
+  const btTransform cuff = exo.UrdfFrame(cuff_frame_);
   const btMatrix3x3& ra = attachment.getBasis();
   const btMatrix3x3 ra_t = ra.transpose();
   const btVector3& p = cuff.getOrigin();

@@ -40,14 +40,15 @@ class BodyKinematics {
   /// world-frame motion from the current joint positions and velocities.
   void Refresh() noexcept;
 
-  /// Motion of Bullet link `link` as of the last Refresh(); -1 = the fixed base (its world
-  /// pose, zero velocity). `link` must be in [-1, number of links).
+  /// Motion of the rigid body carrying link id `link` (UrdfMultiBody::LinkIndex(); a Bullet
+  /// link or a merged fixed link, which moves with its carrier) as of the last Refresh(); -1 =
+  /// the fixed base (its world pose, zero velocity).
   [[nodiscard]] const LinkMotion& link(int link) const noexcept {
-    return motion_[static_cast<std::size_t>(link + 1)];
+    return motion_[static_cast<std::size_t>(body_->body_link(link) + 1)];
   }
-  /// World pose of the URDF frame of Bullet link `link` as of the last Refresh().
+  /// World pose of the URDF frame of link id `link` as of the last Refresh().
   [[nodiscard]] btTransform UrdfFrame(int link) const noexcept {
-    return motion_[static_cast<std::size_t>(link + 1)].com_pose * body_->link_to_urdf(link);
+    return this->link(link).com_pose * body_->link_to_urdf(link);
   }
   [[nodiscard]] UrdfMultiBody& body() const noexcept { return *body_; }
 

@@ -6,7 +6,12 @@
 ///
 /// What is built: a fixed-base btMultiBody whose base is the URDF root link; one Bullet link per
 /// other URDF link, in depth-first order: revolute/continuous joints as revolute links, fixed
-/// joints as fixed links (sensor and cuff frames stay addressable). Each Bullet link frame sits
+/// joints as fixed links (sensor and cuff frames stay addressable). With
+/// MultiBodyOptions::merge_fixed_links a link on a fixed joint is not a Bullet link: its mass
+/// and inertia are folded into the rigid body of its nearest movable ancestor (parallel-axis
+/// theorem) and it stays addressable as a frame on that body (a link id past the Bullet links,
+/// see LinkIndex()); the dynamics are the same, with fewer links to propagate. Each Bullet
+/// link frame sits
 /// at the link's centre of mass with axes along its principal axes of inertia (Bullet's
 /// convention: diagonal link inertia); link_to_urdf() gives the URDF link frame in it.
 /// Damping off (linear and angular damping 0), velocity clamp and impulse clamp off, gyroscopic
@@ -36,6 +41,8 @@ namespace exo::sim {
 struct MultiBodyOptions {
   /// Pose of the URDF root link frame in the Bullet world.
   btTransform base_pose = btTransform::getIdentity();
+  /// Fold links on fixed joints into their parent's rigid body (see the file comment).
+  bool merge_fixed_links = false;
 };
 
 /// A btMultiBody built from a URDF, with the name maps and frame offsets the simulator needs.
@@ -66,13 +73,22 @@ class UrdfMultiBody {
   [[nodiscard]] const std::string& joint_name(int j) const { return joint_names_[j]; }
   /// Bullet link index moved by movable joint j.
   [[nodiscard]] int joint_link(int j) const { return joint_links_[j]; }
-  /// Bullet link index of URDF link `name`; -1 for the root (the base).
+  /// Link id of URDF link `name`: its Bullet link index, -1 for the root (the base), or for a
+  /// link merged into its parent (merge_fixed_links) an id >= multibody().getNumLinks() that
+  /// link_to_urdf(), UrdfLinkWorldTransform() and BodyKinematics accept; body_link() gives the
+  /// Bullet link that carries it.
   /// @throws std::runtime_error when there is no such link
   [[nodiscard]] int LinkIndex(std::string_view name) const;
+  /// Bullet link index (-1 = base) of the rigid body that carries link id `link`: `link`
+  /// itself for a Bullet link, the carrier for a merged one.
+  [[nodiscard]] int body_link(int link) const noexcept {
+    return carrier_link_[static_cast<std::size_t>(link + 1)];
+  }
   /// Index of movable joint `name` in [0, num_joints()).
   /// @throws std::runtime_error when there is no such movable joint
   [[nodiscard]] int JointIndex(std::string_view name) const;
-  /// Pose of the URDF link frame in the Bullet link frame (link = -1: the base).
+  /// Pose of the URDF link frame of link id `link` in the Bullet link frame of body_link(link)
+  /// (link = -1: the base).
   [[nodiscard]] const btTransform& link_to_urdf(int link) const { return link_to_urdf_[link + 1]; }
 
   /// Sets joint positions [rad] (dim num_joints(), order of joint_name()) and refreshes the
@@ -93,6 +109,7 @@ class UrdfMultiBody {
   std::unique_ptr<btMultiBody> body_;
   std::vector<std::string> link_names_;    // index link + 1 (base first)
   std::vector<btTransform> link_to_urdf_;  // index link + 1
+  std::vector<int> carrier_link_;          // index link + 1: Bullet link of the rigid body
   std::vector<std::string> joint_names_;
   std::vector<int> joint_links_;
   btAlignedObjectArray<btQuaternion> scratch_rotations_;

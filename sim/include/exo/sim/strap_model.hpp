@@ -87,8 +87,11 @@ class StrapModel {
 
   [[nodiscard]] const StrapParams& params() const noexcept { return params_; }
   [[nodiscard]] const StrapState& state() const noexcept { return state_; }
-  [[nodiscard]] int human_link() const noexcept { return human_link_; }  ///< Bullet link index
-  [[nodiscard]] int cuff_link() const noexcept { return cuff_link_; }    ///< Bullet link index
+  /// Bullet link index of the rigid body carrying the human segment's frame.
+  [[nodiscard]] int human_link() const noexcept { return human_link_; }
+  /// Bullet link index of the rigid body carrying the cuff frame (with merged fixed links, the
+  /// link the cuff is folded into).
+  [[nodiscard]] int cuff_link() const noexcept { return cuff_link_; }
   /// A in the human segment's URDF link frame (nominal x offset).
   [[nodiscard]] const btTransform& segment_to_attachment() const noexcept {
     return segment_to_attachment_;
@@ -96,7 +99,9 @@ class StrapModel {
 
  private:
   StrapParams params_;
-  int human_link_ = 0;
+  int human_frame_ = 0;  // link ids (UrdfMultiBody::LinkIndex) of the two frames
+  int cuff_frame_ = 0;
+  int human_link_ = 0;  // Bullet links that carry them
   int cuff_link_ = 0;
   btTransform segment_to_attachment_;
   StrapState state_;
