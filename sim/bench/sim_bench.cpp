@@ -1,10 +1,24 @@
-// exo_sim_bench: cost of one 1 ms physics step of the full scene (exoskeleton + subject 1's
-// arm, three straps, nine friction drives, joint limits, three F/T sensors, a PD human torque
-// source tracking a moving target) against a bare Bullet step of the same two bodies (the
-// same double-precision btMultiBodys in a btMultiBodyDynamicsWorld, gravity only), measured in
-// the same run. Prints the medians, their ratio and the real-time factor of the full scene.
+// exo_sim_bench: cost of one 1 ms physics step of the full scene against a bare Bullet step of
+// the same two bodies, measured in the same run. Prints the medians (wall clock and CPU time),
+// their ratio and the real-time factor of the full scene at 1 kHz physics.
 //
 //   exo_sim_bench --benchmark_repetitions=15 --benchmark_report_aggregates_only=true
+//
+// What each benchmark contains:
+// - BM_FullSceneStep: SimWorld::Step(1) of the full scene (the exoskeleton and subject 1's arm
+//   as SimWorld builds them, fixed links merged; three straps; nine drives with friction;
+//   hard stops on all 18 joints; a PD human torque source tracking a moving target) plus the
+//   three F/T sensor models sampling their strap wrench: everything exo-sim does per sub-step.
+//   Counters (averages per step): drives whose dry friction is a constraint (near rest), joints
+//   of the exoskeleton and of the arm at a hard stop.
+// - BM_BareBulletStep: the reference. The same two bodies (UrdfMultiBody with the same
+//   options, so the same links, masses and inertias) in Bullet's stock btMultiBodyDynamicsWorld
+//   with the same solver and iteration count, stepSimulation(1 ms, 0, 1 ms), gravity only: no
+//   straps, drives, limits, sensors, human torques or kinematics refresh.
+// - BM_LeanBareStep: the same two bodies in exo::sim::CollisionFreeMultiBodyWorld (the world
+//   SimWorld uses), gravity only, plus the forward-kinematics refresh SimWorld does after each
+//   step: what the full scene costs without its models, so full / lean is the models' own
+//   overhead.
 
 #include <benchmark/benchmark.h>
 
@@ -59,6 +73,24 @@ class PdArm : public exo::sim::ArmTorqueSource {
   }
 };
 
+/// The bodies as SimWorld builds them.
+exo::sim::MultiBodyOptions SimOptions() {
+  exo::sim::MultiBodyOptions options;
+  options.merge_fixed_links = true;
+  return options;
+}
+
+/// Joints of `body` at or past a URDF limit.
+int JointsAtStop(const exo::sim::UrdfMultiBody& body, const urdf::ModelInterface& urdf) {
+  int n = 0;
+  for (int j = 0; j < body.num_joints(); ++j) {
+    const auto& limits = urdf.getJoint(body.joint_name(j))->limits;
+    const double q = body.multibody().getJointPos(body.joint_link(j));
+    if (limits && (q <= limits->lower || q >= limits->upper)) ++n;
+  }
+  return n;
+}
+
 struct FullScene {
   FullScene() : exo_urdf(Exo()), arm_urdf(Arm()), world(*exo_urdf, arm_urdf.get()) {
     world.SetArmTorqueSource(&pd);
@@ -92,24 +124,35 @@ struct FullScene {
 
 void BM_FullSceneStep(benchmark::State& state) {
   FullScene scene;
+  double motors = 0.0, exo_stops = 0.0, arm_stops = 0.0;
   for (auto _ : state) {
     scene.Step();
     benchmark::DoNotOptimize(scene.sensors[0].output());
+    state.PauseTiming();
+    for (int j = 0; j < 9; ++j) motors += scene.world.drive(j).motor_active() ? 1.0 : 0.0;
+    exo_stops += JointsAtStop(scene.world.exo(), *scene.exo_urdf);
+    arm_stops += JointsAtStop(scene.world.arm(), *scene.arm_urdf);
+    state.ResumeTiming();
   }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["motors"] = motors / n;
+  state.counters["exo_at_stop"] = exo_stops / n;
+  state.counters["arm_at_stop"] = arm_stops / n;
 }
 BENCHMARK(BM_FullSceneStep)->Unit(benchmark::kMicrosecond);
 
 void BM_BareBulletStep(benchmark::State& state) {
   const auto exo_urdf = Exo();
   const auto arm_urdf = Arm();
-  exo::sim::UrdfMultiBody exo(*exo_urdf, "exoskeleton");
-  exo::sim::UrdfMultiBody arm(*arm_urdf, "arm");
+  exo::sim::UrdfMultiBody exo(*exo_urdf, "exoskeleton", SimOptions());
+  exo::sim::UrdfMultiBody arm(*arm_urdf, "arm", SimOptions());
   btDefaultCollisionConfiguration configuration;
   btCollisionDispatcher dispatcher(&configuration);
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
   btMultiBodyDynamicsWorld world(&dispatcher, &broadphase, &solver, &configuration);
   world.setGravity(btVector3(0, 0, -9.81));
+  world.getSolverInfo().m_numIterations = exo::sim::WorldParams{}.solver_iterations;
   world.addMultiBody(&exo.multibody());
   world.addMultiBody(&arm.multibody());
   // Start swinging from the same kind of raised pose (the cost does not depend on it much).
@@ -124,21 +167,61 @@ void BM_BareBulletStep(benchmark::State& state) {
 }
 BENCHMARK(BM_BareBulletStep)->Unit(benchmark::kMicrosecond);
 
-/// Console output plus a copy of every median (or, without repetitions, of every run).
+void BM_LeanBareStep(benchmark::State& state) {
+  const auto exo_urdf = Exo();
+  const auto arm_urdf = Arm();
+  exo::sim::UrdfMultiBody exo(*exo_urdf, "exoskeleton", SimOptions());
+  exo::sim::UrdfMultiBody arm(*arm_urdf, "arm", SimOptions());
+  btDefaultCollisionConfiguration configuration;
+  btCollisionDispatcher dispatcher(&configuration);
+  btDbvtBroadphase broadphase;
+  btMultiBodyConstraintSolver solver;
+  exo::sim::CollisionFreeMultiBodyWorld world(&dispatcher, &broadphase, &solver, &configuration);
+  world.setGravity(btVector3(0, 0, -9.81));
+  world.getSolverInfo().m_numIterations = exo::sim::WorldParams{}.solver_iterations;
+  world.addMultiBody(&exo.multibody());
+  world.addMultiBody(&arm.multibody());
+  exo.SetJointPositions(std::array<double, 9>{0.3, 0.1, 0.6, 0.4, -0.3, 0.8, 0.2, 0.2, 0.1});
+  arm.SetJointPositions(std::array<double, 9>{0.1, 0.0, 0.4, 0.2, 0.0, 0.8, 0.0, 0.0, 0.0});
+  for (auto _ : state) {
+    world.stepSimulation(1e-3, 0, 1e-3);
+    exo.UpdateKinematics();
+    arm.UpdateKinematics();
+    benchmark::DoNotOptimize(exo.multibody().getJointPos(0));
+  }
+  world.removeMultiBody(&arm.multibody());
+  world.removeMultiBody(&exo.multibody());
+}
+BENCHMARK(BM_LeanBareStep)->Unit(benchmark::kMicrosecond);
+
+/// Console output plus a copy of every median (or, without repetitions, of every run), wall
+/// clock and CPU time.
 class MedianReporter : public benchmark::ConsoleReporter {
  public:
+  struct Figures {
+    double wall_us = 0.0;
+    double cpu_us = 0.0;
+    bool median = false;
+  };
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
       const bool median = r.run_type == Run::RT_Aggregate && r.aggregate_name == "median";
-      if (median || r.run_type == Run::RT_Iteration) {
-        times_us_[r.run_name.function_name] = r.GetAdjustedRealTime();  // in the run's unit (us)
-        is_median_[r.run_name.function_name] = median || is_median_[r.run_name.function_name];
+      Figures& f = figures_[r.run_name.function_name];
+      if (median || (r.run_type == Run::RT_Iteration && !f.median)) {
+        f.wall_us = r.GetAdjustedRealTime();  // in the run's unit (us)
+        f.cpu_us = r.GetAdjustedCPUTime();
+        f.median = median;
       }
     }
     ConsoleReporter::ReportRuns(runs);
   }
-  std::map<std::string, double> times_us_;
-  std::map<std::string, bool> is_median_;
+  [[nodiscard]] const Figures* Find(const std::string& name) const {
+    const auto it = figures_.find(name);
+    return it == figures_.end() ? nullptr : &it->second;
+  }
+
+ private:
+  std::map<std::string, Figures> figures_;
 };
 
 }  // namespace
@@ -149,13 +232,21 @@ int main(int argc, char** argv) {
   MedianReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   benchmark::Shutdown();
-  const auto full = reporter.times_us_.find("BM_FullSceneStep");
-  const auto bare = reporter.times_us_.find("BM_BareBulletStep");
-  if (full == reporter.times_us_.end() || bare == reporter.times_us_.end()) return 0;
-  const char* kind = reporter.is_median_[full->first] ? "median" : "single run";
-  std::printf(
-      "\nfull scene step %.2f us, bare Bullet step %.2f us (%s): ratio %.2f "
-      "(target <= 1.5), real-time factor %.0fx at 1 kHz physics (target >= 80x)\n",
-      full->second, bare->second, kind, full->second / bare->second, 1000.0 / full->second);
+  const MedianReporter::Figures* full = reporter.Find("BM_FullSceneStep");
+  const MedianReporter::Figures* bare = reporter.Find("BM_BareBulletStep");
+  const MedianReporter::Figures* lean = reporter.Find("BM_LeanBareStep");
+  if (full == nullptr || bare == nullptr) return 0;
+  const char* kind = full->median ? "medians" : "single runs";
+  std::printf("\n%s, measured in this run:\n", kind);
+  const auto line = [&](const char* what, double f, double b, const double* l) {
+    std::printf(
+        "  %s: full scene step %.2f us, bare Bullet step %.2f us: ratio %.2f (target <= 1.5), "
+        "real-time factor %.0fx at 1 kHz physics (target >= 80x)",
+        what, f, b, f / b, 1000.0 / f);
+    if (l != nullptr) std::printf("; models over the lean world step %.2f us: %.2f", *l, f / *l);
+    std::printf("\n");
+  };
+  line("wall clock", full->wall_us, bare->wall_us, lean ? &lean->wall_us : nullptr);
+  line("CPU time  ", full->cpu_us, bare->cpu_us, lean ? &lean->cpu_us : nullptr);
   return 0;
 }

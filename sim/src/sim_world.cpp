@@ -3,8 +3,66 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 namespace exo::sim {
+
+CollisionFreeMultiBodyWorld::CollisionFreeMultiBodyWorld(btDispatcher* dispatcher,
+                                                         btBroadphaseInterface* broadphase,
+                                                         btMultiBodyConstraintSolver* solver,
+                                                         btCollisionConfiguration* configuration)
+    : btMultiBodyDynamicsWorld(dispatcher, broadphase, solver, configuration), solver_(solver) {}
+
+void CollisionFreeMultiBodyWorld::predictUnconstraintMotion(btScalar time_step) {
+  // Rigid bodies only (there are none); the multibodies' predicted transforms serve colliders.
+  btDiscreteDynamicsWorld::predictUnconstraintMotion(time_step);
+}
+
+void CollisionFreeMultiBodyWorld::solveConstraints(btContactSolverInfo& info) {
+  // btMultiBodyDynamicsWorld::solveExternalForces without its forward kinematics and island
+  // bookkeeping: the articulated-body pass of every body. Gravity was added by applyGravity()
+  // and the applied forces are cleared by clearForces() after the step (Bullet's
+  // BT_USE_VIRTUAL_CLEARFORCES_AND_GRAVITY, set in btMultiBodyDynamicsWorld.h).
+  clearMultiBodyConstraintForces();
+  for (int b = 0; b < m_multiBodies.size(); ++b) {
+    btMultiBody* body = m_multiBodies[b];
+    m_scratch_r.resize(body->getNumLinks() + 1);
+    m_scratch_v.resize(body->getNumLinks() + 1);
+    m_scratch_m.resize(body->getNumLinks() + 1);
+    body->computeAccelerationsArticulatedBodyAlgorithmMultiDof(
+        info.m_timeStep, m_scratch_r, m_scratch_v, m_scratch_m, /*isConstraintPass=*/false,
+        info.m_jointFeedbackInWorldSpace, info.m_jointFeedbackInJointFrame);
+    body->setCompanionId(-1);  // the solver's index of the body's velocities, set per solve
+  }
+  if (hook_ != nullptr) hook_(hook_context_, info.m_timeStep);
+  // btMultiBodyDynamicsWorld::solveInternalConstraints with one group for all constraints (the
+  // stock world passes each island's, found through the colliders).
+  const int n = m_multiBodyConstraints.size();
+  solver_->solveMultiBodyGroup(nullptr, 0, nullptr, 0, nullptr, 0,
+                               n > 0 ? &m_multiBodyConstraints[0] : nullptr, n, info, m_debugDrawer,
+                               m_dispatcher1);
+  m_constraintSolver->allSolved(info, m_debugDrawer);
+  for (int b = 0; b < m_multiBodies.size(); ++b) {
+    btMultiBody* body = m_multiBodies[b];
+    if (body->internalNeedsJointFeedback()) {
+      body->computeAccelerationsArticulatedBodyAlgorithmMultiDof(
+          info.m_timeStep, m_scratch_r, m_scratch_v, m_scratch_m, /*isConstraintPass=*/true,
+          info.m_jointFeedbackInWorldSpace, info.m_jointFeedbackInJointFrame);
+    }
+    body->processDeltaVeeMultiDof2();
+  }
+}
+
+void CollisionFreeMultiBodyWorld::integrateTransforms(btScalar time_step) {
+  btDiscreteDynamicsWorld::integrateTransforms(time_step);
+  // btMultiBodyDynamicsWorld::integrateMultiBodyTransforms without the collider transforms.
+  for (int b = 0; b < m_multiBodies.size(); ++b) {
+    btMultiBody* body = m_multiBodies[b];
+    body->addSplitV();
+    body->stepPositionsMultiDof(time_step);
+    body->substractSplitV();
+  }
+}
 
 SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterface* arm_urdf,
                    const SceneParams& params)
@@ -21,21 +79,20 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
   dispatcher_ = std::make_unique<btCollisionDispatcher>(configuration_.get());
   broadphase_ = std::make_unique<btDbvtBroadphase>();
   solver_ = std::make_unique<btMultiBodyConstraintSolver>();
-  world_ = std::make_unique<btMultiBodyDynamicsWorld>(dispatcher_.get(), broadphase_.get(),
-                                                      solver_.get(), configuration_.get());
+  world_ = std::make_unique<CollisionFreeMultiBodyWorld>(dispatcher_.get(), broadphase_.get(),
+                                                         solver_.get(), configuration_.get());
   world_->setGravity(w.gravity);
   world_->getSolverInfo().m_numIterations = w.solver_iterations;
-  collider_shape_ = std::make_unique<btSphereShape>(0.001);
 
-  exo_ = std::make_unique<UrdfMultiBody>(exo_urdf, exo_urdf.getName());
+  MultiBodyOptions options;
+  options.merge_fixed_links = true;
+  exo_ = std::make_unique<UrdfMultiBody>(exo_urdf, exo_urdf.getName(), options);
   world_->addMultiBody(&exo_->multibody());
   if (arm_urdf != nullptr) {
-    arm_ = std::make_unique<UrdfMultiBody>(*arm_urdf, arm_urdf->getName());
+    arm_ = std::make_unique<UrdfMultiBody>(*arm_urdf, arm_urdf->getName(), options);
     world_->addMultiBody(&arm_->multibody());
     arm_tau_.assign(static_cast<std::size_t>(arm_->num_joints()), 0.0);
   }
-  AddColliders(*exo_);
-  if (arm_) AddColliders(*arm_);
   if (w.joint_limits) {
     AddLimits(*exo_, exo_urdf);
     if (arm_) AddLimits(*arm_, *arm_urdf);
@@ -60,11 +117,15 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
     if (!w.friction) p.friction = FrictionParams{0.0, 0.0, 0.0, p.friction.stribeck_velocity};
     drives_.push_back(
         std::make_unique<JointDriveModel>(exo_->multibody(), exo_->joint_link(j), name, p));
-    // Reserve the world's constraint slot now, so adding it back later never allocates; the
-    // first sub-step removes the motors that are not needed.
-    world_->addMultiBodyConstraint(drives_.back()->motor());
   }
-  motor_in_world_.assign(drives_.size(), 1);
+  std::vector<JointDriveModel*> drives;
+  for (auto& d : drives_) drives.push_back(d.get());
+  friction_ = std::make_unique<DriveFrictionSolver>(exo_->multibody(), std::move(drives));
+  world_->SetVelocityHook(
+      [](void* context, double dt) noexcept {
+        static_cast<DriveFrictionSolver*>(context)->Solve(dt);
+      },
+      friction_.get());
 
   exo_kin_ = std::make_unique<BodyKinematics>(*exo_);
   if (arm_) {
@@ -81,26 +142,9 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
 }
 
 SimWorld::~SimWorld() {
-  for (std::size_t j = 0; j < drives_.size(); ++j) {
-    if (motor_in_world_[j] != 0) world_->removeMultiBodyConstraint(drives_[j]->motor());
-  }
   for (auto& l : limits_) world_->removeMultiBodyConstraint(l.get());
-  for (auto& c : colliders_) world_->removeCollisionObject(c.get());
   if (arm_) world_->removeMultiBody(&arm_->multibody());
   world_->removeMultiBody(&exo_->multibody());
-}
-
-void SimWorld::AddColliders(UrdfMultiBody& body) {
-  btMultiBody& mb = body.multibody();
-  for (int i = 0; i < mb.getNumLinks(); ++i) {
-    auto collider = std::make_unique<btMultiBodyLinkCollider>(&mb, i);
-    collider->setCollisionShape(collider_shape_.get());
-    collider->setWorldTransform(mb.getLink(i).m_cachedWorldTransform);
-    // Group and mask 0: the collider never takes part in collision detection.
-    world_->addCollisionObject(collider.get(), 0, 0);
-    mb.getLink(i).m_collider = collider.get();
-    colliders_.push_back(std::move(collider));
-  }
 }
 
 void SimWorld::AddLimits(UrdfMultiBody& body, const urdf::ModelInterface& urdf) {
@@ -155,20 +199,7 @@ void SimWorld::Step(int sub_steps) noexcept {
       }
       for (const StrapModel& s : straps_) s.Apply(*arm_kin_, *exo_kin_);
     }
-    for (std::size_t j = 0; j < drives_.size(); ++j) {
-      JointDriveModel& d = *drives_[j];
-      d.BeforeSubStep(dt);
-      const char active = d.motor_active() ? 1 : 0;
-      if (active != motor_in_world_[j]) {
-        // Bullet's constraint array keeps its capacity: neither call allocates.
-        if (active != 0) {
-          world_->addMultiBodyConstraint(d.motor());
-        } else {
-          world_->removeMultiBodyConstraint(d.motor());
-        }
-        motor_in_world_[j] = active;
-      }
-    }
+    for (auto& d : drives_) d->BeforeSubStep(dt);
     world_->stepSimulation(dt, 0, dt);
     ++sub_steps_;
     time_s_ = static_cast<double>(sub_steps_) * dt;

@@ -18,21 +18,25 @@
 ///      the state at t (kinematics, strap states and drive states are current) and they are
 ///      added (addJointTorque);
 ///   2. each strap's wrench computed from the state at t is applied to both bodies;
-///   3. each drive adds its command and viscous torque and either sets its friction motor's
-///      impulse limit (the motor is then in the solver) or, sliding fast, adds its dry friction
-///      as a torque (the motor leaves the solver; JointDriveModel);
-///   4. Bullet steps (gravity, articulated-body dynamics, joint limits and friction motors
-///      solved together, semi-implicit Euler);
+///   3. each drive adds its command and viscous torque and either sets its dry-friction
+///      constraint (near rest) or, sliding fast, adds its dry friction as a torque
+///      (JointDriveModel);
+///   4. Bullet steps (CollisionFreeMultiBodyWorld: gravity, articulated-body dynamics; then the
+///      drives' friction constraints, solved together by DriveFrictionSolver; then the joint
+///      limits by Bullet's solver; semi-implicit Euler);
 ///   5. t += dt; both bodies' kinematics are refreshed (forwardKinematics, link velocities) and
 ///      every strap's wrench is recomputed, so after Step() all outputs belong to the new time.
-/// Every link of both bodies carries a tiny collider (1 mm sphere, collision group and mask 0,
-/// so it never collides): Bullet silently never solves a joint motor or limit whose link has
-/// none (checked here: without colliders, even with island splitting off, the friction motors
-/// had no effect). No contact between the bodies or with anything else: the straps are the only
-/// coupling. Link damping 0, velocity clamps off (exo::sim::UrdfMultiBody). Joint hard stops at the
-/// URDF limits (btMultiBodyJointLimitConstraint; a row exists only while a joint is at or past its
-/// limit, so it costs nothing inside the range; a stop can be overshot by at most one step's
-/// travel before it pushes back).
+/// The bodies have no colliders and there is no contact between them or with anything else:
+/// the straps are the only coupling. The world is a CollisionFreeMultiBodyWorld (below), which
+/// solves the joint limits (Bullet's solver) and the drives' friction (DriveFrictionSolver) without
+/// the colliders Bullet's island code needs (with
+/// the stock world, a motor or limit whose link has no collider is silently never solved).
+/// Links on fixed joints (sensors, cuffs, the hand's end frame) are merged into their parent's
+/// rigid body (MultiBodyOptions::merge_fixed_links) and stay addressable as frames. Link damping
+/// 0, velocity clamps off (exo::sim::UrdfMultiBody). Joint hard stops at the URDF limits
+/// (btMultiBodyJointLimitConstraint; a row exists only while a joint is at or past its limit, so
+/// it costs nothing inside the range; a stop can be overshot by at most one step's travel before
+/// it pushes back).
 ///
 /// Construction is configuration (throws std::runtime_error naming the item); Step() and the
 /// accessors are noexcept and allocate nothing.
@@ -40,11 +44,9 @@
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
 #include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
-#include <BulletCollision/CollisionShapes/btSphereShape.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
-#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <urdf_model/model.h>
 
 #include <memory>
@@ -76,6 +78,43 @@ struct SceneParams {
                                      DefaultStrapParams("HA")};
   /// One per exoskeleton joint in chain order; empty = DefaultJointDriveParams(URDF effort).
   std::vector<JointDriveParams> drives;
+};
+
+/// btMultiBodyDynamicsWorld for multibodies without colliders, stepping exactly what such
+/// bodies need. One stepSimulation(dt, 0, dt) of it, per body: gravity m g at every link's
+/// centre of mass (Bullet's applyGravity()), Featherstone's articulated-body pass (Bullet's own
+/// computeAccelerationsArticulatedBodyAlgorithmMultiDof: the velocities after the applied
+/// forces), then every multibody constraint of the world (joint motors, joint limits) solved as
+/// one group by the btMultiBodyConstraintSolver (projected Gauss-Seidel, the world's solver
+/// iterations) and its velocity change applied, then the positions integrated
+/// (stepPositionsMultiDof): the semi-implicit Euler step of btMultiBodyDynamicsWorld. An
+/// optional hook runs between the articulated-body pass and Bullet's constraint solver (SimWorld
+/// solves the drives' friction there). Left out,
+/// as dead work without colliders: collision detection and islands (the stock world solves a
+/// constraint only inside an island built from colliders), the predicted and collider
+/// transforms, and the forward-kinematics pass at the start of each step (nothing in the step
+/// reads the cached link transforms; callers that read them refresh them after the step, as
+/// SimWorld does). Rigid bodies and contacts are not supported; RK4 integration neither.
+class CollisionFreeMultiBodyWorld : public btMultiBodyDynamicsWorld {
+ public:
+  CollisionFreeMultiBodyWorld(btDispatcher* dispatcher, btBroadphaseInterface* broadphase,
+                              btMultiBodyConstraintSolver* solver,
+                              btCollisionConfiguration* configuration);
+  void solveConstraints(btContactSolverInfo& info) override;
+  void predictUnconstraintMotion(btScalar time_step) override;
+  void integrateTransforms(btScalar time_step) override;
+
+  /// Called with `context` and the step [s] after the articulated-body pass of every step.
+  using VelocityHook = void (*)(void* context, double dt) noexcept;
+  void SetVelocityHook(VelocityHook hook, void* context) noexcept {
+    hook_ = hook;
+    hook_context_ = context;
+  }
+
+ private:
+  btMultiBodyConstraintSolver* solver_;
+  VelocityHook hook_ = nullptr;
+  void* hook_context_ = nullptr;
 };
 
 class SimWorld;
@@ -156,23 +195,20 @@ class SimWorld {
 
  private:
   void AddLimits(UrdfMultiBody& body, const urdf::ModelInterface& urdf);
-  void AddColliders(UrdfMultiBody& body);
 
   SceneParams params_;
   std::unique_ptr<btDefaultCollisionConfiguration> configuration_;
   std::unique_ptr<btCollisionDispatcher> dispatcher_;
   std::unique_ptr<btDbvtBroadphase> broadphase_;
   std::unique_ptr<btMultiBodyConstraintSolver> solver_;
-  std::unique_ptr<btMultiBodyDynamicsWorld> world_;
+  std::unique_ptr<CollisionFreeMultiBodyWorld> world_;
   std::unique_ptr<UrdfMultiBody> exo_;
   std::unique_ptr<UrdfMultiBody> arm_;
   std::unique_ptr<BodyKinematics> exo_kin_;
   std::unique_ptr<BodyKinematics> arm_kin_;
-  std::unique_ptr<btSphereShape> collider_shape_;
-  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders_;
   std::vector<std::unique_ptr<btMultiBodyJointLimitConstraint>> limits_;
   std::vector<std::unique_ptr<JointDriveModel>> drives_;
-  std::vector<char> motor_in_world_;  // per drive: its friction motor is in the solver
+  std::unique_ptr<DriveFrictionSolver> friction_;
   std::vector<StrapModel> straps_;
   std::vector<double> arm_tau_;
   ArmTorqueSource* arm_source_ = nullptr;

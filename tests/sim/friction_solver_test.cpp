@@ -1,0 +1,185 @@
+// exo::sim's own dynamics pieces against Bullet: the joint-space mass matrix
+// (MultiBodyMassMatrix) against Bullet's inverse-mass response, merged fixed links against the
+// unmerged body, and DriveFrictionSolver holding all nine joints at once.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "exo/sim/joint_drive_model.hpp"
+#include "sim_test_util.hpp"
+
+namespace exo::sim {
+namespace {
+
+/// Random joint positions inside the URDF limits [rad].
+std::vector<double> RandomPose(const UrdfMultiBody& body, const urdf::ModelInterface& urdf,
+                               std::mt19937& rng) {
+  std::vector<double> q(static_cast<std::size_t>(body.num_joints()));
+  for (int j = 0; j < body.num_joints(); ++j) {
+    const auto& lim = urdf.getJoint(body.joint_name(j))->limits;
+    std::uniform_real_distribution<double> u(lim->lower, lim->upper);
+    q[static_cast<std::size_t>(j)] = u(rng);
+  }
+  return q;
+}
+
+/// Largest |M X - 1| over the columns X of Bullet's inverse mass matrix
+/// (calcAccelerationDeltasMultiDof after an articulated-body pass: its response to a unit
+/// generalised force is a column of M^-1).
+double InverseResidual(UrdfMultiBody& body) {
+  btMultiBody& mb = body.multibody();
+  btAlignedObjectArray<btScalar> scratch_r;
+  btAlignedObjectArray<btVector3> scratch_v;
+  btAlignedObjectArray<btMatrix3x3> scratch_m;
+  mb.clearForcesAndTorques();
+  mb.computeAccelerationsArticulatedBodyAlgorithmMultiDof(0.0, scratch_r, scratch_v, scratch_m,
+                                                          false, false, false);
+  DofMatrix m;
+  MultiBodyMassMatrix(mb, m);
+  const int n = mb.getNumDofs();
+  EXPECT_EQ(m.rows(), n);
+  std::vector<btScalar> force(static_cast<std::size_t>(n) + 6, 0.0);
+  std::vector<btScalar> out(force.size(), 0.0);
+  double worst = 0.0;
+  for (int j = 0; j < n; ++j) {
+    std::fill(force.begin(), force.end(), 0.0);
+    force[6 + static_cast<std::size_t>(j)] = 1.0;
+    mb.calcAccelerationDeltasMultiDof(force.data(), out.data(), scratch_r, scratch_v);
+    for (int i = 0; i < n; ++i) {
+      double mx = 0.0;
+      for (int k = 0; k < n; ++k) mx += m(i, k) * out[6 + static_cast<std::size_t>(k)];
+      worst = std::max(worst, std::abs(mx - (i == j ? 1.0 : 0.0)));
+    }
+  }
+  return worst;
+}
+
+TEST(MultiBodyMassMatrixTest, InvertsBulletsInverseMassMatrix) {
+  std::mt19937 rng(5);
+  const auto arm_urdf = test::ArmUrdf(3);
+  double worst = 0.0;
+  for (const bool merge : {false, true}) {
+    MultiBodyOptions options;
+    options.merge_fixed_links = merge;
+    UrdfMultiBody exo(*test::ExoUrdf(), "exoskeleton", options);
+    UrdfMultiBody arm(*arm_urdf, "arm", options);
+    for (int s = 0; s < 40; ++s) {
+      exo.SetJointPositions(RandomPose(exo, *test::ExoUrdf(), rng));
+      arm.SetJointPositions(RandomPose(arm, *arm_urdf, rng));
+      worst = std::max({worst, InverseResidual(exo), InverseResidual(arm)});
+    }
+  }
+  std::printf("M x Bullet's M^-1 - 1: max %.3g\n", worst);
+  // Two independent O(n) algorithms on the same double-precision parameters; the arm's mass
+  // matrix has a condition number near 1e4 (0.05 kg virtual links against the segments), so
+  // round-off of M^-1 ~1e-16 x 1e4; bound 1e-9.
+  EXPECT_LT(worst, 1e-9);
+}
+
+TEST(UrdfMultiBodyTest, MergedFixedLinksKeepFramesAndDynamics) {
+  MultiBodyOptions merged_options;
+  merged_options.merge_fixed_links = true;
+  UrdfMultiBody plain(*test::ExoUrdf(), "exoskeleton");
+  UrdfMultiBody merged(*test::ExoUrdf(), "exoskeleton", merged_options);
+  EXPECT_EQ(plain.multibody().getNumLinks(), 15);
+  EXPECT_EQ(merged.multibody().getNumLinks(), 9);  // sensors and cuffs folded in
+  double mass_plain = 0.0, mass_merged = 0.0;
+  for (int i = 0; i < 15; ++i) mass_plain += plain.multibody().getLinkMass(i);
+  for (int i = 0; i < 9; ++i) mass_merged += merged.multibody().getLinkMass(i);
+  EXPECT_NEAR(mass_merged, mass_plain, 1e-12);
+  // The cuff is a frame on the WR3 / SH2 / EL2 bodies.
+  const int cuff = merged.LinkIndex("cuff_ha");
+  EXPECT_GE(cuff, 9);
+  EXPECT_EQ(merged.body_link(cuff), merged.joint_link(merged.JointIndex("WR3")));
+  std::mt19937 rng(6);
+  double worst_frame = 0.0, worst_m = 0.0, worst_qdd = 0.0;
+  for (int s = 0; s < 40; ++s) {
+    const std::vector<double> q = RandomPose(plain, *test::ExoUrdf(), rng);
+    plain.SetJointPositions(q);
+    merged.SetJointPositions(q);
+    for (const auto& [name, link] : test::ExoUrdf()->links_) {
+      const btTransform a = plain.UrdfLinkWorldTransform(plain.LinkIndex(name));
+      const btTransform b = merged.UrdfLinkWorldTransform(merged.LinkIndex(name));
+      worst_frame = std::max(worst_frame, (a.getOrigin() - b.getOrigin()).length());
+      for (int r = 0; r < 3; ++r) {
+        worst_frame =
+            std::max(worst_frame, (a.getBasis().getRow(r) - b.getBasis().getRow(r)).length());
+      }
+    }
+    DofMatrix m_plain, m_merged;
+    MultiBodyMassMatrix(plain.multibody(), m_plain);
+    MultiBodyMassMatrix(merged.multibody(), m_merged);
+    worst_m = std::max(worst_m, (m_plain - m_merged).cwiseAbs().maxCoeff());
+    // Gravity-driven accelerations (Bullet's articulated-body pass) of both bodies.
+    std::array<std::vector<double>, 2> qdd;
+    int k = 0;
+    for (UrdfMultiBody* body : {&plain, &merged}) {
+      btMultiBody& mb = body->multibody();
+      mb.clearForcesAndTorques();
+      body->AddGravity(btVector3(0, 0, -9.81));
+      btAlignedObjectArray<btScalar> r;
+      btAlignedObjectArray<btVector3> v;
+      btAlignedObjectArray<btMatrix3x3> m;
+      mb.computeAccelerationsArticulatedBodyAlgorithmMultiDof(0.0, r, v, m, false, false, false);
+      for (int j = 0; j < 9; ++j) {
+        qdd[static_cast<std::size_t>(k)].push_back(
+            r[mb.getNumDofs() + 6 + mb.getLink(body->joint_link(j)).m_dofOffset]);
+      }
+      mb.clearForcesAndTorques();
+      ++k;
+    }
+    for (std::size_t j = 0; j < 9; ++j) {
+      worst_qdd = std::max(worst_qdd, std::abs(qdd[0][j] - qdd[1][j]));
+    }
+  }
+  std::printf("merged vs plain: frames %.3g, M %.3g kg m^2, gravity qdd %.3g rad/s^2\n",
+              worst_frame, worst_m, worst_qdd);
+  // Same rigid bodies, regrouped: only round-off (chains ~15 deep, accelerations ~100 rad/s^2).
+  EXPECT_LT(worst_frame, 1e-12);
+  EXPECT_LT(worst_m, 1e-12);
+  EXPECT_LT(worst_qdd, 1e-9);
+}
+
+// Every joint of the exoskeleton loaded at 0.9 of its breakaway torque at once, no gravity:
+// the nine friction constraints are coupled through the mass matrix and must hold together
+// (each joint within one encoder count, 2 pi / (16384 x 100) = 3.8e-6 rad, over 2 s; no joint
+// reaching 1e-3 rad/s), while 1.1 of breakaway on all nine moves them.
+TEST(DriveFrictionSolverTest, HoldsAllJointsTogetherBelowBreakaway) {
+  constexpr std::array<double, 9> kPose = {0.6, 0.3, 1.2, 0.9, -0.8, 1.2, 0.5, 0.6, 0.3};
+  for (const double fraction : {0.9, 1.1}) {
+    SceneParams p;
+    p.world.gravity = btVector3(0, 0, 0);
+    SimWorld world(*test::ExoUrdf(), nullptr, p);
+    world.SetExoState(kPose, std::array<double, 9>{});
+    double travel = 0.0, speed = 0.0;
+    for (int k = 0; k < 2000; ++k) {
+      for (int j = 0; j < 9; ++j) {
+        world.drive(j).SetTorqueCommand(fraction * world.drive(j).params().friction.static_nm);
+      }
+      world.Step(1);
+      for (int j = 0; j < 9; ++j) {
+        travel = std::max(
+            travel, std::abs(world.drive(j).position_rad() - kPose[static_cast<std::size_t>(j)]));
+        speed = std::max(speed, std::abs(world.drive(j).velocity_rad_s()));
+      }
+    }
+    std::printf("all nine joints at %.1f f_s for 2 s: largest travel %.3g rad, speed %.3g rad/s\n",
+                fraction, travel, speed);
+    if (fraction < 1.0) {
+      EXPECT_LT(travel, 3.8e-6);
+      EXPECT_LT(speed, 1e-3);
+    } else {
+      EXPECT_GT(travel, 0.01);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace exo::sim
