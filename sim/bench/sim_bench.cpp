@@ -102,8 +102,11 @@ struct FullScene {
       sensors.emplace_back(p);
     }
     for (int j = 0; j < 9; ++j) world.drive(j).SetTorqueCommand(0.0);
-    world.Step(500);  // settle into the swing
+    Settle();
   }
+  /// Settles into the swing (a function of its own, so that a profile separates it from the
+  /// timed steps).
+  [[gnu::noinline]] void Settle() { world.Step(500); }
   void Step() {
     world.Step(1);
     for (int i = 0; i < 3; ++i) {
