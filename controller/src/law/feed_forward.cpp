@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "exo/controller/model/dynamics.hpp"
+#include "exo/controller/model/kinematics.hpp"
 
 namespace exo::controller {
 
@@ -18,8 +19,18 @@ double SmoothedStribeckFriction(const FrictionParameters& p, double velocity) no
 
 void DynamicsFeedForward::Compute(const ControlInput& input, Data<kJoints>& data,
                                   FeedForwardTerms& out) const noexcept {
-  ComputeDynamics(*model_, data, input.q, input.qd);
-  out.inertia.noalias() = config_.inertia_scale * (data.mass_matrix * input.qdd);
+  if (config_.inertia_scale != 0.0) {
+    ComputeDynamics(*model_, data, input.q, input.qd);
+    out.inertia.noalias() = config_.inertia_scale * (data.mass_matrix * input.qdd);
+  } else {
+    // Without the inertia term M(q) is not needed: kinematics and the two RNEA passes of
+    // ComputeDynamics() only (the CRBA is about a third of its cost).
+    ForwardKinematics(*model_, data, input.q);
+    const JointVector zero = JointVector::Zero();
+    detail::RneaPass(*model_, data, zero, zero, true, data.gravity);
+    detail::RneaPass(*model_, data, input.qd, zero, false, data.coriolis);
+    out.inertia.setZero();
+  }
   out.coriolis = config_.coriolis_scale * data.coriolis;
   out.gravity = config_.gravity_scale * data.gravity;
   for (int i = 0; i < kJoints; ++i) {

@@ -38,8 +38,8 @@ class DynamicsFeedForward {
   DynamicsFeedForward(const Model<kJoints>& model, const FeedForwardConfig& config) noexcept
       : model_(&model), config_(config) {}
 
-  /// Runs ComputeDynamics(q, qd) into `data` (so data's kinematics are those of input.q
-  /// afterwards) and fills `out`.
+  /// Runs ComputeDynamics(q, qd) into `data` (without the mass matrix when s_M = 0), so data's
+  /// kinematics are those of input.q afterwards, and fills `out`.
   void Compute(const ControlInput& input, Data<kJoints>& data,
                FeedForwardTerms& out) const noexcept;
 
