@@ -1,6 +1,7 @@
 // exo-bringup: brings the CiA 402 drives of one bus up as a CANopen master does (boot-up,
 // identity, SDO configuration, PDO mapping, NMT start, CiA 402 walk to Operation enabled), holds
 // them with zero torque for a while, then disables them. See --help.
+#include <algorithm>
 #include <iostream>
 #include <string>
 #include <string_view>
@@ -203,7 +204,9 @@ int main(int argc, char** argv) {
   }
 
   // Leave nothing enabled: disable voltage with zero torque on every drive, confirmed by TPDO1
-  // (at most 20 cycles), then NMT pre-operational.
+  // (waiting at most 20 cycles or 3 s, whichever is longer: the wait ends as soon as every drive
+  // reports disabled, and a drive process under User-Mode Linux on a loaded machine was seen
+  // stalled for longer than 20 cycles), then NMT pre-operational.
   bringup->CommandSafeState();
   const auto all_disabled = [&] {
     for (const DriveIdentity& d : bringup->Drives()) {
@@ -215,7 +218,8 @@ int main(int argc, char** argv) {
     }
     return true;
   };
-  RunCycles(*channel, *master, 20 * period, period, all_disabled);
+  RunCycles(*channel, *master, std::max<std::int64_t>(20 * period, 3'000'000'000), period,
+            all_disabled);
   for (const DriveIdentity& d : bringup->Drives()) {
     master->SendNmt(canopen::NmtCommand::kEnterPreOperational, d.node);
   }
