@@ -24,7 +24,7 @@ constexpr std::string_view kUsage =
     R"(usage: exo-controller [--config FILE] [--can IFACE[,IFACE...]] [--method M]
                       [--duration S | --cycles N] [--log FILE] [--lock-step | --real-time]
                       [--heartbeat-timeout-ms N] [--frame-timeout-ms N]
-                      [--allow-fault-reset] [--passive]
+                      [--sdo-timeout-ms N] [--allow-fault-reset] [--passive]
 
 The exoskeleton controller. As a CANopen master it brings up every drive of the bus map (boot-up,
 identity and device type, rated torque, SDO configuration with the cycle period 0x60C2, PDO
@@ -51,6 +51,8 @@ options:
   --frame-timeout-ms N
                     lock-step: longest wait for a cycle's frames [ms] (config
                     cycle.frame_timeout_ms)
+  --sdo-timeout-ms N
+                    SDO response timeout of the bring-up [ms] (config bringup.sdo_timeout_ms)
   --allow-fault-reset
                     reset drives found in Fault during the bring-up
   --passive         send zero torque whatever the law computes (the unpowered baseline)
@@ -72,6 +74,7 @@ struct Options {
   int pacing = -1;  // -1 config, 0 lock-step, 1 real-time
   int heartbeat_timeout_ms = -1;
   int frame_timeout_ms = -1;
+  int sdo_timeout_ms = -1;
   bool allow_fault_reset = false;
   bool passive = false;
 };
@@ -120,6 +123,8 @@ Options ParseArgs(int argc, char** argv) {
       o.heartbeat_timeout_ms = static_cast<int>(tool::ParseInteger(value(), a, 0, 0xFFFF));
     } else if (a == "--frame-timeout-ms") {
       o.frame_timeout_ms = static_cast<int>(tool::ParseInteger(value(), a, 1, 60'000));
+    } else if (a == "--sdo-timeout-ms") {
+      o.sdo_timeout_ms = static_cast<int>(tool::ParseInteger(value(), a, 1, 60'000));
     } else if (a == "--allow-fault-reset") {
       o.allow_fault_reset = true;
     } else if (a == "--passive") {
@@ -158,6 +163,8 @@ int main(int argc, char** argv) {
     if (opt.frame_timeout_ms > 0) {
       config.frame_timeout_ms = static_cast<std::uint32_t>(opt.frame_timeout_ms);
     }
+    if (opt.sdo_timeout_ms > 0)
+      config.sdo_timeout_ms = static_cast<std::uint32_t>(opt.sdo_timeout_ms);
     if (opt.allow_fault_reset) config.allow_fault_reset = true;
     if (!opt.log.empty()) config.log_path = opt.log;
     ctl::RuntimeOptions ro;

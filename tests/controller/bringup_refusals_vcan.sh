@@ -39,7 +39,7 @@ run() {
   local rc=0
   local t0
   t0=$(date +%s.%N)
-  "$ctl" --can vcan0 --heartbeat-timeout-ms 5000 --cycles 10 > "$work/$name.out" \
+  "$ctl" --can vcan0 --heartbeat-timeout-ms 5000 --sdo-timeout-ms 3000 --cycles 10 > "$work/$name.out" \
     2> "$work/$name.err" || rc=$?
   local t1
   t1=$(date +%s.%N)

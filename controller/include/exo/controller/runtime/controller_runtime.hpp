@@ -74,7 +74,7 @@ struct RunSummary {
   double compute_max_us = 0.0;          ///< longest read+signals+law+supervisor [us]
   double compute_sum_us = 0.0;
   double write_sum_us = 0.0;  ///< Write(): mirrors, RPDO packing and the send system calls
-  double wall_s = 0.0;  ///< run time [s]
+  double wall_s = 0.0;        ///< run time [s]
   std::uint64_t log_written = 0, log_dropped = 0;
 };
 
