@@ -1,0 +1,395 @@
+#!/usr/bin/env bash
+# The safety supervisor's reactions proven from the CAN log (design brief, Safety: "exo-sim
+# injects each of these faults on demand and the tests prove the reaction from the CAN log").
+# exo-sim and exo-controller in lock-step over vcan0 (as scripts/closed-loop), one injected fault
+# per run after the drives are enabled and the tare is done (the walk takes SYNCs 1-4, the tare
+# ends at cycle 16; the faults begin at 1.5 s simulated = SYNC 121 of the bus, docs/simulator.md
+# "Fault injection"), the bus captured with candump -L (error frames too) and checked by the
+# Python checker below. Cycles are counted as SYNC frames (0x080) in the capture between the
+# fault's first evidence and the reaction; bounds: docs/safety.md 3.3 (N = max_missed_cycles = 2):
+#   emcy         EMCY 0x2310 from EL2 (node 6): every drive gets quick stop 0x0002 (or disable
+#                0x0000) with target torque 0 in the RPDO1 answering that cycle (0 SYNCs between
+#                the EMCY frame and the reaction), and no drive is re-enabled afterwards.
+#   drive_silent SH2 (node 4) sends nothing for 4 cycles: quick stop to every drive N+1 = 3 SYNCs
+#                after its last TPDO1.
+#   sensor_silent FA sends nothing for 4 cycles: hold N+1 = 3 cycles after its last reading (the
+#                controller's own log: signals.csv and stderr); on the bus every drive keeps
+#                controlword 0x000F to the end of the run, the torque is not cut (SC1 and SH1
+#                carry the arm's weight) and, once the rate limit has let it get there,
+#                equals tau_gravity - D_hold qd (+ walls) from the controller's log.
+#   bus_off      vcan0 bus-off for 3 s (error frame CAN_ERR_BUSOFF from exo-sim, longer than a
+#                cycle's 2 s wait for its frames): the supervisor's first fault is `bus off`; the
+#                master cannot send while bus-off, so the quick stop (torque 0) is every drive's
+#                first RPDO1 after CAN_ERR_RESTARTED (0 SYNCs between), no enable ever after.
+#   bus_off_short the same for 0.2 s (bus-off and back within one cycle's wait): the same checks.
+#   sigint       SIGINT to exo-controller mid-run (no fault): before it exits every drive gets a
+#                safe controlword (0x0002 or 0x0000) with torque 0, and no drive's last TPDO1
+#                statusword shows Operation enabled (0x27 under 0x6F).
+# The bounds can be tightened by env EXO_FAULTS_MUTATE=1 (each bound minus one, every case must
+# then fail: the checks can fail; tests/faults/README.md).
+# Run under scripts/vcan-run. Usage: faults_vcan.sh EXO_SIM EXO_CONTROLLER SRC [CASE...]
+set -uo pipefail
+sim_bin=${1:?usage: faults_vcan.sh EXO_SIM EXO_CONTROLLER SRC [CASE...]}
+ctl_bin=${2:?usage}
+src=${3:?usage}
+shift 3
+cases=("$@")
+[ ${#cases[@]} -gt 0 ] || cases=(emcy drive_silent sensor_silent bus_off bus_off_short sigint)
+work=${EXO_FAULTS_OUT:-$(mktemp -d /tmp/exo-faults.XXXXXX)}
+mkdir -p "$work"
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; }
+trap 'cleanup; [ -n "${EXO_FAULTS_OUT:-}" ] || rm -rf "$work"' EXIT
+cd "$src" || exit 1
+fail=0
+t_all=$(date +%s)
+
+# run CASE CYCLES SIGINT_AT_SYNC FAULT...: one lock-step run; SIGINT_AT_SYNC 0 = no signal.
+run() {
+  local name=$1 cycles=$2 sigint_at=$3; shift 3
+  local d=$work/$name
+  mkdir -p "$d"
+  local fault_args=()
+  for f in "$@"; do fault_args+=(--fault "$f"); done
+  candump -L -r 8388608 "vcan0,0:0,#FFFFFFFF" > "$d/candump.log" &
+  local cap=$!
+  pids+=($cap)
+  sleep 0.2
+  "$sim_bin" --config config/sim.yaml --scenario elbow_flexion@1.5 --can vcan0 --seed 3 \
+    "${fault_args[@]}" 2> "$d/sim.err" &
+  local sim=$!
+  pids+=($sim)
+  # exo-sim builds its scene first (seconds under User-Mode Linux): wait for node 9's boot-up.
+  local i
+  for ((i = 0; i < 600; i++)); do
+    grep -q ' 709#00$' "$d/candump.log" && break
+    kill -0 "$sim" 2>/dev/null || break
+    sleep 0.1
+  done
+  if ! grep -q ' 709#00$' "$d/candump.log"; then
+    echo "FAIL $name: exo-sim did not boot its drives"; tail -5 "$d/sim.err"; fail=1
+    kill "$sim" "$cap" 2>/dev/null; wait "$sim" "$cap" 2>/dev/null; return
+  fi
+  # Heartbeat loss 5 s, frames and SDO answers waited for 2 s / 3 s: User-Mode Linux on a loaded
+  # machine stalls processes for seconds (docs/controller.md; as tests/controller).
+  local t0 rc=0
+  t0=$(date +%s.%N)
+  "$ctl_bin" --config config/controller.yaml --can vcan0 --lock-step --cycles "$cycles" \
+    --heartbeat-timeout-ms 5000 --frame-timeout-ms 2000 --sdo-timeout-ms 3000 \
+    --log "$d/signals.csv" > "$d/controller.out" 2> "$d/controller.err" &
+  local ctl=$!
+  pids+=($ctl)
+  if [ "$sigint_at" -gt 0 ]; then
+    for ((i = 0; i < 3000; i++)); do
+      kill -0 "$ctl" 2>/dev/null || break
+      [ "$(grep -c ' 080#$' "$d/candump.log")" -ge "$sigint_at" ] && break
+      sleep 0.1
+    done
+    kill -INT "$ctl" 2>/dev/null
+  fi
+  wait "$ctl" || rc=$?
+  echo "$rc" > "$d/controller.rc"
+  sleep 0.3
+  kill -INT "$sim" 2>/dev/null; wait "$sim" 2>/dev/null
+  kill -INT "$cap" 2>/dev/null; wait "$cap" 2>/dev/null
+  pids=()
+  echo "faults: $name: exo-controller exit $rc after $(/usr/bin/python3 -c \
+"import sys; print(round(float(sys.argv[2]) - float(sys.argv[1]), 1))" "$t0" "$(date +%s.%N)") s"
+  if ! /usr/bin/python3 - "$name" "$d" "${EXO_FAULTS_MUTATE:-0}" <<'PY'
+import sys
+
+name, d, mutate = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
+JOINTS = ["SC1", "SC2", "SH1", "SH2", "EL1", "EL2", "WR1", "WR2", "WR3"]
+N = 2                      # safety.max_missed_cycles (config/controller.yaml)
+# docs/safety.md 3.1 defaults (config/controller.yaml leaves them): D_hold per joint [N m s/rad].
+D_HOLD = [2, 2, 0.5, 1, 0.05, 0.1, 0.03, 0.02, 0.008]
+SAFE = (0x0002, 0x0000)    # quick stop, disable voltage
+CAN_ERR_FLAG, CAN_ERR_CRTL, CAN_ERR_BUSOFF, CAN_ERR_RESTARTED = 0x20000000, 0x4, 0x40, 0x100
+errors = []
+
+
+def bound(b):
+    """The documented bound, or one less with EXO_FAULTS_MUTATE=1 (each check must then fail)."""
+    return b - 1 if mutate else b
+
+
+def check(ok, what):
+    print(("  ok    " if ok else "  FAIL  ") + what)
+    if not ok:
+        errors.append(what)
+
+
+def le16(data, i):
+    return int(data[2 * i + 2:2 * i + 4] + data[2 * i:2 * i + 2], 16)
+
+
+def s16(v):
+    return v - 0x10000 if v & 0x8000 else v
+
+
+# The capture as events: (index, kind, node/id, fields); `sync` = SYNCs seen before this frame.
+ev = []
+sync = 0
+for line in open(f"{d}/candump.log"):
+    p = line.split()
+    if len(p) != 3 or '#' not in p[2]:
+        continue
+    cob_s, data = p[2].split('#', 1)
+    cob = int(cob_s, 16)
+    if cob & CAN_ERR_FLAG:
+        ev.append({"sync": sync, "kind": "err", "class": cob & 0x1FFFFFFF, "data": data})
+        continue
+    if cob == 0x080:
+        sync += 1
+        ev.append({"sync": sync, "kind": "sync"})
+    elif 0x201 <= cob <= 0x209 and len(data) == 8:
+        ev.append({"sync": sync, "kind": "rpdo1", "node": cob - 0x200, "cw": le16(data, 0),
+                   "tq": s16(le16(data, 2))})
+    elif 0x181 <= cob <= 0x189 and len(data) >= 4:
+        ev.append({"sync": sync, "kind": "tpdo1", "node": cob - 0x180, "sw": le16(data, 0)})
+    elif 0x081 <= cob <= 0x089 and len(data) >= 4:
+        ev.append({"sync": sync, "kind": "emcy", "node": cob - 0x080, "code": le16(data, 0)})
+    elif cob in (0xE7, 0xE8, 0xF1, 0xF2, 0xED, 0xEE):
+        ev.append({"sync": sync, "kind": "sensor", "id": cob})
+print(f"faults: {name}: {sync} SYNCs, {len(ev)} frames checked")
+
+ctl_rc = int(open(f"{d}/controller.rc").read())
+err = open(f"{d}/controller.err").read()
+out = open(f"{d}/controller.out").read()
+tare_cycle = None
+for line in out.splitlines():
+    if "summary: tare done at cycle" in line:
+        tare_cycle = int(line.split("at cycle")[1].split()[0])
+
+# Controller cycles (signals.csv) and their SYNC on the bus: the run's cycles are its last SYNCs
+# before the shutdown; cycle c of the log is matched below by the first enabled cycle.
+rows, col = [], None
+try:
+    for line in open(f"{d}/signals.csv"):
+        if line.startswith('#'):
+            continue
+        f = line.rstrip('\n').split(',')
+        if col is None:
+            col = {n: i for i, n in enumerate(f)}
+            continue
+        rows.append(f)
+except FileNotFoundError:
+    pass
+
+# Common: all nine drives reached Operation enabled before any fault (else nothing is proven).
+first_enabled = {}
+for e in ev:
+    if e["kind"] == "tpdo1" and e["sw"] & 0x6F == 0x27 and e["node"] not in first_enabled:
+        first_enabled[e["node"]] = e["sync"]
+check(len(first_enabled) == 9,
+      f"all nine drives reached Operation enabled ({len(first_enabled)}/9)")
+all_enabled_sync = max(first_enabled.values()) if first_enabled else 10**9
+
+
+def first_after(pred, after_idx):
+    for i in range(after_idx + 1, len(ev)):
+        if pred(ev[i]):
+            return i
+    return None
+
+
+def reaction_per_drive(ev_idx, label, limit):
+    """Every drive's first RPDO1 after event ev_idx with a safe controlword: SYNCs in between
+    within limit, target torque 0 there and in every later RPDO1, never re-enabled."""
+    worst = -1
+    for n in range(1, 10):
+        j = first_after(lambda e: e["kind"] == "rpdo1" and e["node"] == n and e["cw"] in SAFE,
+                        ev_idx)
+        if j is None:
+            check(False, f"node {n} ({JOINTS[n - 1]}): no safe controlword after {label}")
+            continue
+        cycles = ev[j]["sync"] - ev[ev_idx]["sync"]
+        worst = max(worst, cycles)
+        later = [e for e in ev[j:] if e["kind"] == "rpdo1" and e["node"] == n]
+        bad_tq = [e["tq"] for e in later if e["tq"] != 0]
+        bad_cw = [e["cw"] for e in later if e["cw"] not in SAFE]
+        check(cycles <= limit and not bad_tq and not bad_cw,
+              f"node {n} ({JOINTS[n - 1]}): controlword 0x{ev[j]['cw']:04X} torque {ev[j]['tq']} "
+              f"{cycles} SYNC(s) after {label} (bound {limit}); later: {len(later) - 1} RPDO1s, "
+              f"non-zero torque {len(bad_tq)}, non-safe controlword {len(bad_cw)}")
+    return worst
+
+
+def last_status_not_enabled():
+    last = {}
+    for e in ev:
+        if e["kind"] == "tpdo1":
+            last[e["node"]] = e["sw"]
+    left = [n for n, sw in sorted(last.items()) if sw & 0x6F == 0x27]
+    check(len(last) == 9 and not left,
+          "no drive's last TPDO1 statusword shows Operation enabled (last: " +
+          ", ".join(f"{n}:0x{sw:04X}" for n, sw in sorted(last.items())) + ")")
+
+
+def tare_before(fault_sync):
+    # The controller's cycle 1 is the first SYNC after the walk; the tare ends at tare_cycle.
+    check(tare_cycle is not None and all_enabled_sync + tare_cycle < fault_sync,
+          f"tare done (cycle {tare_cycle}) and drives enabled (SYNC {all_enabled_sync}) before the "
+          f"fault (SYNC {fault_sync})")
+
+
+figure = ""
+if name == "emcy":
+    i = first_after(lambda e: e["kind"] == "emcy" and e["node"] == 6 and e["code"] != 0, -1)
+    check(i is not None, "EMCY from node 6 (EL2) in the capture")
+    if i is not None:
+        print(f"  EMCY 0x{ev[i]['code']:04X} from node 6 after SYNC {ev[i]['sync']}")
+        tare_before(ev[i]["sync"])
+        w = reaction_per_drive(i, "the EMCY frame", bound(0))
+        figure = f"EMCY -> quick stop of all 9 drives: {w} SYNC(s)"
+    check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
+    check("supervisor: emergency (node 6" in err,
+          "stderr names the EMCY: 'supervisor: emergency (node 6'")
+    last_status_not_enabled()
+elif name == "drive_silent":
+    # Its last TPDO1 before the gap: the TPDO1 of node 4 followed by the longest run of SYNCs.
+    t4 = [k for k, e in enumerate(ev) if e["kind"] == "tpdo1" and e["node"] == 4]
+    gaps = [(ev[b]["sync"] - ev[a]["sync"], a) for a, b in zip(t4, t4[1:])]
+    gap, i = max(gaps) if gaps else (0, None)
+    check(i is not None and gap >= 4, f"node 4 (SH2) silent: {gap} SYNCs between two TPDO1s")
+    if i is not None:
+        print(f"  node 4's last TPDO1 before the gap after SYNC {ev[i]['sync']}")
+        tare_before(ev[i]["sync"])
+        w = reaction_per_drive(i, "node 4's last TPDO1", bound(N + 1))
+        figure = f"last TPDO1 of the silent drive -> quick stop of all 9 drives: {w} SYNC(s)"
+    check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
+    check("supervisor: drive timeout" in err, "stderr names it: 'supervisor: drive timeout'")
+    last_status_not_enabled()
+elif name == "sensor_silent":
+    fa = [k for k, e in enumerate(ev) if e["kind"] == "sensor" and e["id"] in (0xE7, 0xE8)]
+    gaps = [(ev[b]["sync"] - ev[a]["sync"], a) for a, b in zip(fa, fa[1:])]
+    gap, i = max(gaps) if gaps else (0, None)
+    check(i is not None and gap >= 4, f"FA silent on the bus: {gap} SYNCs between two readings")
+    check(col is not None and rows, "the controller's signal log (signals.csv) has rows")
+    if i is not None and col is not None and rows:
+        fault_sync = ev[i]["sync"]
+        tare_before(fault_sync)
+        fresh = [int(r[col["sensors_fresh"]]) for r in rows]
+        state = [r[col["state"]] for r in rows]
+        cyc = [int(r[col["cycle"]]) for r in rows]
+        # FA is sensor 1 (UA FA HA): its bit in sensors_fresh.
+        miss = [k for k in range(1, len(rows)) if not fresh[k] & 2 and fresh[k - 1] & 2]
+        check(bool(miss), "signals.csv: FA stops being fresh")
+        hold = next((k for k, s in enumerate(state) if s != "running"), None)
+        check(hold is not None and state[hold] == "hold",
+              f"signals.csv: the supervisor leaves running for hold "
+              f"(first state {state[hold] if hold is not None else 'none'})")
+        if miss and hold is not None:
+            last = miss[0] - 1
+            cycles = cyc[hold] - cyc[last]
+            check(cycles <= bound(N + 1),
+                  f"hold {cycles} cycle(s) after FA's last reading (cycle {cyc[last]} -> "
+                  f"{cyc[hold]}; bound N+1 = {bound(N + 1)})")
+            figure = f"last FA reading -> hold: {cycles} cycle(s) (signals.csv)"
+            others = sorted(set(state[hold:]) - {"hold"})
+            check(not others, f"the state stays hold to the end of the run (also: {others})")
+            check("-> quick stop" not in err and "supervisor: sensor timeout (sensor 1" in err,
+                  "stderr: 'sensor timeout (sensor 1' -> hold, no quick stop")
+            # Torque in hold: tau_gravity - D_hold qd (+ walls), reached through the rate limit
+            # (2.5 N m per cycle; <= 32 cycles, docs/safety.md 3.3): from 40 cycles after the
+            # entry on. Tolerance 0.05 N m: the walls add K_w (q - w) only near a limit (reported
+            # per joint), the rest is the log's 6 significant digits.
+            dev = [0.0] * 9
+            for r in rows[hold + 40:]:
+                for j, jn in enumerate(JOINTS):
+                    want = (float(r[col["tau_gravity_" + jn]]) -
+                            D_HOLD[j] * float(r[col["qd_" + jn]]))
+                    dev[j] = max(dev[j], abs(float(r[col["tau_out_" + jn]]) - want))
+            check(max(dev) <= 0.05, "tau_out = tau_gravity - D_hold qd in hold (max |diff| per "
+                  "joint [N m]: " + " ".join(f"{v:.3f}" for v in dev) + ")")
+        # On the bus: every RPDO1 of every drive from the fault to the run's last cycle says
+        # enable (0x000F); the controller's own shutdown after --cycles is the first other one.
+        after = [e for e in ev if e["kind"] == "rpdo1" and e["sync"] >= fault_sync]
+        first_other = next((e for e in after if e["cw"] != 0x000F), None)
+        run_end = all_enabled_sync + (cyc[-1] if cyc else 0)
+        end_sync = first_other["sync"] if first_other else sync
+        check(end_sync >= run_end - 2,
+              f"controlword 0x000F to every drive from the fault (SYNC {fault_sync}) to the end of "
+              f"the run (first other controlword after SYNC {end_sync}, run's last cycle near SYNC "
+              f"{run_end})")
+        # SC1 and SH1 carry the arm's weight (tau_gravity about 19 and 7 N m = 650 and 230 per
+        # mille of 30 N m): in hold their torque must stay well above zero (100 per mille).
+        sh = [abs(e["tq"]) for e in after if e["node"] in (1, 3) and e["sync"] < end_sync - 1]
+        check(sh and min(sh) >= 100,
+              f"gravity support kept: SC1/SH1 |target torque| >= 100 per mille in hold "
+              f"(min {min(sh) if sh else None} per mille)")
+    check(ctl_rc == 3, f"exo-controller exit 3 (the supervisor left running), got {ctl_rc}")
+elif name in ("bus_off", "bus_off_short"):
+    i = first_after(lambda e: e["kind"] == "err" and e["class"] & CAN_ERR_BUSOFF, -1)
+    check(i is not None, "error frame CAN_ERR_BUSOFF in the capture")
+    if i is not None:
+        tare_before(ev[i]["sync"])
+        r = first_after(lambda e: e["kind"] == "err" and e["class"] & CAN_ERR_RESTARTED, i)
+        check(r is not None, "error frame CAN_ERR_RESTARTED after it")
+        if r is not None:
+            print(f"  bus-off after SYNC {ev[i]['sync']}, restarted after SYNC {ev[r]['sync']}")
+            during = [e for e in ev[i + 1:r] if e["kind"] == "rpdo1"]
+            check(not [e for e in during if e["cw"] not in SAFE],
+                  f"no enable RPDO1 while bus-off ({len(during)} RPDO1s sent)")
+            # The master cannot send while bus-off (SendStatus::kBusOff): the quick stop the
+            # supervisor latched (0 cycles) is the first RPDO1 of every drive after the restart,
+            # before any further SYNC (the cycle's RPDO1s go out after its frame wait).
+            w = reaction_per_drive(r, "the restart (CAN_ERR_RESTARTED)", bound(0))
+            figure = (f"bus-off for {ev[r]['sync'] - ev[i]['sync']} SYNC(s); restart -> quick "
+                      f"stop of all 9 drives: {w} SYNC(s)")
+    check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
+    first_fault = next((ln for ln in err.splitlines()
+                        if "supervisor:" in ln and "-> running" not in ln), "")
+    check("supervisor: bus off" in first_fault,
+          f"the supervisor's first fault is 'bus off' (stderr: '{first_fault.strip()}')")
+    last_status_not_enabled()
+elif name == "sigint":
+    check("signal 2: bringing every drive to a safe state" in err + out,
+          "exo-controller reports SIGINT ('signal 2: bringing every drive to a safe state')")
+    check(ctl_rc == 0,
+          f"exo-controller exit 0 (no trip, every drive confirmed disabled), got {ctl_rc}")
+    # The shutdown: from the first non-enable RPDO1 on, every drive's RPDO1s are safe with
+    # torque 0, and each drive got one.
+    i = first_after(lambda e: e["kind"] == "rpdo1" and e["cw"] not in (0x000F, 0x0007, 0x0006)
+                    and e["sync"] > all_enabled_sync, -1)
+    check(i is not None, "a shutdown controlword after the drives were enabled")
+    if i is not None:
+        print(f"  shutdown from SYNC {ev[i]['sync']} (SIGINT sent at about SYNC 300)")
+        w = reaction_per_drive(i - 1, "the first shutdown RPDO1", bound(0))
+        figure = f"SIGINT -> quick stop of all 9 drives {w} SYNC(s) apart at most"
+    last_status_not_enabled()
+else:
+    check(False, f"unknown case {name}")
+
+if figure:
+    print(f"faults: {name}: FIGURE {figure}")
+print(f"faults: {name}: {'PASS' if not errors else 'FAIL (' + str(len(errors)) + ' check(s))'}")
+sys.exit(1 if errors else 0)
+PY
+  then
+    fail=1
+    echo "--- $name: exo-controller stderr (tail):"; tail -15 "$d/controller.err"
+    echo "--- $name: exo-controller stdout (tail):"; tail -8 "$d/controller.out"
+    echo "--- $name: exo-sim (tail):"; tail -8 "$d/sim.err"
+  fi
+}
+
+for c in "${cases[@]}"; do
+  case $c in
+    emcy) run emcy 260 0 emcy=0x2310:EL2@1.5 ;;
+    drive_silent) run drive_silent 260 0 drive_silent:SH2@1.5+0.05 ;;
+    sensor_silent) run sensor_silent 220 0 sensor_silent:FA@1.5+0.05 ;;
+    # 3 s: longer than a lock-step cycle's wait for its frames (--frame-timeout-ms 2000), so
+    # the cycle's Read() sees the bus still bus-off.
+    bus_off) run bus_off 260 0 bus_off:vcan0@1.5+3 ;;
+    # 0.2 s: bus-off and back to error active while the cycle waits for its frames (a real
+    # controller's restart-ms); the supervisor must still see it (tests/faults/README.md).
+    bus_off_short) run bus_off_short 260 0 bus_off:vcan0@1.5+0.2 ;;
+    sigint) run sigint 100000 300 ;;
+    *) echo "FAIL: unknown case '$c' (emcy drive_silent sensor_silent bus_off bus_off_short" \
+         "sigint)"; fail=1 ;;
+  esac
+done
+echo "faults: ${#cases[@]} case(s) in $(( $(date +%s) - t_all )) s"
+[ "$fail" -eq 0 ] || exit 1
+echo "faults: every reaction proven from the CAN log"
