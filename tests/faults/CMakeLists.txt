@@ -1,5 +1,5 @@
 # Fault reactions proven on the bus (design brief, Safety; tests/faults/README.md): exo-sim
-# injects a fault (emcy, drive_silent, sensor_silent, bus_off) or exo-controller gets SIGINT,
+# injects a fault (emcy, drive_silent, sensor_silent, sensor_stuck, bus_off) or exo-controller gets SIGINT,
 # in lock-step over vcan0, and the candump -L capture shows the supervisor's reaction within
 # docs/safety.md's number of cycles. Label vcan.
 include(${PROJECT_SOURCE_DIR}/tests/vcan/VcanTest.cmake)

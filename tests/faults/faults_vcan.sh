@@ -17,6 +17,8 @@
 #                controlword 0x000F to the end of the run, the torque is not cut (SC1 and SH1
 #                carry the arm's weight) and, once the rate limit has let it get there,
 #                equals tau_gravity - D_hold qd (+ walls) from the controller's log.
+#   sensor_stuck FA repeats its last reading byte for byte: hold K = stuck_cycles = 80 cycles
+#                after the last live reading (the K-th repeat), the same checks as sensor_silent.
 #   bus_off      vcan0 bus-off for 3 s (error frame CAN_ERR_BUSOFF from exo-sim, longer than a
 #                cycle's 2 s wait for its frames): the supervisor's first fault is `bus off`; the
 #                master cannot send while bus-off, so the quick stop (torque 0) is every drive's
@@ -34,7 +36,8 @@ ctl_bin=${2:?usage}
 src=${3:?usage}
 shift 3
 cases=("$@")
-[ ${#cases[@]} -gt 0 ] || cases=(emcy drive_silent sensor_silent bus_off bus_off_short sigint)
+[ ${#cases[@]} -gt 0 ] ||
+  cases=(emcy drive_silent sensor_silent sensor_stuck bus_off bus_off_short sigint)
 work=${EXO_FAULTS_OUT:-$(mktemp -d /tmp/exo-faults.XXXXXX)}
 mkdir -p "$work"
 pids=()
@@ -150,7 +153,7 @@ for line in open(f"{d}/candump.log"):
     elif 0x081 <= cob <= 0x089 and len(data) >= 4:
         ev.append({"sync": sync, "kind": "emcy", "node": cob - 0x080, "code": le16(data, 0)})
     elif cob in (0xE7, 0xE8, 0xF1, 0xF2, 0xED, 0xEE):
-        ev.append({"sync": sync, "kind": "sensor", "id": cob})
+        ev.append({"sync": sync, "kind": "sensor", "id": cob, "data": data})
 print(f"faults: {name}: {sync} SYNCs, {len(ev)} frames checked")
 
 ctl_rc = int(open(f"{d}/controller.rc").read())
@@ -260,11 +263,27 @@ elif name == "drive_silent":
     check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
     check("supervisor: drive timeout" in err, "stderr names it: 'supervisor: drive timeout'")
     last_status_not_enabled()
-elif name == "sensor_silent":
+elif name in ("sensor_silent", "sensor_stuck"):
+    silent = name == "sensor_silent"
+    K = 80                 # safety.stuck_cycles (config/controller.yaml)
     fa = [k for k, e in enumerate(ev) if e["kind"] == "sensor" and e["id"] in (0xE7, 0xE8)]
-    gaps = [(ev[b]["sync"] - ev[a]["sync"], a) for a, b in zip(fa, fa[1:])]
-    gap, i = max(gaps) if gaps else (0, None)
-    check(i is not None and gap >= 4, f"FA silent on the bus: {gap} SYNCs between two readings")
+    if silent:
+        gaps = [(ev[b]["sync"] - ev[a]["sync"], a) for a, b in zip(fa, fa[1:])]
+        gap, i = max(gaps) if gaps else (0, None)
+        check(i is not None and gap >= 4, f"FA silent on the bus: {gap} SYNCs between two readings")
+    else:
+        # Per SYNC, FA's two response frames; the last SYNC whose reading differs from the one
+        # before is the last live reading, every later one a byte-for-byte repeat of it.
+        per = {}
+        for k in fa:
+            per.setdefault(ev[k]["sync"], []).append(ev[k]["data"])
+        syncs = sorted(per)
+        changed = [b for a, b in zip(syncs, syncs[1:]) if per[a] != per[b]]
+        last_live = changed[-1] if changed else None
+        repeats = len([x for x in syncs if last_live is not None and x > last_live])
+        i = next((k for k in fa if ev[k]["sync"] == last_live), None)
+        check(i is not None and repeats >= K + 5,
+              f"FA stuck on the bus: last live reading after SYNC {last_live}, {repeats} repeats")
     check(col is not None and rows, "the controller's signal log (signals.csv) has rows")
     if i is not None and col is not None and rows:
         fault_sync = ev[i]["sync"]
@@ -273,8 +292,16 @@ elif name == "sensor_silent":
         state = [r[col["state"]] for r in rows]
         cyc = [int(r[col["cycle"]]) for r in rows]
         # FA is sensor 1 (UA FA HA): its bit in sensors_fresh.
-        miss = [k for k in range(1, len(rows)) if not fresh[k] & 2 and fresh[k - 1] & 2]
-        check(bool(miss), "signals.csv: FA stops being fresh")
+        if silent:
+            miss = [k for k in range(1, len(rows)) if not fresh[k] & 2 and fresh[k - 1] & 2]
+            check(bool(miss), "signals.csv: FA stops being fresh")
+        else:
+            # Controller cycle c answers SYNC c + (the walk's SYNCs): 117 <-> SYNC 121 in every
+            # run; the last live reading's row.
+            c_live = fault_sync - all_enabled_sync
+            miss = [k + 1 for k in range(len(rows)) if cyc[k] == c_live]
+            check(bool(miss) and all(f & 2 for f in fresh),
+                  f"signals.csv: FA fresh in every cycle; last live reading = cycle {c_live}")
         hold = next((k for k, s in enumerate(state) if s != "running"), None)
         check(hold is not None and state[hold] == "hold",
               f"signals.csv: the supervisor leaves running for hold "
@@ -282,14 +309,18 @@ elif name == "sensor_silent":
         if miss and hold is not None:
             last = miss[0] - 1
             cycles = cyc[hold] - cyc[last]
-            check(cycles <= bound(N + 1),
-                  f"hold {cycles} cycle(s) after FA's last reading (cycle {cyc[last]} -> "
-                  f"{cyc[hold]}; bound N+1 = {bound(N + 1)})")
-            figure = f"last FA reading -> hold: {cycles} cycle(s) (signals.csv)"
+            # Silent: N+1 cycles after the last reading. Stuck: the K-th reading identical to
+            # the one before, K cycles (1 s) after the last live one (the supervisor logs value
+            # K; counting the live reading as the first identical one would give K-1: 80 seen).
+            b = bound(N + 1) if silent else bound(K)
+            check(cycles <= b, f"hold {cycles} cycle(s) after FA's last live reading (cycle "
+                  f"{cyc[last]} -> {cyc[hold]}; bound {b})")
+            figure = f"last live FA reading -> hold: {cycles} cycle(s) (signals.csv)"
             others = sorted(set(state[hold:]) - {"hold"})
             check(not others, f"the state stays hold to the end of the run (also: {others})")
-            check("-> quick stop" not in err and "supervisor: sensor timeout (sensor 1" in err,
-                  "stderr: 'sensor timeout (sensor 1' -> hold, no quick stop")
+            kind = "sensor timeout" if silent else "sensor stuck"
+            check("-> quick stop" not in err and f"supervisor: {kind} (sensor 1" in err,
+                  f"stderr: '{kind} (sensor 1' -> hold, no quick stop")
             # Torque in hold: tau_gravity - D_hold qd (+ walls), reached through the rate limit
             # (2.5 N m per cycle; <= 32 cycles, docs/safety.md 3.3): from 40 cycles after the
             # entry on. Tolerance 0.05 N m: the walls add K_w (q - w) only near a limit (reported
@@ -379,6 +410,7 @@ for c in "${cases[@]}"; do
     emcy) run emcy 260 0 emcy=0x2310:EL2@1.5 ;;
     drive_silent) run drive_silent 260 0 drive_silent:SH2@1.5+0.05 ;;
     sensor_silent) run sensor_silent 220 0 sensor_silent:FA@1.5+0.05 ;;
+    sensor_stuck) run sensor_stuck 260 0 sensor_stuck:FA@1.5 ;;
     # 3 s: longer than a lock-step cycle's wait for its frames (--frame-timeout-ms 2000), so
     # the cycle's Read() sees the bus still bus-off.
     bus_off) run bus_off 260 0 bus_off:vcan0@1.5+3 ;;
@@ -386,8 +418,8 @@ for c in "${cases[@]}"; do
     # controller's restart-ms); the supervisor must still see it (tests/faults/README.md).
     bus_off_short) run bus_off_short 260 0 bus_off:vcan0@1.5+0.2 ;;
     sigint) run sigint 100000 300 ;;
-    *) echo "FAIL: unknown case '$c' (emcy drive_silent sensor_silent bus_off bus_off_short" \
-         "sigint)"; fail=1 ;;
+    *) echo "FAIL: unknown case '$c' (emcy drive_silent sensor_silent sensor_stuck bus_off" \
+         "bus_off_short sigint)"; fail=1 ;;
   esac
 done
 echo "faults: ${#cases[@]} case(s) in $(( $(date +%s) - t_all )) s"
