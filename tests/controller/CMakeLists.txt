@@ -12,7 +12,7 @@
 file(GLOB EXO_CONTROLLER_RUNTIME_TEST_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(exo_controller_runtime_tests ${EXO_CONTROLLER_RUNTIME_TEST_SOURCES})
-target_link_libraries(exo_controller_runtime_tests PRIVATE exo::controller exo::hil GTest::gtest
+target_link_libraries(exo_controller_runtime_tests PRIVATE exo::controller exo::hil exo_test_allocation_counter GTest::gtest
                                                            GTest::gtest_main)
 target_compile_definitions(exo_controller_runtime_tests PRIVATE
                            EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

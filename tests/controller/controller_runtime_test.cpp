@@ -1,56 +1,18 @@
 // ControllerRuntime (read -> signals -> law -> supervisor -> write) on the in-process bench with
-// the shipped configuration: the cycle allocates nothing after activation (operator new is
-// counted around every Cycle()), and at rest with unloaded cuffs the torque the drives receive
-// is the model's gravity compensation g(q), computed here separately, in per mille at the motor.
+// the shipped configuration: the cycle allocates nothing after activation (the shared counter of
+// tests/support counts operator new calls around every Cycle()), and at rest with unloaded cuffs
+// the torque the drives receive is the model's gravity compensation g(q), computed here separately,
+// in per mille at the motor.
 #include "exo/controller/runtime/controller_runtime.hpp"
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
+#include "allocation_counter.hpp"
 #include "exo/controller/model/dynamics.hpp"
 #include "exo/controller/model/exoskeleton_config.hpp"
 #include "runtime_bench.hpp"
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<std::uint64_t> g_allocations{0};
-}  // namespace
-
-// Counting replacements of the global allocation functions (this test binary only; noinline,
-// so the compiler does not pair an inlined malloc/free with new/delete; as tests/model).
-// NOLINTBEGIN(cppcoreguidelines-no-malloc)
-[[gnu::noinline]] void* operator new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void* operator new[](std::size_t size) { return ::operator new(size); }
-[[gnu::noinline]] void* operator new(std::size_t size, std::align_val_t align) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  const std::size_t a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void* operator new[](std::size_t size, std::align_val_t align) {
-  return ::operator new(size, align);
-}
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-[[gnu::noinline]] void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-// NOLINTEND(cppcoreguidelines-no-malloc)
 
 namespace exo::controller {
 namespace {
@@ -72,6 +34,7 @@ TEST(ControllerRuntimeTest, CyclesWithoutAllocatingAndSendsGravityCompensationAt
   ASSERT_TRUE(rt.Activate(bench)) << rt.FailureReason();
 
   ExoskeletonHardware& hw = rt.hardware();
+  long cycle_allocations = 0;  // operator new calls inside rt.Cycle() only
   const auto cycle = [&] {
     const std::int64_t start = bench.Now();
     hw.StartCycle(start);
@@ -79,14 +42,14 @@ TEST(ControllerRuntimeTest, CyclesWithoutAllocatingAndSendsGravityCompensationAt
       bench.Wait(hw, testing::kMs);
       hw.Spin(bench.Now());
     }
-    g_counting = true;
+    const long before = exo::test::AllocationCount();
     rt.Cycle();
-    g_counting = false;
+    cycle_allocations += exo::test::AllocationCount() - before;
   };
   for (int k = 0; k < 40; ++k) cycle();  // past the tare (16 readings)
-  g_allocations = 0;
+  cycle_allocations = 0;
   for (int k = 0; k < 100; ++k) cycle();
-  EXPECT_EQ(g_allocations.load(), 0U) << "allocations in 100 cycles";
+  EXPECT_EQ(cycle_allocations, 0) << "allocations in 100 cycles";
   EXPECT_EQ(rt.Summary().cycles, 140U);
   EXPECT_EQ(rt.Summary().faults_total, 0U);
   EXPECT_EQ(rt.Summary().tare, TareStatus::kDone);

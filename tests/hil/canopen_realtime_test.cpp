@@ -1,49 +1,14 @@
 // The real-time paths of SlaveNode, Master and SdoClient do not allocate: global operator new is
-// replaced in exo_hil_tests by a counting one (armed only inside these tests; it forwards to
-// malloc otherwise), and a full run of cycles, SDO transfers, EMCYs, NMT changes and malformed
-// frames must leave the count at zero.
+// replaced in exo_hil_tests by the shared counting one (tests/support), and a full run of cycles,
+// SDO transfers, EMCYs, NMT changes and malformed frames must leave the count at zero.
 #include <gtest/gtest.h>
 
 #include <array>
-#include <atomic>
-#include <cstdlib>
-#include <new>
+#include <vector>
 
+#include "allocation_counter.hpp"
 #include "canopen_test_util.hpp"
 #include "exo/hil/canopen/master.hpp"
-
-namespace {
-std::atomic<bool> g_canopen_alloc_armed{false};
-std::atomic<long> g_canopen_allocs{0};
-}  // namespace
-
-[[gnu::noinline]] void* operator new(std::size_t size) {
-  if (g_canopen_alloc_armed.load(std::memory_order_relaxed)) g_canopen_allocs.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void* operator new[](std::size_t size) { return ::operator new(size); }
-[[gnu::noinline]] void* operator new(std::size_t size, std::align_val_t align) {
-  if (g_canopen_alloc_armed.load(std::memory_order_relaxed)) g_canopen_allocs.fetch_add(1);
-  const auto a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void* operator new[](std::size_t size, std::align_val_t align) {
-  return ::operator new(size, align);
-}
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-[[gnu::noinline]] void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
 
 namespace exo::hil::canopen {
 namespace {
@@ -121,8 +86,7 @@ TEST(CanopenRealtimeTest, CyclesSdoEmcyAndNmtDoNotAllocate) {
   const CanFrame stray_hb = Frame("705#05");
   const std::array<std::uint8_t, 2> mfr{1, 2};
 
-  g_canopen_allocs = 0;
-  g_canopen_alloc_armed = true;
+  const long before = exo::test::AllocationCount();
   slave.Start(now);
   pump();
   master.QueueSdoWrite(3, {0x1017, 0, 10, 2});
@@ -153,8 +117,7 @@ TEST(CanopenRealtimeTest, CyclesSdoEmcyAndNmtDoNotAllocate) {
     if (cycle == 130) master.SendNmt(NmtCommand::kStart, 3);
     pump();
   }
-  g_canopen_alloc_armed = false;
-  EXPECT_EQ(g_canopen_allocs.load(), 0);
+  EXPECT_EQ(exo::test::AllocationCount() - before, 0);
   // The run did what it claims (so a zero count means something).
   EXPECT_GT(master.Stats().tpdo_received, 100U);
   EXPECT_GT(hook_calls, 200);
@@ -165,12 +128,16 @@ TEST(CanopenRealtimeTest, CyclesSdoEmcyAndNmtDoNotAllocate) {
   EXPECT_EQ(master.Sdo(3)->State(), SdoClientState::kDone);
   EXPECT_EQ(master.Sdo(3)->Value<std::uint32_t>(), 0x00020192U);
   EXPECT_EQ(slave.State(), NmtState::kOperational);
-  // The counter itself works: an allocation while armed is seen.
-  g_canopen_alloc_armed = true;
-  auto* probe = new int(1);
-  g_canopen_alloc_armed = false;
-  delete probe;
-  EXPECT_EQ(g_canopen_allocs.load(), 1);
+  // The counter itself works: an allocation is seen.
+  // (A vector, not a bare new/delete pair, which the compiler may elide.)
+  const long before_probe = exo::test::AllocationCount();
+  long probe_count = 0;
+  {
+    const std::vector<int> probe(3, 1);
+    probe_count = exo::test::AllocationCount() - before_probe;
+    EXPECT_EQ(probe.size(), 3U);
+  }
+  EXPECT_EQ(probe_count, 1);
 }
 
 }  // namespace

@@ -9,7 +9,7 @@
 #include <cmath>
 #include <limits>
 
-#include "alloc_counter.hpp"
+#include "allocation_counter.hpp"
 #include "exo/controller/law/binding_alignment.hpp"
 #include "exo/controller/law/coordination.hpp"
 #include "exo/controller/law/feed_forward.hpp"

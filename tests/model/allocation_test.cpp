@@ -1,50 +1,15 @@
 // The real-time calls (kinematics, Jacobians, dynamics) allocate nothing once the model is
-// built: global operator new is replaced in this test binary to count allocations while armed
-// (noinline, so the compiler does not pair an inlined malloc/free with new/delete).
+// built: the shared allocation counter (tests/support) replaces global operator new in this test
+// binary, and a test compares the count before and after the calls.
 
 #include <gtest/gtest.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <vector>
 
+#include "allocation_counter.hpp"
 #include "exo/controller/model/dynamics.hpp"
 #include "exo/controller/model/kinematics.hpp"
 #include "model_test_util.hpp"
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-[[gnu::noinline]] void* operator new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void* operator new[](std::size_t size) { return ::operator new(size); }
-[[gnu::noinline]] void* operator new(std::size_t size, std::align_val_t align) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  const std::size_t a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void* operator new[](std::size_t size, std::align_val_t align) {
-  return ::operator new(size, align);
-}
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
-[[gnu::noinline]] void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
-}
 
 namespace exo::controller {
 namespace {
@@ -54,14 +19,13 @@ using test::Vector9;
 
 TEST(AllocationTest, CounterSeesAnAllocation) {
   // The counter itself works (otherwise the next test could not fail).
-  g_allocations = 0;
-  g_counting = true;
+  const long before = exo::test::AllocationCount();
   {
     const std::vector<int> v(3, 1);
-    g_counting = false;
+    const long after = exo::test::AllocationCount();
     EXPECT_EQ(v.size(), 3U);
+    EXPECT_EQ(after - before, 1);
   }
-  EXPECT_EQ(g_allocations.load(), 1);
 }
 
 TEST(AllocationTest, RealTimeModelCallsDoNotAllocate) {
@@ -81,8 +45,7 @@ TEST(AllocationTest, RealTimeModelCallsDoNotAllocate) {
   Model9::Jacobian j9;
   Eigen::Isometry3d pose;
   double sink = 0.0;
-  g_allocations = 0;
-  g_counting = true;
+  const long before = exo::test::AllocationCount();
   for (int k = 0; k < 8; ++k) {
     ComputeDynamics(exo, data, q[k], v[k]);
     sink += static_cast<double>(FrameJacobian(exo, data, ua, bas_ua, ReferenceFrame::kLocal, j3));
@@ -95,8 +58,7 @@ TEST(AllocationTest, RealTimeModelCallsDoNotAllocate) {
     sink += Coriolis(exo, data, q[k], v[k])(2);
     sink += ForwardDynamics(exo, data, q[k], v[k], a[k])(3);
   }
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(exo::test::AllocationCount() - before, 0);
   EXPECT_TRUE(std::isfinite(sink));
 }
 

@@ -10,7 +10,7 @@
 #include <limits>
 #include <string>
 
-#include "alloc_counter.hpp"
+#include "allocation_counter.hpp"
 
 namespace exo::controller {
 namespace {

@@ -7,8 +7,8 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/VcanTest.cmake)
 # SocketCanChannel: round trips (classic, extended, RTR, FD), filters, error frames and bus
 # state, kernel timestamps, down interfaces, the poller, 10000 frames in order, allocation-free
 # real-time calls. One add_test for the whole binary, so UML boots once.
-add_executable(exo_socketcan_tests socketcan_channel_test.cpp alloc_counter.cpp)
-target_link_libraries(exo_socketcan_tests PRIVATE exo::hil GTest::gtest GTest::gtest_main
+add_executable(exo_socketcan_tests socketcan_channel_test.cpp)
+target_link_libraries(exo_socketcan_tests PRIVATE exo::hil exo_test_allocation_counter GTest::gtest GTest::gtest_main
                                                   Threads::Threads)
 exo_target_warnings(exo_socketcan_tests)
 exo_add_vcan_test(NAME exo_socketcan_tests COMMAND exo_socketcan_tests TIMEOUT 300)

@@ -24,7 +24,7 @@
 #include <utility>
 #include <vector>
 
-#include "alloc_counter.hpp"
+#include "allocation_counter.hpp"
 
 namespace exo::hil {
 namespace {
