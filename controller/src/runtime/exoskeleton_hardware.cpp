@@ -55,6 +55,10 @@ struct ExoskeletonHardware::Bus {
   std::vector<int> sensors;  // cuff indices on this bus
   hil::BringupPhase last_phase = hil::BringupPhase::kWaitBoot;
   std::int64_t last_cycle_ns = 0;  // the bring-up's last cycle (lock-step gate)
+  // The worst state the channel was in since the last Read(): a bus-off followed by a restart
+  // between two reads (a lock-step cycle waits up to its frame timeout) must still reach the
+  // supervisor, which tests/faults proves with a 0.2 s bus-off.
+  hil::BusState worst_state = hil::BusState::kErrorActive;
   std::vector<std::pair<std::uint8_t, std::uint64_t>> tpdo1_at_cycle;  // node, count at it
 };
 
@@ -410,6 +414,7 @@ void ExoskeletonHardware::Spin(std::int64_t now_ns) noexcept {
   hil::ReceivedFrame rf;
   for (auto& b : buses_) {
     while (b->channel->Receive(rf)) {
+      b->worst_state = std::max(b->worst_state, b->channel->State());
       b->master->HandleFrame(rf.frame, now_ns);
       for (const int c : b->sensors) {
         Sensor& s = *sensors_[static_cast<std::size_t>(c)];
@@ -495,7 +500,9 @@ void ExoskeletonHardware::Read(HardwareState& out) noexcept {
   out.num_buses = static_cast<int>(buses_.size());
   for (std::size_t b = 0; b < buses_.size(); ++b) {
     const hil::ChannelStats cs = buses_[b]->channel->Stats();
-    out.buses[b].state = buses_[b]->channel->State();
+    const hil::BusState now_state = buses_[b]->channel->State();
+    out.buses[b].state = std::max(buses_[b]->worst_state, now_state);
+    buses_[b]->worst_state = now_state;
     out.buses[b].tx_failed = cs.tx_dropped_full + cs.tx_dropped_busoff + cs.tx_errors;
     out.buses[b].rx_dropped = cs.rx_dropped;
   }

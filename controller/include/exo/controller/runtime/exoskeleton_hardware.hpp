@@ -89,7 +89,9 @@ struct SensorState {
 
 /// One bus.
 struct BusStatus {
-  hil::BusState state = hil::BusState::kErrorActive;  ///< from the channel's error frames
+  /// The worst state since the previous read(), from the channel's error frames (a bus-off and
+  /// its restart within one cycle still report kBusOff).
+  hil::BusState state = hil::BusState::kErrorActive;
   std::uint64_t tx_failed = 0;   ///< frames the channel refused (full, bus-off, error)
   std::uint64_t rx_dropped = 0;  ///< frames lost before reception (queue full, kernel)
 };
