@@ -79,34 +79,19 @@ struct Options {
   bool passive = false;
 };
 
-std::vector<std::string> SplitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (item.empty()) throw std::invalid_argument("--can: empty interface name in '" + s + "'");
-    out.push_back(item);
-  }
-  if (out.empty()) throw std::invalid_argument("--can: no interface given");
-  return out;
-}
-
 Options ParseArgs(int argc, char** argv) {
   Options o;
   o.config = tool::ConfigDir() / "controller.yaml";
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(std::string(a) + " needs a value");
-      return argv[++i];
-    };
+  for (tool::ArgCursor args(argc, argv); args.Next();) {
+    const std::string_view a = args.Arg();
+    const auto value = [&args] { return args.Value(); };
     if (a == "-h" || a == "--help") {
       std::cout << kUsage;
       std::exit(0);  // NOLINT(concurrency-mt-unsafe): single-threaded start-up
     } else if (a == "--config") {
       o.config = value();
     } else if (a == "--can") {
-      o.ifaces = SplitList(value());
+      o.ifaces = tool::ParseInterfaceList(value(), "--can");
     } else if (a == "--method") {
       o.method = value();
     } else if (a == "--duration") {

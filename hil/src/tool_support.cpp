@@ -1,5 +1,6 @@
 #include "exo/hil/tool_support.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <csignal>
@@ -125,6 +126,26 @@ std::vector<DriveEntry> SelectDrives(const BusMap& map, std::string_view bus,
   }
   if (out.empty()) {
     throw std::invalid_argument(source + " has no drive on bus '" + std::string(bus) + "'");
+  }
+  return out;
+}
+
+std::string ArgCursor::Value() {
+  if (i_ + 1 >= argc_) throw std::invalid_argument(std::string(Arg()) + " needs a value");
+  return argv_[++i_];
+}
+
+std::vector<std::string> ParseInterfaceList(std::string_view text, std::string_view option) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    if (comma == start) {
+      throw std::invalid_argument(std::string(option) + ": empty interface name in '" +
+                                  std::string(text) + "'");
+    }
+    out.emplace_back(text.substr(start, comma - start));
+    start = comma + 1;
   }
   return out;
 }

@@ -120,18 +120,6 @@ struct Options {
   double duration_s = -1.0;
 };
 
-std::vector<std::string> SplitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (item.empty()) throw std::invalid_argument("--can: empty interface name in '" + s + "'");
-    out.push_back(item);
-  }
-  if (out.empty()) throw std::invalid_argument("--can: no interface given");
-  return out;
-}
-
 std::int64_t ParseInteger(const std::string& text, const std::string& option, std::int64_t lo) {
   std::size_t used = 0;
   long long v = 0;
@@ -150,12 +138,9 @@ std::int64_t ParseInteger(const std::string& text, const std::string& option, st
 Options ParseArgs(int argc, char** argv) {
   Options o;
   o.config = exo::hil::tool::ConfigDir() / "sim.yaml";
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(std::string(a) + " needs a value");
-      return argv[++i];
-    };
+  for (exo::hil::tool::ArgCursor args(argc, argv); args.Next();) {
+    const std::string_view a = args.Arg();
+    const auto value = [&args] { return args.Value(); };
     if (a == "-h" || a == "--help") {
       std::cout << kUsage;
       std::exit(0);  // NOLINT(concurrency-mt-unsafe): single-threaded start-up
@@ -166,7 +151,7 @@ Options ParseArgs(int argc, char** argv) {
     } else if (a == "--subject") {
       o.session.subject = static_cast<int>(ParseInteger(value(), "--subject", 1));
     } else if (a == "--can") {
-      o.ifaces = SplitList(value());
+      o.ifaces = exo::hil::tool::ParseInterfaceList(value(), "--can");
     } else if (a == "--log-truth") {
       o.session.truth_path = value();
     } else if (a == "--seed") {

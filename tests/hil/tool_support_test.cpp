@@ -1,4 +1,5 @@
-// The command-line tools' shared parsing (exo-bringup, exo-drive-emu): node lists and numbers,
+// The command-line tools' shared parsing (exo-bringup, exo-drive-emu, exo-sim, exo-controller):
+// the argument cursor, interface lists, node lists and numbers,
 // which must take the whole text or fail naming the option, never a silently shortened value.
 #include "exo/hil/tool_support.hpp"
 
@@ -30,6 +31,31 @@ TEST(ToolSupportTest, NodeListsTakeIdsAndRangesOnce) {
         << "'" << bad << "'";
   }
   EXPECT_EQ(ErrorOf([] { ParseNodeList("1-3,2", "--nodes"); }), "--nodes: node 2 listed twice");
+}
+
+TEST(ToolSupportTest, InterfaceListsRefuseEmptyNames) {
+  EXPECT_EQ(ParseInterfaceList("vcan0", "--can"), (std::vector<std::string>{"vcan0"}));
+  EXPECT_EQ(ParseInterfaceList("vcan0,can1", "--can"), (std::vector<std::string>{"vcan0", "can1"}));
+  for (const char* bad : {"", ",", "vcan0,", ",vcan0", "a,,b"}) {
+    EXPECT_EQ(ErrorOf([&] { ParseInterfaceList(bad, "--can"); }),
+              "--can: empty interface name in '" + std::string(bad) + "'")
+        << "'" << bad << "'";
+  }
+}
+
+TEST(ToolSupportTest, ArgCursorGivesOptionsAndValuesAndNamesAMissingValue) {
+  std::string prog = "tool", can = "--can", iface = "vcan0", lock = "--lock-step", dur = "--hold";
+  std::vector<char*> argv{prog.data(), can.data(), iface.data(), lock.data(), dur.data()};
+  ArgCursor args(static_cast<int>(argv.size()), argv.data());
+  ASSERT_TRUE(args.Next());
+  EXPECT_EQ(args.Arg(), "--can");
+  EXPECT_EQ(args.Value(), "vcan0");
+  ASSERT_TRUE(args.Next());
+  EXPECT_EQ(args.Arg(), "--lock-step");
+  ASSERT_TRUE(args.Next());
+  EXPECT_EQ(args.Arg(), "--hold");
+  EXPECT_EQ(ErrorOf([&] { args.Value(); }), "--hold needs a value");
+  EXPECT_FALSE(args.Next());
 }
 
 TEST(ToolSupportTest, IntegersMustBeWholeAndInRange) {

@@ -74,12 +74,9 @@ struct Options {
 Options ParseArgs(int argc, char** argv) {
   Options o;
   o.bus_map = tool::ConfigDir() / "can" / "bus_map.yaml";
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view a = argv[i];
-    const auto value = [&]() -> std::string {
-      if (i + 1 >= argc) throw std::invalid_argument(std::string(a) + " needs a value");
-      return argv[++i];
-    };
+  for (tool::ArgCursor args(argc, argv); args.Next();) {
+    const std::string_view a = args.Arg();
+    const auto value = [&args] { return args.Value(); };
     if (a == "-h" || a == "--help") {
       std::cout << kUsage;
       std::exit(0);  // NOLINT(concurrency-mt-unsafe): single-threaded start-up
