@@ -15,7 +15,7 @@ physics:
   max_sub_step_s: 0.001   # the sub-step is cycle / ceil(cycle / this): 12.5 ms -> 13 x 0.96 ms
   friction: true          # drive friction (static, Coulomb, viscous, Stribeck)
   joint_limits: true      # hard stops at the URDF limits
-  solver_iterations: 10
+  solver_iterations: 100  # Gauss-Seidel sweeps at most when pivoting does not settle (friction + stops)
 
 human:
   enabled: true           # false: the exoskeleton alone (sensors read zero wrench + noise)

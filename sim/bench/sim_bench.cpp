@@ -7,14 +7,16 @@
 // What each benchmark contains:
 // - BM_FullSceneStep: SimWorld::Step(1) of the full scene (the exoskeleton and subject 1's arm
 //   as SimWorld builds them, fixed links merged; three straps; nine drives with friction;
-//   hard stops on all 18 joints; a PD human torque source tracking a moving target) plus the
-//   three F/T sensor models sampling their strap wrench: everything exo-sim does per sub-step.
-//   Counters (averages per step): drives whose dry friction is a constraint (near rest), joints
-//   of the exoskeleton and of the arm at a hard stop.
+//   hard stops on all 18 joints, solved with the friction by the bodies' JointConstraintSolvers;
+//   a PD human torque source tracking a moving target) plus the three F/T sensor models
+//   sampling their strap wrench: everything exo-sim does per sub-step. Counters (averages per
+//   step over 2000 further, untimed steps): drives whose dry friction is a constraint (near
+//   rest), joints of the exoskeleton and of the arm at a hard stop, solver rows and sweeps.
 // - BM_BareBulletStep: the reference. The same two bodies (UrdfMultiBody with the same
 //   options, so the same links, masses and inertias) in Bullet's stock btMultiBodyDynamicsWorld
-//   with the same solver and iteration count, stepSimulation(1 ms, 0, 1 ms), gravity only: no
-//   straps, drives, limits, sensors, human torques or kinematics refresh.
+//   with its default solver settings, stepSimulation(1 ms, 0, 1 ms), gravity only: no straps,
+//   drives, limits, sensors, human torques or kinematics refresh. The bodies swing freely and
+//   are put back at their start pose every 500 steps (BareSwing).
 // - BM_LeanBareStep: the same two bodies in exo::sim::CollisionFreeMultiBodyWorld (the world
 //   SimWorld uses), gravity only, plus the forward-kinematics refresh SimWorld does after each
 //   step: what the full scene costs without its models, so full / lean is the models' own
@@ -107,6 +109,9 @@ struct FullScene {
   /// Settles into the swing (a function of its own, so that a profile separates it from the
   /// timed steps).
   [[gnu::noinline]] void Settle() { world.Step(500); }
+  /// The timed step (a function of its own, so that `valgrind --tool=callgrind
+  /// --toggle-collect='*TimedStep*'` counts exactly the timed steps' instructions).
+  [[gnu::noinline]] void TimedStep() { Step(); }
   void Step() {
     world.Step(1);
     for (int i = 0; i < 3; ++i) {
@@ -127,22 +132,72 @@ struct FullScene {
 
 void BM_FullSceneStep(benchmark::State& state) {
   FullScene scene;
-  double motors = 0.0, exo_stops = 0.0, arm_stops = 0.0;
   for (auto _ : state) {
-    scene.Step();
+    scene.TimedStep();
     benchmark::DoNotOptimize(scene.sensors[0].output());
-    state.PauseTiming();
+  }
+  // Counters from 2000 further steps of the same scene, outside the timed loop (pausing the
+  // clock every step would cost more than some of what is measured): averages per step of the
+  // drives whose dry friction is a constraint (near rest), the joints of either body at a stop,
+  // the joint solver's rows and sweeps.
+  constexpr int kCounted = 2000;
+  double motors = 0.0, exo_stops = 0.0, arm_stops = 0.0, rows = 0.0, sweeps = 0.0;
+  for (int k = 0; k < kCounted; ++k) {
+    scene.Step();
     for (int j = 0; j < 9; ++j) motors += scene.world.drive(j).motor_active() ? 1.0 : 0.0;
     exo_stops += JointsAtStop(scene.world.exo(), *scene.exo_urdf);
     arm_stops += JointsAtStop(scene.world.arm(), *scene.arm_urdf);
-    state.ResumeTiming();
+    rows += scene.world.exo_solver().last_rows() + scene.world.arm_solver().last_rows();
+    sweeps +=
+        std::max(scene.world.exo_solver().last_sweeps(), scene.world.arm_solver().last_sweeps());
   }
-  const double n = static_cast<double>(state.iterations());
-  state.counters["motors"] = motors / n;
-  state.counters["exo_at_stop"] = exo_stops / n;
-  state.counters["arm_at_stop"] = arm_stops / n;
+  state.counters["motors"] = motors / kCounted;
+  state.counters["exo_at_stop"] = exo_stops / kCounted;
+  state.counters["arm_at_stop"] = arm_stops / kCounted;
+  state.counters["rows"] = rows / kCounted;
+  state.counters["sweeps"] = sweeps / kCounted;
 }
 BENCHMARK(BM_FullSceneStep)->Unit(benchmark::kMicrosecond);
+
+/// The bare bodies' motion: released from a raised pose and, every 500 steps (0.5 s), put back
+/// there at rest. Without limits the free chains would otherwise wind up within seconds (tens of
+/// thousands of radians, then 1e8 and beyond), where sin and cos leave the joint range the scene
+/// lives in and glibc's slow argument reduction (__branred) alone took about 8 % of the bare
+/// step. The reset writes 36 numbers once per 500 steps: nothing measurable.
+/// One timed step of a bare world (noinline for callgrind, as FullScene::TimedStep()).
+[[gnu::noinline]] void TimedBareStep(btMultiBodyDynamicsWorld& world) {
+  world.stepSimulation(1e-3, 0, 1e-3);
+}
+
+class BareSwing {
+ public:
+  BareSwing(exo::sim::UrdfMultiBody& exo, exo::sim::UrdfMultiBody& arm) : exo_(exo), arm_(arm) {
+    Reset();
+  }
+  void Next() {
+    if (++steps_ % 500 == 0) Reset();
+  }
+  [[nodiscard]] double max_abs_q() const {
+    double m = 0.0;
+    for (const exo::sim::UrdfMultiBody* b : {&exo_, &arm_}) {
+      for (int j = 0; j < b->num_joints(); ++j) {
+        m = std::max(m, std::abs(b->multibody().getJointPos(b->joint_link(j))));
+      }
+    }
+    return m;
+  }
+
+ private:
+  void Reset() {
+    exo_.SetJointPositions(std::array<double, 9>{0.3, 0.1, 0.6, 0.4, -0.3, 0.8, 0.2, 0.2, 0.1});
+    arm_.SetJointPositions(std::array<double, 9>{0.1, 0.0, 0.4, 0.2, 0.0, 0.8, 0.0, 0.0, 0.0});
+    exo_.SetJointVelocities(std::array<double, 9>{});
+    arm_.SetJointVelocities(std::array<double, 9>{});
+  }
+  exo::sim::UrdfMultiBody& exo_;
+  exo::sim::UrdfMultiBody& arm_;
+  long steps_ = 0;
+};
 
 void BM_BareBulletStep(benchmark::State& state) {
   const auto exo_urdf = Exo();
@@ -155,16 +210,15 @@ void BM_BareBulletStep(benchmark::State& state) {
   btMultiBodyConstraintSolver solver;
   btMultiBodyDynamicsWorld world(&dispatcher, &broadphase, &solver, &configuration);
   world.setGravity(btVector3(0, 0, -9.81));
-  world.getSolverInfo().m_numIterations = exo::sim::WorldParams{}.solver_iterations;
   world.addMultiBody(&exo.multibody());
   world.addMultiBody(&arm.multibody());
-  // Start swinging from the same kind of raised pose (the cost does not depend on it much).
-  exo.SetJointPositions(std::array<double, 9>{0.3, 0.1, 0.6, 0.4, -0.3, 0.8, 0.2, 0.2, 0.1});
-  arm.SetJointPositions(std::array<double, 9>{0.1, 0.0, 0.4, 0.2, 0.0, 0.8, 0.0, 0.0, 0.0});
+  BareSwing swing(exo, arm);
   for (auto _ : state) {
-    world.stepSimulation(1e-3, 0, 1e-3);
+    swing.Next();
+    TimedBareStep(world);
     benchmark::DoNotOptimize(exo.multibody().getJointPos(0));
   }
+  state.counters["max_abs_q"] = swing.max_abs_q();
   world.removeMultiBody(&arm.multibody());
   world.removeMultiBody(&exo.multibody());
 }
@@ -181,13 +235,12 @@ void BM_LeanBareStep(benchmark::State& state) {
   btMultiBodyConstraintSolver solver;
   exo::sim::CollisionFreeMultiBodyWorld world(&dispatcher, &broadphase, &solver, &configuration);
   world.setGravity(btVector3(0, 0, -9.81));
-  world.getSolverInfo().m_numIterations = exo::sim::WorldParams{}.solver_iterations;
   world.addMultiBody(&exo.multibody());
   world.addMultiBody(&arm.multibody());
-  exo.SetJointPositions(std::array<double, 9>{0.3, 0.1, 0.6, 0.4, -0.3, 0.8, 0.2, 0.2, 0.1});
-  arm.SetJointPositions(std::array<double, 9>{0.1, 0.0, 0.4, 0.2, 0.0, 0.8, 0.0, 0.0, 0.0});
+  BareSwing swing(exo, arm);
   for (auto _ : state) {
-    world.stepSimulation(1e-3, 0, 1e-3);
+    swing.Next();
+    TimedBareStep(world);
     exo.UpdateKinematics();
     arm.UpdateKinematics();
     benchmark::DoNotOptimize(exo.multibody().getJointPos(0));

@@ -36,12 +36,13 @@ void CollisionFreeMultiBodyWorld::solveConstraints(btContactSolverInfo& info) {
   }
   if (hook_ != nullptr) hook_(hook_context_, info.m_timeStep);
   // btMultiBodyDynamicsWorld::solveInternalConstraints with one group for all constraints (the
-  // stock world passes each island's, found through the colliders).
+  // stock world passes each island's, found through the colliders); nothing to do without any.
   const int n = m_multiBodyConstraints.size();
-  solver_->solveMultiBodyGroup(nullptr, 0, nullptr, 0, nullptr, 0,
-                               n > 0 ? &m_multiBodyConstraints[0] : nullptr, n, info, m_debugDrawer,
-                               m_dispatcher1);
-  m_constraintSolver->allSolved(info, m_debugDrawer);
+  if (n > 0) {
+    solver_->solveMultiBodyGroup(nullptr, 0, nullptr, 0, nullptr, 0, &m_multiBodyConstraints[0], n,
+                                 info, m_debugDrawer, m_dispatcher1);
+    m_constraintSolver->allSolved(info, m_debugDrawer);
+  }
   for (int b = 0; b < m_multiBodies.size(); ++b) {
     btMultiBody* body = m_multiBodies[b];
     if (body->internalNeedsJointFeedback()) {
@@ -93,11 +94,6 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
     world_->addMultiBody(&arm_->multibody());
     arm_tau_.assign(static_cast<std::size_t>(arm_->num_joints()), 0.0);
   }
-  if (w.joint_limits) {
-    AddLimits(*exo_, exo_urdf);
-    if (arm_) AddLimits(*arm_, *arm_urdf);
-  }
-
   // Drives.
   const int n = exo_->num_joints();
   if (!params_.drives.empty() && static_cast<int>(params_.drives.size()) != n) {
@@ -120,12 +116,24 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
   }
   std::vector<JointDriveModel*> drives;
   for (auto& d : drives_) drives.push_back(d.get());
-  friction_ = std::make_unique<DriveFrictionSolver>(exo_->multibody(), std::move(drives));
+  JointSolverParams solver;
+  solver.max_sweeps = w.solver_iterations;
+  solver.pivoting = w.joint_solver_pivoting;
+  exo_solver_ = std::make_unique<JointConstraintSolver>(
+      exo_->multibody(), std::move(drives),
+      w.joint_limits ? Stops(*exo_, exo_urdf) : std::vector<JointStop>{}, solver);
+  if (arm_) {
+    arm_solver_ = std::make_unique<JointConstraintSolver>(
+        arm_->multibody(), std::vector<JointDriveModel*>{},
+        w.joint_limits ? Stops(*arm_, *arm_urdf) : std::vector<JointStop>{}, solver);
+  }
   world_->SetVelocityHook(
       [](void* context, double dt) noexcept {
-        static_cast<DriveFrictionSolver*>(context)->Solve(dt);
+        auto* self = static_cast<SimWorld*>(context);
+        self->exo_solver_->Solve(dt);
+        if (self->arm_solver_) self->arm_solver_->Solve(dt);
       },
-      friction_.get());
+      this);
 
   exo_kin_ = std::make_unique<BodyKinematics>(*exo_);
   if (arm_) {
@@ -142,20 +150,24 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
 }
 
 SimWorld::~SimWorld() {
-  for (auto& l : limits_) world_->removeMultiBodyConstraint(l.get());
   if (arm_) world_->removeMultiBody(&arm_->multibody());
   world_->removeMultiBody(&exo_->multibody());
 }
 
-void SimWorld::AddLimits(UrdfMultiBody& body, const urdf::ModelInterface& urdf) {
+std::vector<JointStop> SimWorld::Stops(const UrdfMultiBody& body,
+                                       const urdf::ModelInterface& urdf) {
+  std::vector<JointStop> stops;
   for (int j = 0; j < body.num_joints(); ++j) {
     const urdf::JointConstSharedPtr joint = urdf.getJoint(body.joint_name(j));
     if (!joint || joint->type != urdf::Joint::REVOLUTE || !joint->limits) continue;
-    auto limit = std::make_unique<btMultiBodyJointLimitConstraint>(
-        &body.multibody(), body.joint_link(j), joint->limits->lower, joint->limits->upper);
-    world_->addMultiBodyConstraint(limit.get());
-    limits_.push_back(std::move(limit));
+    if (!(joint->limits->lower < joint->limits->upper)) {
+      throw std::runtime_error("joint '" + joint->name + "': limit lower " +
+                               std::to_string(joint->limits->lower) + " >= upper " +
+                               std::to_string(joint->limits->upper) + " (expected lower < upper)");
+    }
+    stops.push_back({body.joint_link(j), joint->limits->lower, joint->limits->upper});
   }
+  return stops;
 }
 
 int SimWorld::StrapIndex(std::string_view name) const noexcept {

@@ -4,6 +4,8 @@
 
 #include <sstream>
 
+#include "scratch_dir.hpp"
+
 namespace exo::hil {
 namespace {
 
@@ -151,7 +153,7 @@ TEST(CandumpLogTest, SkipPolicyKeepsEveryGoodLineAndCountsTheBadOnes) {
 }
 
 TEST(CandumpLogTest, WriterOutputReadsBackIdentically) {
-  const auto path = std::filesystem::temp_directory_path() / "exohil_candump_writer_test.log";
+  const auto path = ::exo::test::ScratchDir() / "exohil_candump_writer_test.log";
   std::vector<CandumpRecord> written;
   {
     CandumpWriter w(path);

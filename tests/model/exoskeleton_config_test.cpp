@@ -12,6 +12,7 @@
 
 #include "exo/controller/model/kinematics.hpp"
 #include "model_test_util.hpp"
+#include "scratch_dir.hpp"
 
 namespace exo::controller {
 namespace {
@@ -20,7 +21,7 @@ using ::testing::HasSubstr;
 
 /// Writes a config next to a copy of the repository's URDF path and returns its path.
 std::string WriteConfig(const std::string& name, const std::string& segments) {
-  const std::filesystem::path path = std::filesystem::temp_directory_path() / name;
+  const std::filesystem::path path = ::exo::test::ScratchDir() / name;
   std::ofstream(path) << "urdf: " << test::SourcePath("urdf/exoskeleton.urdf") << "\n"
                       << "segment_lengths:\n"
                       << segments;

@@ -16,6 +16,7 @@
 
 #include "exo/controller/model/kinematics.hpp"
 #include "model_test_util.hpp"
+#include "scratch_dir.hpp"
 
 namespace exo::controller {
 namespace {
@@ -100,8 +101,7 @@ TEST(HumanArmTest, CheckedInSubjectOneUrdfIsWhatTheGeneratorWrites) {
 }
 
 TEST(HumanArmTest, CommandLineToolWritesTheSameUrdf) {
-  const std::filesystem::path out =
-      std::filesystem::temp_directory_path() / "exo_make_arm_test_subject2.urdf";
+  const std::filesystem::path out = ::exo::test::ScratchDir() / "exo_make_arm_test_subject2.urdf";
   const std::string command = std::string(EXO_MAKE_ARM) + " --subject 2 --subjects " +
                               test::SourcePath("config/subjects.yaml") + " --output " +
                               out.string();
@@ -116,7 +116,7 @@ TEST(HumanArmTest, CommandLineToolWritesTheSameUrdf) {
 
 /// Writes `yaml` to a temporary file and returns its path.
 std::string TempYaml(const std::string& name, const std::string& yaml) {
-  const std::filesystem::path path = std::filesystem::temp_directory_path() / name;
+  const std::filesystem::path path = ::exo::test::ScratchDir() / name;
   std::ofstream(path) << yaml;
   return path.string();
 }

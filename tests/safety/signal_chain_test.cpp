@@ -11,6 +11,7 @@
 #include <string>
 
 #include "allocation_counter.hpp"
+#include "scratch_dir.hpp"
 
 namespace exo::controller {
 namespace {
@@ -249,7 +250,7 @@ TEST(SignalConfigTest, BadValuesThrowNamingTheKey) {
 }
 
 TEST(SignalConfigTest, LoadsSectionAndNamesFileAndKey) {
-  const auto dir = std::filesystem::temp_directory_path() / "exo_signal_config_test";
+  const auto dir = ::exo::test::ScratchDir();
   std::filesystem::create_directories(dir);
   const auto file = dir / "controller.yaml";
   {

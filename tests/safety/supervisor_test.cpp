@@ -13,6 +13,7 @@
 #include <string>
 
 #include "allocation_counter.hpp"
+#include "scratch_dir.hpp"
 
 namespace exo::controller {
 namespace {
@@ -601,7 +602,7 @@ TEST(SafetyConfigTest, BadValuesThrowNamingTheKey) {
 }
 
 TEST(SafetyConfigTest, LoadsSectionAndNamesFileAndKey) {
-  const auto dir = std::filesystem::temp_directory_path() / "exo_safety_config_test";
+  const auto dir = ::exo::test::ScratchDir();
   std::filesystem::create_directories(dir);
   const auto file = dir / "controller.yaml";
   {

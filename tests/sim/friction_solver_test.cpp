@@ -1,6 +1,6 @@
 // exo::sim's own dynamics pieces against Bullet: the joint-space mass matrix
 // (MultiBodyMassMatrix) against Bullet's inverse-mass response, merged fixed links against the
-// unmerged body, and DriveFrictionSolver holding all nine joints at once.
+// unmerged body, and JointConstraintSolver holding all nine joints at once.
 
 #include <gtest/gtest.h>
 
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "exo/sim/joint_constraint_solver.hpp"
 #include "exo/sim/joint_drive_model.hpp"
 #include "sim_test_util.hpp"
 
@@ -151,7 +152,7 @@ TEST(UrdfMultiBodyTest, MergedFixedLinksKeepFramesAndDynamics) {
 // the nine friction constraints are coupled through the mass matrix and must hold together
 // (each joint within one encoder count, 2 pi / (16384 x 100) = 3.8e-6 rad, over 2 s; no joint
 // reaching 1e-3 rad/s), while 1.1 of breakaway on all nine moves them.
-TEST(DriveFrictionSolverTest, HoldsAllJointsTogetherBelowBreakaway) {
+TEST(JointConstraintSolverTest, HoldsAllJointsTogetherBelowBreakaway) {
   constexpr std::array<double, 9> kPose = {0.6, 0.3, 1.2, 0.9, -0.8, 1.2, 0.5, 0.6, 0.3};
   for (const double fraction : {0.9, 1.1}) {
     SceneParams p;
@@ -179,6 +180,143 @@ TEST(DriveFrictionSolverTest, HoldsAllJointsTogetherBelowBreakaway) {
       EXPECT_GT(travel, 0.01);
     }
   }
+}
+
+/// A state for the solver comparison: every joint of both bodies at a random pose and a slow
+/// random velocity (so that most drives are near rest and their friction is a row), a random
+/// command up to twice breakaway (some joints held, some slipping), and a few joints placed at,
+/// just past or one step short of a limit, moving towards it (stop rows).
+void RandomConstrainedState(SimWorld& world, const urdf::ModelInterface& arm_urdf,
+                            std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (UrdfMultiBody* body : {&world.exo(), &world.arm()}) {
+    const urdf::ModelInterface& urdf = body == &world.exo() ? *test::ExoUrdf() : arm_urdf;
+    std::vector<double> q = RandomPose(*body, urdf, rng);
+    std::vector<double> v(q.size());
+    for (std::size_t j = 0; j < q.size(); ++j) {
+      v[j] = 0.15 * (2.0 * unit(rng) - 1.0);
+      const auto& lim = urdf.getJoint(body->joint_name(static_cast<int>(j)))->limits;
+      const double pick = unit(rng);
+      if (pick < 0.15) {  // just past (up to 0.01 rad) or on the lower stop, moving down
+        q[j] = lim->lower - 0.01 * unit(rng);
+        v[j] = -0.5 * unit(rng);
+      } else if (pick < 0.3) {  // short of the upper stop by less than a step's travel
+        v[j] = 0.5 + unit(rng);
+        q[j] = lim->upper - 0.5 * v[j] * 1e-3;
+      }
+    }
+    body->SetJointPositions(q);
+    body->SetJointVelocities(v);
+  }
+  world.Refresh();
+  for (int j = 0; j < 9; ++j) {
+    const double fs = world.drive(j).params().friction.static_nm;
+    world.drive(j).SetTorqueCommand(2.0 * fs * (2.0 * unit(rng) - 1.0));
+  }
+}
+
+// The pivoting solution against projected Gauss-Seidel (the plain iteration, converged to 1e-12
+// of the impulse scale), from 300 random constrained states of the full scene (exoskeleton,
+// arm, straps), one sub-step each: the joint velocities after the step must agree, and no joint
+// that started inside its range may end the step past a limit.
+TEST(JointConstraintSolverTest, PivotingAgreesWithGaussSeidel) {
+  const auto arm_urdf = test::ArmUrdf(1);
+  SceneParams exact_params;
+  SceneParams iterated_params;
+  iterated_params.world.joint_solver_pivoting = false;
+  iterated_params.world.solver_iterations = 10000;
+  SimWorld exact(*test::ExoUrdf(), arm_urdf.get(), exact_params);
+  SimWorld iterated(*test::ExoUrdf(), arm_urdf.get(), iterated_params);
+  std::mt19937 rng_exact(11), rng_iterated(11);
+  double worst = 0.0, worst_overshoot = 0.0;
+  int rows = 0, stop_rows = 0, pivoted = 0, max_sweeps = 0;
+  for (int s = 0; s < 300; ++s) {
+    RandomConstrainedState(exact, *arm_urdf, rng_exact);
+    RandomConstrainedState(iterated, *arm_urdf, rng_iterated);
+    std::array<std::vector<double>, 2> q0;
+    for (int b = 0; b < 2; ++b) {
+      const UrdfMultiBody& body = b == 0 ? exact.exo() : exact.arm();
+      for (int j = 0; j < body.num_joints(); ++j) {
+        q0[static_cast<std::size_t>(b)].push_back(body.multibody().getJointPos(body.joint_link(j)));
+      }
+    }
+    exact.Step(1);
+    iterated.Step(1);
+    for (const JointConstraintSolver* solver : {&exact.exo_solver(), &exact.arm_solver()}) {
+      rows += solver->last_rows();
+      stop_rows += solver->last_stop_rows();
+      if (solver->last_rows() > 0 && solver->last_sweeps() == 0) ++pivoted;
+    }
+    max_sweeps = std::max(
+        {max_sweeps, iterated.exo_solver().last_sweeps(), iterated.arm_solver().last_sweeps()});
+    for (int b = 0; b < 2; ++b) {
+      const UrdfMultiBody& e = b == 0 ? exact.exo() : exact.arm();
+      const UrdfMultiBody& i = b == 0 ? iterated.exo() : iterated.arm();
+      const urdf::ModelInterface& urdf = b == 0 ? *test::ExoUrdf() : *arm_urdf;
+      for (int j = 0; j < e.num_joints(); ++j) {
+        const int link = e.joint_link(j);
+        worst = std::max(
+            worst, std::abs(e.multibody().getJointVel(link) - i.multibody().getJointVel(link)));
+        const auto& lim = urdf.getJoint(e.joint_name(j))->limits;
+        const double before = q0[static_cast<std::size_t>(b)][static_cast<std::size_t>(j)];
+        const double after = e.multibody().getJointPos(link);
+        if (before > lim->lower && before < lim->upper) {
+          worst_overshoot = std::max({worst_overshoot, lim->lower - after, after - lim->upper});
+        }
+      }
+    }
+  }
+  std::printf(
+      "300 states: %d rows (%d stops), %d of the solves exact by pivoting, Gauss-Seidel up to %d "
+      "sweeps; largest velocity difference %.3g rad/s, largest overshoot %.3g rad\n",
+      rows, stop_rows, pivoted, max_sweeps, worst, worst_overshoot);
+  EXPECT_GT(stop_rows, 300);  // the states do exercise the stops (and the friction rows)
+  EXPECT_GT(rows - stop_rows, 1000);
+  EXPECT_GT(pivoted, 500);  // pivoting settles in most (it falls back to iterating otherwise)
+  // Gauss-Seidel stops when no impulse changes by 1e-12 of the scale (about 1e-3 N m s) per
+  // sweep; with the arm's condition number near 1e4 its residual velocity error can be
+  // 1e4 times that step over the smallest inertia (~1e-3 kg m^2): ~1e-8 rad/s. Bound 1e-6.
+  EXPECT_LT(worst, 1e-6);
+  // Speculative stops: a joint lands on its limit, it does not pass it (round-off only).
+  EXPECT_LT(worst_overshoot, 1e-12);
+}
+
+// A joint pressed onto its stop with friction on (the friction and stop rows of one joint in
+// one problem): EL2 driven down onto its lower stop with its full torque stays on the limit;
+// then a command of 0.9 of breakaway the other way leaves it there (friction holds), and 1.5 of
+// breakaway lifts it off.
+TEST(JointConstraintSolverTest, FrictionAndStopOnOneJoint) {
+  SceneParams p;
+  p.world.gravity = btVector3(0, 0, 0);
+  SimWorld world(*test::ExoUrdf(), nullptr, p);
+  world.SetExoState(std::array<double, 9>{}, std::array<double, 9>{});
+  JointDriveModel& el2 = world.drive(5);
+  const double lower = test::ExoUrdf()->getJoint("EL2")->limits->lower;
+  const double fs = el2.params().friction.static_nm;
+  double lowest = 0.0;
+  for (int k = 0; k < 500; ++k) {
+    el2.SetTorqueCommand(-el2.params().torque_limit_nm);
+    world.Step(1);
+    lowest = std::min(lowest, el2.position_rad());
+  }
+  EXPECT_GT(lowest, lower - 1e-12);
+  EXPECT_NEAR(el2.position_rad(), lower, 1e-12);
+  for (int k = 0; k < 500; ++k) {
+    el2.SetTorqueCommand(0.9 * fs);
+    world.Step(1);
+  }
+  const double held = el2.position_rad() - lower;
+  for (int k = 0; k < 300; ++k) {
+    el2.SetTorqueCommand(1.5 * fs);
+    world.Step(1);
+  }
+  const double lifted = el2.position_rad() - lower;
+  std::printf(
+      "EL2 on its stop: lowest %.3g rad past it; 0.9 f_s up for 0.5 s: %.3g rad; 1.5 f_s "
+      "for 0.3 s: %.3g rad\n",
+      lower - lowest, held, lifted);
+  EXPECT_LT(std::abs(held), 1e-9);  // friction holds it on the stop
+  EXPECT_GT(lifted, 0.01);
 }
 
 }  // namespace

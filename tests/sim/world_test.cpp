@@ -261,8 +261,8 @@ TEST(JointDriveTest, TorqueLimitAndEncoder) {
 
 TEST(SimWorldTest, HardStopHoldsTheJointAtItsLimit) {
   // EL2 (flexion, -5..155 deg) driven against its lower stop with its full torque, no gravity:
-  // it must stop at the limit; penetration is bounded by one step of travel plus the solver's
-  // position correction (ERP), measured well below 0.02 rad.
+  // it must stop at the limit. The stop is speculative (JointConstraintSolver): the joint lands
+  // on the limit instead of passing it by a step's travel, so only round-off may remain.
   SceneParams p = Frictionless();
   p.world.gravity = btVector3(0, 0, 0);
   SimWorld world(*test::ExoUrdf(), nullptr, p);
@@ -276,8 +276,8 @@ TEST(SimWorldTest, HardStopHoldsTheJointAtItsLimit) {
   }
   std::printf("EL2 against its stop at %.4f rad: lowest %.4f rad, final %.4f rad\n", lower, lowest,
               world.drive(5).position_rad());
-  EXPECT_GT(lowest, lower - 0.02);
-  EXPECT_NEAR(world.drive(5).position_rad(), lower, 0.01);
+  EXPECT_GT(lowest, lower - 1e-12);
+  EXPECT_NEAR(world.drive(5).position_rad(), lower, 1e-12);
 }
 
 class CountingSource : public ArmTorqueSource {

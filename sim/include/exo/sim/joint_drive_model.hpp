@@ -11,13 +11,14 @@
 /// Near rest (|v| below 4 v_s) it is a velocity constraint with a bounded impulse, the
 /// formulation of a zero-velocity joint motor whose impulse limit is the friction torque: the
 /// joint's velocity at the end of the sub-step must equal the stick target, with a friction
-/// impulse |p| <= F(v) dt. DriveFrictionSolver solves these constraints for all such joints of
-/// the exoskeleton together, with the exact joint-space inverse mass matrix, after Bullet's
-/// articulated-body pass (below). Below breakaway the impulse stays inside its bound and the
-/// joint holds still without chatter; above it, the impulse saturates and brakes with F(v)
-/// against the motion. Holding: the stick target is a velocity 0.2 (anchor - q) / dt towards
-/// the stick anchor (the angle where the joint stuck), so residual creep is pulled back instead
-/// of accumulating; the anchor follows the joint while the impulse is saturated (slipping).
+/// impulse |p| <= F(v) dt. JointConstraintSolver solves these constraints for all such joints of
+/// the exoskeleton together, and with the hard stops, with the exact joint-space inverse mass
+/// matrix, after Bullet's articulated-body pass (joint_constraint_solver.hpp). Below breakaway the
+/// impulse stays inside its bound and the joint holds still without chatter; above it, the impulse
+/// saturates and brakes with F(v) against the motion. Holding: the stick target is a velocity 0.2
+/// (anchor - q) / dt towards the stick anchor (the angle where the joint stuck), so residual creep
+/// is pulled back instead of accumulating; the anchor follows the joint while the impulse is
+/// saturated (slipping).
 ///
 /// Sliding fast, the constraint is not needed: once |v| exceeds 4 v_s (Stribeck term below
 /// e^-16 of f_s - f_c) the dry friction is applied as an explicit torque -F(v) sign(v) and the
@@ -35,9 +36,6 @@
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 
-#include <Eigen/Cholesky>
-#include <Eigen/Core>
-#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -70,7 +68,7 @@ JointDriveParams DefaultJointDriveParams(double effort_nm);
 double DryFriction(const FrictionParams& p, double velocity_rad_s) noexcept;
 
 /// See the file comment. The dry-friction constraint of a joint near rest is solved by a
-/// DriveFrictionSolver over all drives of the body.
+/// JointConstraintSolver over all drives of the body.
 class JointDriveModel {
  public:
   /// @param body  the exoskeleton multibody (must outlive the drive)
@@ -85,7 +83,7 @@ class JointDriveModel {
   bool SetTorqueCommand(double torque_nm) noexcept;
   /// Before each sub-step of `dt` [s]: adds the command and the viscous torque (and, sliding
   /// fast, the dry friction) to the joint; near rest, sets the friction constraint (impulse
-  /// limit F(v) dt, stick target) for DriveFrictionSolver.
+  /// limit F(v) dt, stick target) for JointConstraintSolver.
   void BeforeSubStep(double dt) noexcept;
 
   [[nodiscard]] double command_nm() const noexcept { return command_nm_; }  ///< after the limit
@@ -95,7 +93,7 @@ class JointDriveModel {
   /// Whether the dry friction is a constraint in the coming sub-step (set by BeforeSubStep();
   /// false while sliding fast or with friction disabled).
   [[nodiscard]] bool motor_active() const noexcept { return motor_active_; }
-  /// The constraint for DriveFrictionSolver: impulse bound F(v) dt [N m s] (0: none) and the
+  /// The constraint for JointConstraintSolver: impulse bound F(v) dt [N m s] (0: none) and the
   /// joint velocity it aims at [rad/s]; SetStickImpulse() stores the solved impulse [N m s].
   [[nodiscard]] double stick_impulse_limit() const noexcept { return impulse_limit_; }
   [[nodiscard]] double stick_target_velocity() const noexcept { return target_velocity_; }
@@ -128,57 +126,6 @@ class JointDriveModel {
   static constexpr double kSlideExit = 2.0;
   /// Fraction of the stick-anchor error the constraint removes per step.
   static constexpr double kAnchorGain = 0.2;
-};
-
-/// Most degrees of freedom of a body DriveFrictionSolver and MultiBodyMassMatrix handle.
-inline constexpr int kMaxSolverDofs = 16;
-/// Joint-space matrix of at most kMaxSolverDofs rows and columns, no heap.
-using DofMatrix =
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxSolverDofs, kMaxSolverDofs>;
-using DofVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxSolverDofs, 1>;
-
-/// Joint-space mass matrix M(q) [kg m^2] of a fixed-base btMultiBody with revolute and fixed
-/// links, from Bullet's own link parameters (masses, principal inertias, joint axes) and its
-/// cached joint transforms (btMultibodyLink::m_cachedRotParentToThis, m_cachedRVector: current
-/// after setJointPos or a step's position update): the composite-rigid-body algorithm
-/// (Featherstone 2008, ch. 6) in Bullet's link frames (centre of mass, principal axes), rows
-/// and columns in Bullet's dof order (m_dofOffset). `m` is resized to getNumDofs() (at most
-/// kMaxSolverDofs; larger bodies give an empty matrix). Noexcept, no allocation.
-void MultiBodyMassMatrix(const btMultiBody& body, DofMatrix& m) noexcept;
-
-/// The dry-friction constraints of every drive of one body near rest (motor_active()), solved
-/// together: find impulses p_j, |p_j| <= stick_impulse_limit(), such that the joint velocities
-/// after the impulses, v + M^-1 p, equal each joint's stick target wherever p_j is inside its
-/// bound (a box-constrained linear complementarity problem), by projected Gauss-Seidel on the
-/// exact inverse mass matrix (Cholesky of MultiBodyMassMatrix) until no impulse changes by more
-/// than 1e-12 of its bound, at most 100 sweeps; then the velocity change M^-1 p is applied to
-/// the body. Called between the articulated-body pass (v are the velocities after the applied
-/// forces) and the position update, as Bullet's constraint solver would be; the same
-/// formulation as Bullet's joint motors with an impulse limit, which its solver iterates for a
-/// fixed number of sweeps, one O(links) pass per row to set up.
-class DriveFrictionSolver {
- public:
-  /// @param body    the body (at most kMaxSolverDofs dofs; must outlive the solver)
-  /// @param drives  its drives (must outlive the solver)
-  /// @throws std::runtime_error when the body has too many dofs or a drive is not on it
-  DriveFrictionSolver(btMultiBody& body, std::vector<JointDriveModel*> drives);
-  /// Solves and applies the constraints of the coming sub-step of `dt` [s]; nothing to do
-  /// (no joint near rest) costs a loop over the drives. Noexcept, no allocation.
-  void Solve(double dt) noexcept;
-  /// Sweeps used by the last Solve() (0 when there was nothing to solve).
-  [[nodiscard]] int last_sweeps() const noexcept { return last_sweeps_; }
-
- private:
-  btMultiBody* body_;
-  std::vector<JointDriveModel*> drives_;
-  std::vector<int> dof_;  // per drive: Bullet dof index
-  DofMatrix mass_;
-  Eigen::LLT<DofMatrix> llt_;
-  DofMatrix columns_;  // columns of M^-1 of the constrained joints
-  DofVector unit_, velocity_, impulse_;
-  std::array<int, kMaxSolverDofs> active_{};
-  std::vector<btScalar> delta_vee_;  // 6 base entries + dofs
-  int last_sweeps_ = 0;
 };
 
 }  // namespace exo::sim

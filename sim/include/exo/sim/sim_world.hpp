@@ -21,22 +21,21 @@
 ///   3. each drive adds its command and viscous torque and either sets its dry-friction
 ///      constraint (near rest) or, sliding fast, adds its dry friction as a torque
 ///      (JointDriveModel);
-///   4. Bullet steps (CollisionFreeMultiBodyWorld: gravity, articulated-body dynamics; then the
-///      drives' friction constraints, solved together by DriveFrictionSolver; then the joint
-///      limits by Bullet's solver; semi-implicit Euler);
+///   4. Bullet steps (CollisionFreeMultiBodyWorld: gravity, articulated-body dynamics; then,
+///      per body, the drives' friction constraints and the hard stops, solved together by a
+///      JointConstraintSolver; semi-implicit Euler);
 ///   5. t += dt; both bodies' kinematics are refreshed (forwardKinematics, link velocities) and
 ///      every strap's wrench is recomputed, so after Step() all outputs belong to the new time.
 /// The bodies have no colliders and there is no contact between them or with anything else:
 /// the straps are the only coupling. The world is a CollisionFreeMultiBodyWorld (below), which
-/// solves the joint limits (Bullet's solver) and the drives' friction (DriveFrictionSolver) without
-/// the colliders Bullet's island code needs (with
-/// the stock world, a motor or limit whose link has no collider is silently never solved).
-/// Links on fixed joints (sensors, cuffs, the hand's end frame) are merged into their parent's
-/// rigid body (MultiBodyOptions::merge_fixed_links) and stay addressable as frames. Link damping
-/// 0, velocity clamps off (exo::sim::UrdfMultiBody). Joint hard stops at the URDF limits
-/// (btMultiBodyJointLimitConstraint; a row exists only while a joint is at or past its limit, so
-/// it costs nothing inside the range; a stop can be overshot by at most one step's travel before
-/// it pushes back).
+/// steps bodies without the colliders Bullet's island code needs (with the stock world, a motor
+/// or limit whose link has no collider is silently never solved). Links on fixed joints
+/// (sensors, cuffs, the hand's end frame) are merged into their parent's rigid body
+/// (MultiBodyOptions::merge_fixed_links) and stay addressable as frames. Link damping 0,
+/// velocity clamps off (exo::sim::UrdfMultiBody). Joint hard stops at the URDF limits of both
+/// bodies (JointConstraintSolver: inelastic, speculative, so a joint lands on its limit
+/// instead of passing it; a row exists only while a joint is at its limit or would cross it
+/// within the sub-step, so a free joint costs nothing).
 ///
 /// Construction is configuration (throws std::runtime_error naming the item); Step() and the
 /// accessors are noexcept and allocate nothing.
@@ -46,7 +45,6 @@
 #include <BulletCollision/CollisionDispatch/btDefaultCollisionConfiguration.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
-#include <BulletDynamics/Featherstone/btMultiBodyJointLimitConstraint.h>
 #include <urdf_model/model.h>
 
 #include <memory>
@@ -55,6 +53,7 @@
 #include <vector>
 
 #include "exo/sim/body_kinematics.hpp"
+#include "exo/sim/joint_constraint_solver.hpp"
 #include "exo/sim/joint_drive_model.hpp"
 #include "exo/sim/multibody_builder.hpp"
 #include "exo/sim/strap_model.hpp"
@@ -65,9 +64,15 @@ namespace exo::sim {
 struct WorldParams {
   double sub_step_s = 1e-3;            ///< physics step [s], in (0, 0.01]
   btVector3 gravity{0.0, 0.0, -9.81};  ///< world frame [m/s^2]
-  int solver_iterations = 10;          ///< multibody constraint solver sweeps, >= 1
-  bool joint_limits = true;            ///< hard stops at the URDF limits, both bodies
-  bool friction = true;                ///< drive friction (false: frictionless joints)
+  /// Gauss-Seidel sweeps at most of the joint constraint solver (friction and stops; it stops
+  /// earlier once converged) and of Bullet's multibody solver (no constraints of it are used),
+  /// >= 1
+  int solver_iterations = 100;
+  bool joint_limits = true;  ///< hard stops at the URDF limits, both bodies
+  bool friction = true;      ///< drive friction (false: frictionless joints)
+  /// The joint constraint solver's exact pivoting step (false: Gauss-Seidel only, the
+  /// independent reference the tests compare it with).
+  bool joint_solver_pivoting = true;
 };
 
 /// Everything the scene is built from (scenario parameters; loadable from YAML).
@@ -89,7 +94,8 @@ struct SceneParams {
 /// iterations) and its velocity change applied, then the positions integrated
 /// (stepPositionsMultiDof): the semi-implicit Euler step of btMultiBodyDynamicsWorld. An
 /// optional hook runs between the articulated-body pass and Bullet's constraint solver (SimWorld
-/// solves the drives' friction there). Left out,
+/// solves its joint constraints there); the solver runs only when the world has multibody
+/// constraints (SimWorld adds none). Left out,
 /// as dead work without colliders: collision detection and islands (the stock world solves a
 /// constraint only inside an island built from colliders), the predicted and collider
 /// transforms, and the forward-kinematics pass at the start of each step (nothing in the step
@@ -192,9 +198,14 @@ class SimWorld {
   /// Arm joint torques applied in the last sub-step [N m], arm joint order.
   [[nodiscard]] std::span<const double> arm_torques() const noexcept { return arm_tau_; }
   [[nodiscard]] btMultiBodyDynamicsWorld& bullet() noexcept { return *world_; }
+  /// The exoskeleton's joint constraints (drive friction and stops).
+  [[nodiscard]] const JointConstraintSolver& exo_solver() const noexcept { return *exo_solver_; }
+  /// The arm's (stops); only when has_arm().
+  [[nodiscard]] const JointConstraintSolver& arm_solver() const noexcept { return *arm_solver_; }
 
  private:
-  void AddLimits(UrdfMultiBody& body, const urdf::ModelInterface& urdf);
+  /// Hard stops of every revolute joint of `body` with URDF limits.
+  static std::vector<JointStop> Stops(const UrdfMultiBody& body, const urdf::ModelInterface& urdf);
 
   SceneParams params_;
   std::unique_ptr<btDefaultCollisionConfiguration> configuration_;
@@ -206,9 +217,9 @@ class SimWorld {
   std::unique_ptr<UrdfMultiBody> arm_;
   std::unique_ptr<BodyKinematics> exo_kin_;
   std::unique_ptr<BodyKinematics> arm_kin_;
-  std::vector<std::unique_ptr<btMultiBodyJointLimitConstraint>> limits_;
   std::vector<std::unique_ptr<JointDriveModel>> drives_;
-  std::unique_ptr<DriveFrictionSolver> friction_;
+  std::unique_ptr<JointConstraintSolver> exo_solver_;
+  std::unique_ptr<JointConstraintSolver> arm_solver_;
   std::vector<StrapModel> straps_;
   std::vector<double> arm_tau_;
   ArmTorqueSource* arm_source_ = nullptr;

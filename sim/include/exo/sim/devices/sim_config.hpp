@@ -8,7 +8,7 @@
 /// paths: {bus_map: can/bus_map.yaml, exoskeleton: exoskeleton.yaml,
 ///         subjects: subjects.yaml, scenarios: scenarios}
 /// cycle_period_us: 12500        # T: physics per SYNC; should equal the master's 0x60C2
-/// physics: {max_sub_step_s: 0.001, friction: true, joint_limits: true, solver_iterations: 10}
+/// physics: {max_sub_step_s: 0.001, friction: true, joint_limits: true, solver_iterations: 100}
 /// human: {enabled: true, hold_s: 0.5, lead_in_s: 1.0, feedforward_scale: 1.0}
 /// sensors: {rate_hz: 1000, noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002],
 ///           bias: [0, 0, 0, 0, 0, 0], seed: 1}
@@ -46,7 +46,7 @@ struct SimConfig {
   double max_sub_step_s = 1e-3;               ///< physics step bound [s], (0, 0.01]
   bool friction = true;                       ///< drive friction on
   bool joint_limits = true;                   ///< hard stops on
-  int solver_iterations = 10;                 ///< >= 1
+  int solver_iterations = 100;     ///< joint constraint solver sweeps at most, >= 1 (WorldParams)
   bool human = true;               ///< the arm in the exoskeleton (false: exoskeleton alone)
   double hold_s = 0.5;             ///< human timeline (HumanTimeline) [s]
   double lead_in_s = 1.0;          ///< [s]
