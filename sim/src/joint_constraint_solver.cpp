@@ -12,6 +12,12 @@ namespace {
 
 constexpr int kMaxLinks = 32;
 
+/// Index of (row, col) in a row-major array of `stride` columns.
+[[gnu::always_inline]] inline std::size_t At(int row, int stride, int col) {
+  return static_cast<std::size_t>(row) * static_cast<std::size_t>(stride) +
+         static_cast<std::size_t>(col);
+}
+
 /// 3-vector and row-major 3x3 matrix of plain doubles: the composite-rigid-body pass below runs
 /// on these small fixed sizes with hand-written loops (at -O2 Eigen's 3x3 types cost about
 /// three times the instructions here).
@@ -63,26 +69,24 @@ void MultiBodyMassMatrix(const btMultiBody& body, DofMatrix& m) noexcept {
     Mat3 r;  // row-major
     Vec3 p;
   };
-  std::array<Frame, kMaxLinks> frame;
+  std::array<Frame, kMaxLinks> frame{};
   std::array<SpatialInertia, kMaxLinks> composite;
-  std::array<std::array<Vec3, 2>, kMaxLinks> axis;  // S_i = [w; v]
+  std::array<std::array<Vec3, 2>, kMaxLinks> axis{};  // S_i = [w; v]
   for (int i = 0; i < links; ++i) {
     const btMultibodyLink& l = body.getLink(i);
     const btMatrix3x3 e(l.m_cachedRotParentToThis);
     Frame& f = frame[static_cast<std::size_t>(i)];
     if (l.m_parent < 0) {
       for (int a = 0; a < 3; ++a) {
-        for (int c = 0; c < 3; ++c) f.r[static_cast<std::size_t>(3 * a + c)] = e[c][a];
+        for (int c = 0; c < 3; ++c) f.r[At(a, 3, c)] = e[c][a];
       }
       f.p = {0.0, 0.0, 0.0};
     } else {
       const Frame& pf = frame[static_cast<std::size_t>(l.m_parent)];
       for (int a = 0; a < 3; ++a) {  // R = R_parent E^T: R(a, c) = sum_k Rp(a, k) E(c, k)
         for (int c = 0; c < 3; ++c) {
-          f.r[static_cast<std::size_t>(3 * a + c)] =
-              pf.r[static_cast<std::size_t>(3 * a)] * e[c][0] +
-              pf.r[static_cast<std::size_t>(3 * a + 1)] * e[c][1] +
-              pf.r[static_cast<std::size_t>(3 * a + 2)] * e[c][2];
+          f.r[At(a, 3, c)] = pf.r[At(a, 3, 0)] * e[c][0] + pf.r[At(a, 3, 1)] * e[c][1] +
+                             pf.r[At(a, 3, 2)] * e[c][2];
         }
       }
       f.p = pf.p;
@@ -274,17 +278,15 @@ void JointConstraintSolver::PrepareRow(int n, int r) noexcept {
   InverseColumn(n, dof, r);
   for (int c = 0; c <= r; ++c) {
     const int dof_c = rows_[static_cast<std::size_t>(c)].dof;
-    coupling_[static_cast<std::size_t>(r * kMaxRows + c)] =
-        columns_[static_cast<std::size_t>(c * kMaxSolverDofs + dof)];
-    coupling_[static_cast<std::size_t>(c * kMaxRows + r)] =
-        columns_[static_cast<std::size_t>(r * kMaxSolverDofs + dof_c)];
+    coupling_[At(r, kMaxRows, c)] = columns_[At(c, kMaxSolverDofs, dof)];
+    coupling_[At(c, kMaxRows, r)] = columns_[At(r, kMaxSolverDofs, dof_c)];
   }
   v0_[static_cast<std::size_t>(r)] = body_->getVelocityVector()[6 + dof];
 }
 
 bool JointConstraintSolver::Factor(int n) noexcept {
   for (int j = 0; j < n; ++j) {
-    double* lj = &chol_[static_cast<std::size_t>(j * kMaxSolverDofs)];
+    double* lj = &chol_[At(j, kMaxSolverDofs, 0)];
     double d = mass_(j, j);
     for (int p = 0; p < j; ++p) d -= lj[p] * lj[p];
     if (!(d > 0.0)) return false;
@@ -293,7 +295,7 @@ bool JointConstraintSolver::Factor(int n) noexcept {
     const double inv = 1.0 / l;
     inv_diag_[static_cast<std::size_t>(j)] = inv;
     for (int i = j + 1; i < n; ++i) {
-      double* li = &chol_[static_cast<std::size_t>(i * kMaxSolverDofs)];
+      double* li = &chol_[At(i, kMaxSolverDofs, 0)];
       double s = mass_(i, j);
       for (int p = 0; p < j; ++p) s -= li[p] * lj[p];
       li[j] = s * inv;
@@ -306,16 +308,15 @@ void JointConstraintSolver::InverseColumn(int n, int dof, int c) noexcept {
   // L y = e_dof (y_i = 0 above dof), then L^T x = y. chol_ row i holds L(i, 0..i).
   std::array<double, kMaxSolverDofs> y{};
   for (int i = dof; i < n; ++i) {
-    const double* li = &chol_[static_cast<std::size_t>(i * kMaxSolverDofs)];
+    const double* li = &chol_[At(i, kMaxSolverDofs, 0)];
     double s = i == dof ? 1.0 : 0.0;
     for (int p = dof; p < i; ++p) s -= li[p] * y[static_cast<std::size_t>(p)];
     y[static_cast<std::size_t>(i)] = s * inv_diag_[static_cast<std::size_t>(i)];
   }
-  double* x = &columns_[static_cast<std::size_t>(c * kMaxSolverDofs)];
+  double* x = &columns_[At(c, kMaxSolverDofs, 0)];
   for (int i = n - 1; i >= 0; --i) {
     double s = y[static_cast<std::size_t>(i)];
-    for (int p = i + 1; p < n; ++p)
-      s -= chol_[static_cast<std::size_t>(p * kMaxSolverDofs + i)] * x[p];
+    for (int p = i + 1; p < n; ++p) s -= chol_[At(p, kMaxSolverDofs, i)] * x[p];
     x[i] = s * inv_diag_[static_cast<std::size_t>(i)];
   }
 }
@@ -344,7 +345,7 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
   std::array<double, kMaxRows> p{};
   std::array<int, kMaxRows> free_rows{};
   std::array<double, kMaxRows> rhs{};
-  std::array<double, kMaxRows* kMaxRows>& f = free_factor_;  // Cholesky of A_FF, row-major
+  std::array<double, kRows* kRows>& f = free_factor_;  // Cholesky of A_FF, row-major
   for (int round = 0; round < kRounds; ++round) {
     // A joint's friction and stop rows cannot both be free (their columns are equal): with the
     // stop free, the joint moves at the stop's target and the friction sits at the bound that
@@ -371,7 +372,7 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
     // rhs_F = target_F - v0_F - A_FC p_C; factor A_FF.
     for (int a = 0; a < nf; ++a) {
       const int r = free_rows[static_cast<std::size_t>(a)];
-      const double* ar = &coupling_[static_cast<std::size_t>(r * kMaxRows)];
+      const double* ar = &coupling_[At(r, kMaxRows, 0)];
       double b = rows_[static_cast<std::size_t>(r)].target - v0_[static_cast<std::size_t>(r)];
       for (int c = 0; c < k; ++c) {
         if (state[static_cast<std::size_t>(c)] != 0) b -= ar[c] * p[static_cast<std::size_t>(c)];
@@ -381,8 +382,8 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
     const int stride = kMaxRows;
     for (int j = 0; j < nf; ++j) {
       const int rj = free_rows[static_cast<std::size_t>(j)];
-      double* lj = &f[static_cast<std::size_t>(j * stride)];
-      const double ajj = coupling_[static_cast<std::size_t>(rj * stride + rj)];
+      double* lj = &f[At(j, stride, 0)];
+      const double ajj = coupling_[At(rj, stride, rj)];
       double d = ajj;
       for (int q = 0; q < j; ++q) d -= lj[q] * lj[q];
       if (!(d > 1e-9 * ajj)) return false;  // dependent free rows
@@ -390,14 +391,14 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
       lj[j] = l;
       for (int i = j + 1; i < nf; ++i) {
         const int ri = free_rows[static_cast<std::size_t>(i)];
-        double* li = &f[static_cast<std::size_t>(i * stride)];
-        double s = coupling_[static_cast<std::size_t>(ri * stride + rj)];
+        double* li = &f[At(i, stride, 0)];
+        double s = coupling_[At(ri, stride, rj)];
         for (int q = 0; q < j; ++q) s -= li[q] * lj[q];
         li[j] = s / l;
       }
     }
     for (int i = 0; i < nf; ++i) {  // forward
-      const double* li = &f[static_cast<std::size_t>(i * stride)];
+      const double* li = &f[At(i, stride, 0)];
       double s = rhs[static_cast<std::size_t>(i)];
       for (int q = 0; q < i; ++q) s -= li[q] * rhs[static_cast<std::size_t>(q)];
       rhs[static_cast<std::size_t>(i)] = s / li[i];
@@ -405,9 +406,9 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
     for (int i = nf - 1; i >= 0; --i) {  // backward
       double s = rhs[static_cast<std::size_t>(i)];
       for (int q = i + 1; q < nf; ++q) {
-        s -= f[static_cast<std::size_t>(q * stride + i)] * rhs[static_cast<std::size_t>(q)];
+        s -= f[At(q, stride, i)] * rhs[static_cast<std::size_t>(q)];
       }
-      rhs[static_cast<std::size_t>(i)] = s / f[static_cast<std::size_t>(i * stride + i)];
+      rhs[static_cast<std::size_t>(i)] = s / f[At(i, stride, i)];
     }
     for (int a = 0; a < nf; ++a) {
       p[static_cast<std::size_t>(free_rows[static_cast<std::size_t>(a)])] =
@@ -429,7 +430,7 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
         }
         continue;
       }
-      const double* ar = &coupling_[static_cast<std::size_t>(r * stride)];
+      const double* ar = &coupling_[At(r, stride, 0)];
       double v = v0_[static_cast<std::size_t>(r)];
       for (int c = 0; c < k; ++c) v += ar[c] * p[static_cast<std::size_t>(c)];
       // At lo the impulse cannot decrease: the velocity must not be below... above its target.
@@ -458,7 +459,7 @@ void JointConstraintSolver::SolveIterative(int k) noexcept {
     const Row& row = rows_[static_cast<std::size_t>(r)];
     if (std::isfinite(row.hi)) scale = std::max(scale, row.hi);
     if (std::isfinite(row.lo)) scale = std::max(scale, -row.lo);
-    const double* ar = &coupling_[static_cast<std::size_t>(r * stride)];
+    const double* ar = &coupling_[At(r, stride, 0)];
     double v = v0_[static_cast<std::size_t>(r)];
     for (int c = 0; c < k; ++c) v += ar[c] * rows_[static_cast<std::size_t>(c)].impulse;
     velocity_[static_cast<std::size_t>(r)] = v;
@@ -467,7 +468,7 @@ void JointConstraintSolver::SolveIterative(int k) noexcept {
     double largest = 0.0;
     for (int r = 0; r < k; ++r) {
       Row& row = rows_[static_cast<std::size_t>(r)];
-      const double* ar = &coupling_[static_cast<std::size_t>(r * stride)];
+      const double* ar = &coupling_[At(r, stride, 0)];
       const double p =
           std::clamp(row.impulse + (row.target - velocity_[static_cast<std::size_t>(r)]) / ar[r],
                      row.lo, row.hi);
@@ -508,8 +509,7 @@ void JointConstraintSolver::Solve(double dt) noexcept {
       const int dof = stop_dof_[i];
       double v = body_->getVelocityVector()[6 + dof];
       for (int r = 0; r < k; ++r) {
-        v += columns_[static_cast<std::size_t>(r * kMaxSolverDofs + dof)] *
-             rows_[static_cast<std::size_t>(r)].impulse;
+        v += columns_[At(r, kMaxSolverDofs, dof)] * rows_[static_cast<std::size_t>(r)].impulse;
       }
       if (AddStopRow(static_cast<int>(i), v, dt, k)) PrepareRow(n, k - 1);
     }
@@ -519,8 +519,7 @@ void JointConstraintSolver::Solve(double dt) noexcept {
   for (int i = 0; i < n; ++i) {
     double dv = 0.0;
     for (int r = 0; r < k; ++r) {
-      dv += columns_[static_cast<std::size_t>(r * kMaxSolverDofs + i)] *
-            rows_[static_cast<std::size_t>(r)].impulse;
+      dv += columns_[At(r, kMaxSolverDofs, i)] * rows_[static_cast<std::size_t>(r)].impulse;
     }
     delta_vee_[static_cast<std::size_t>(i) + 6] = dv;
   }

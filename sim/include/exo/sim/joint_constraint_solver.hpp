@@ -155,12 +155,14 @@ class JointConstraintSolver {
   std::vector<int> stop_dof_;
   JointSolverParams params_;
   static constexpr int kMaxRows = 2 * kMaxSolverDofs;
+  static constexpr std::size_t kDofs = kMaxSolverDofs;
+  static constexpr std::size_t kRows = kMaxRows;
   DofMatrix mass_;
-  std::array<double, kMaxSolverDofs * kMaxSolverDofs> chol_{};  // L, row-major, lower
-  std::array<double, kMaxSolverDofs> inv_diag_{};               // 1 / L(i, i)
-  std::array<double, kMaxRows * kMaxSolverDofs> columns_{};     // per row: its column of M^-1
-  std::array<double, kMaxRows * kMaxRows> coupling_{};          // A = S M^-1 S^T, row-major
-  std::array<double, kMaxRows * kMaxRows> free_factor_{};       // Cholesky of the free rows' A
+  std::array<double, kDofs * kDofs> chol_{};         // L, row-major, lower
+  std::array<double, kMaxSolverDofs> inv_diag_{};    // 1 / L(i, i)
+  std::array<double, kRows * kDofs> columns_{};      // per row: its column of M^-1
+  std::array<double, kRows * kRows> coupling_{};     // A = S M^-1 S^T, row-major
+  std::array<double, kRows * kRows> free_factor_{};  // Cholesky of the free rows' A
   std::array<Row, kMaxRows> rows_{};
   std::array<double, kMaxRows> v0_{};        // rows' joint velocities without impulses
   std::array<double, kMaxRows> velocity_{};  // rows' joint velocities during the iteration
