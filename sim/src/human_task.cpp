@@ -180,17 +180,17 @@ TaskParameters DefaultTaskParameters(TaskKind kind) {
       p.posture = PostureDeg(10, 15, 0, 90);
       one(kShoulderRotation, 0, 45);
       break;
-    case TaskKind::kShoulderAbduction:  // 10 .. 60 deg, clear of the Cardan singularity at 90
-      p.posture = PostureDeg(10, 35, 0, 10);
-      one(kShoulderAbduction, 35, 25);
+    case TaskKind::kShoulderAbduction:  // 10 .. 90 deg: arm hanging to horizontal, sideways
+      p.posture = PostureDeg(10, 50, 0, 10);
+      one(kShoulderAbduction, 50, 40);
       break;
     case TaskKind::kArmLift:  // shoulder 0 .. 70 and elbow 15 .. 85 deg together
       p.posture = PostureDeg(35, 10, 0, 50);
       two({kShoulderFlexion, 35 * kDeg, 35 * kDeg}, {kElbowFlexion, 50 * kDeg, 35 * kDeg});
       break;
-    case TaskKind::kArmOutwardSwing:  // abduction 10 .. 60 with rotation 15 int .. 35 ext
-      p.posture = PostureDeg(10, 35, 0, 90);
-      two({kShoulderAbduction, 35 * kDeg, 25 * kDeg}, {kShoulderRotation, -10 * kDeg, -25 * kDeg});
+    case TaskKind::kArmOutwardSwing:  // abduction 10 .. 90 with rotation 30 int .. 50 ext
+      p.posture = PostureDeg(10, 50, 0, 90);
+      two({kShoulderAbduction, 50 * kDeg, 40 * kDeg}, {kShoulderRotation, -10 * kDeg, -40 * kDeg});
       break;
     case TaskKind::kSliderTrack:  // a 40 cm board 35 cm in front, one lap in 20 s
       p.posture = PostureDeg(45, 20, 30, 60);
