@@ -10,7 +10,7 @@
 namespace exo::sim {
 namespace {
 
-constexpr int kMaxLinks = 32;
+constexpr int kMaxLinks = 2 * kMaxSolverDofs;
 
 /// Index of (row, col) in a row-major array of `stride` columns.
 [[gnu::always_inline]] inline std::size_t At(int row, int stride, int col) {
@@ -41,10 +41,11 @@ using Sym3 = std::array<double, 6>;
 /// Spatial inertia of a rigid body (or a subtree) about the frame origin O, in that frame's
 /// axes: mass m [kg], first moment h = m c [kg m] (c the centre of mass), rotational inertia
 /// about O [kg m^2]. As a 6x6 matrix on motion vectors [w; v_O]: [I, [h]x; [h]x^T, m 1].
+/// (No member initialisers: MultiBodyMassMatrix writes every entry it reads.)
 struct SpatialInertia {
-  double mass = 0.0;
-  Vec3 h{};
-  Sym3 rot{};
+  double mass;
+  Vec3 h;
+  Sym3 rot;
 };
 
 }  // namespace
@@ -69,9 +70,12 @@ void MultiBodyMassMatrix(const btMultiBody& body, DofMatrix& m) noexcept {
     Mat3 r;  // row-major
     Vec3 p;
   };
-  std::array<Frame, kMaxLinks> frame{};
+  // Entries 0..links-1 are written before they are read; no zero fill (a third of the cost).
+  // NOLINTBEGIN(cppcoreguidelines-pro-type-member-init)
+  std::array<Frame, kMaxLinks> frame;
   std::array<SpatialInertia, kMaxLinks> composite;
-  std::array<std::array<Vec3, 2>, kMaxLinks> axis{};  // S_i = [w; v]
+  std::array<std::array<Vec3, 2>, kMaxLinks> axis;  // S_i = [w; v]
+  // NOLINTEND(cppcoreguidelines-pro-type-member-init)
   for (int i = 0; i < links; ++i) {
     const btMultibodyLink& l = body.getLink(i);
     const btMatrix3x3 e(l.m_cachedRotParentToThis);
