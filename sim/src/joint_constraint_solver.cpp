@@ -189,8 +189,23 @@ JointConstraintSolver::JointConstraintSolver(btMultiBody& body,
     return body.getLink(link).m_dofOffset;
   };
   for (const JointDriveModel* d : drives_) drive_dof_.push_back(revolute_dof(d->link(), "drive"));
+  for (std::size_t i = 0; i < drives_.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (drive_dof_[i] == drive_dof_[j]) {
+        throw std::runtime_error("joint solver: two drives on link " +
+                                 std::to_string(drives_[i]->link()));
+      }
+    }
+  }
   for (const JointStop& s : stops_) {
-    stop_dof_.push_back(revolute_dof(s.link, "stop"));
+    const int dof = revolute_dof(s.link, "stop");
+    for (const int other : stop_dof_) {
+      if (other == dof) {
+        throw std::runtime_error("joint solver: two stops on link " + std::to_string(s.link) +
+                                 " (one JointStop holds both limits)");
+      }
+    }
+    stop_dof_.push_back(dof);
     if (!(s.lower_rad < s.upper_rad)) {
       throw std::runtime_error("joint solver: the stops of link " + std::to_string(s.link) +
                                " need lower < upper");
@@ -329,10 +344,15 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
   // Principal pivoting on the rows' k x k problem A p = target - v0 (A = S M^-1 S^T, v0 the
   // velocities without impulses): guess which rows sit at a bound (from the warm start), solve
   // the free rows exactly, move a free row that leaves its bounds onto it and free a bound row
-  // whose velocity is on the wrong side of its target; repeat. Exact when it settles; returns
-  // false when it does not within a few rounds or the free rows are dependent (two rows on one
-  // joint, both free), and the caller iterates instead.
-  constexpr int kRounds = 8;
+  // whose velocity is on the wrong side of its target; repeat. The first kBlockRounds rounds
+  // swap every infeasible row at once (fast from a good guess, but it can cycle: friction rows
+  // stepping lo -> free -> hi -> ... were seen in a review's 19 200 random solves); after that
+  // only the infeasible row of lowest index per round (Murty's least-index rule, which ends for
+  // the positive definite A of independent rows). Exact when it settles (p_ holds the result);
+  // returns false when it does not within its rounds or the free rows are dependent (two rows
+  // on one joint, both free), and the caller iterates from the last iterate instead.
+  constexpr int kBlockRounds = 4;
+  const int rounds = kBlockRounds + 8 + 8 * k;
   std::array<signed char, kMaxRows> state{};  // -1 at lo, 0 free, +1 at hi
   for (int r = 0; r < k; ++r) {
     const Row& row = rows_[static_cast<std::size_t>(r)];
@@ -346,11 +366,14 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
     }
     state[static_cast<std::size_t>(r)] = st;
   }
-  std::array<double, kMaxRows> p{};
+  std::array<double, kMaxRows>& p = pivot_impulse_;
+  for (int r = 0; r < k; ++r)
+    p[static_cast<std::size_t>(r)] = rows_[static_cast<std::size_t>(r)].impulse;
   std::array<int, kMaxRows> free_rows{};
   std::array<double, kMaxRows> rhs{};
   std::array<double, kRows* kRows>& f = free_factor_;  // Cholesky of A_FF, row-major
-  for (int round = 0; round < kRounds; ++round) {
+  for (int round = 0; round < rounds; ++round) {
+    const bool block = round < kBlockRounds;
     // A joint's friction and stop rows cannot both be free (their columns are equal): with the
     // stop free, the joint moves at the stop's target and the friction sits at the bound that
     // pushes towards its own target.
@@ -418,43 +441,51 @@ bool JointConstraintSolver::SolveActiveSet(int k) noexcept {
       p[static_cast<std::size_t>(free_rows[static_cast<std::size_t>(a)])] =
           rhs[static_cast<std::size_t>(a)];
     }
-    // Check: free rows inside their bounds, bound rows on the permitted side.
+    // Check: free rows inside their bounds, bound rows on the permitted side (at lo the
+    // impulse cannot decrease, so the velocity may not be below its target; at hi not above).
     bool settled = true;
     for (int r = 0; r < k; ++r) {
       const Row& row = rows_[static_cast<std::size_t>(r)];
       signed char& st = state[static_cast<std::size_t>(r)];
       const double pr = p[static_cast<std::size_t>(r)];
+      signed char next = st;
       if (st == 0) {
-        if (pr < row.lo) {
-          st = -1;
-          settled = false;
-        } else if (pr > row.hi) {
-          st = 1;
-          settled = false;
+        if (pr < row.lo) next = -1;
+        if (pr > row.hi) next = 1;
+      } else {
+        const double* ar = &coupling_[At(r, stride, 0)];
+        double v = v0_[static_cast<std::size_t>(r)];
+        double magnitude = std::abs(v) + std::abs(row.target);  // round-off scale of v
+        for (int c = 0; c < k; ++c) {
+          const double term = ar[c] * p[static_cast<std::size_t>(c)];
+          v += term;
+          magnitude += std::abs(term);
         }
-        continue;
+        const double tol = 1e-12 * (magnitude + 1e-9);
+        if ((st < 0 && v < row.target - tol) || (st > 0 && v > row.target + tol)) next = 0;
       }
-      const double* ar = &coupling_[At(r, stride, 0)];
-      double v = v0_[static_cast<std::size_t>(r)];
-      for (int c = 0; c < k; ++c) v += ar[c] * p[static_cast<std::size_t>(c)];
-      // At lo the impulse cannot decrease: the velocity must not be below... above its target.
-      const double tol =
-          1e-12 * (std::abs(row.target) + std::abs(v0_[static_cast<std::size_t>(r)]) + 1e-9);
-      if ((st < 0 && v < row.target - tol) || (st > 0 && v > row.target + tol)) {
-        st = 0;
+      if (next != st) {
+        st = next;
         settled = false;
+        if (!block) break;  // least index: one swap per round
       }
     }
     if (settled) {
-      for (int r = 0; r < k; ++r)
+      for (int r = 0; r < k; ++r) {
         rows_[static_cast<std::size_t>(r)].impulse = p[static_cast<std::size_t>(r)];
+      }
       return true;
     }
+  }
+  // Not settled: the iteration starts from the last iterate, clamped to the bounds.
+  for (int r = 0; r < k; ++r) {
+    Row& row = rows_[static_cast<std::size_t>(r)];
+    row.impulse = std::clamp(p[static_cast<std::size_t>(r)], row.lo, row.hi);
   }
   return false;
 }
 
-void JointConstraintSolver::SolveIterative(int k) noexcept {
+bool JointConstraintSolver::SolveIterative(int k) noexcept {
   // Projected Gauss-Seidel from the current impulses until no impulse changes by more than
   // 1e-12 of the impulse scale in a sweep.
   const int stride = kMaxRows;
@@ -485,8 +516,23 @@ void JointConstraintSolver::SolveIterative(int k) noexcept {
       scale = std::max(scale, std::abs(p));
     }
     last_sweeps_ += 1;
-    if (largest <= 1e-12 * scale) break;
+    if (largest <= 1e-12 * scale) return true;
   }
+  return false;
+}
+
+void JointConstraintSolver::Skip(int k) noexcept {
+  ++skipped_solves_;
+  for (int r = 0; r < k; ++r) {
+    const Row& row = rows_[static_cast<std::size_t>(r)];
+    if (row.drive >= 0) {
+      drive_warm_[static_cast<std::size_t>(row.drive)] = 0.0;
+      drives_[static_cast<std::size_t>(row.drive)]->SetStickImpulse(0.0);
+    } else {
+      stop_impulse_[static_cast<std::size_t>(row.stop)] = 0.0;
+    }
+  }
+  num_rows_ = num_stop_rows_ = 0;
 }
 
 void JointConstraintSolver::Solve(double dt) noexcept {
@@ -497,16 +543,23 @@ void JointConstraintSolver::Solve(double dt) noexcept {
   const int n = body_->getNumDofs();
   MultiBodyMassMatrix(*body_, mass_);
   if (!Factor(n)) {  // not positive definite (degenerate inertia): leave the joints free
-    num_rows_ = num_stop_rows_ = 0;
+    Skip(k);
     return;
   }
   // Per row: its column of M^-1, its coupling A = S M^-1 S^T with the other rows, its joint's
   // velocity without impulses (after the applied forces).
   for (int r = 0; r < k; ++r) PrepareRow(n, r);
+  for (int r = 0; r < k; ++r) {
+    if (!std::isfinite(v0_[static_cast<std::size_t>(r)])) {  // a diverged state: no impulses
+      Skip(k);
+      return;
+    }
+  }
   // Solve; a joint that the impulses of other rows carry across a limit it was not predicted to
   // reach gets its stop row and the problem is solved again (at most once per stop).
+  bool converged = true;
   for (std::size_t round = 0; round <= stops_.size(); ++round) {
-    if (!params_.pivoting || !SolveActiveSet(k)) SolveIterative(k);
+    converged = (params_.pivoting && SolveActiveSet(k)) || SolveIterative(k);
     const int before = k;
     for (std::size_t i = 0; i < stops_.size() && k < kMaxRows; ++i) {
       if (stop_row_[i] >= 0) continue;
@@ -520,6 +573,13 @@ void JointConstraintSolver::Solve(double dt) noexcept {
     if (k == before) break;
   }
   num_rows_ = k;
+  if (!converged) ++unconverged_solves_;
+  for (int r = 0; r < k; ++r) {
+    if (!std::isfinite(rows_[static_cast<std::size_t>(r)].impulse)) {
+      Skip(k);
+      return;
+    }
+  }
   for (int i = 0; i < n; ++i) {
     double dv = 0.0;
     for (int r = 0; r < k; ++r) {

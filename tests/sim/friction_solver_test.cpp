@@ -186,7 +186,7 @@ TEST(JointConstraintSolverTest, HoldsAllJointsTogetherBelowBreakaway) {
 /// random velocity (so that most drives are near rest and their friction is a row), a random
 /// command up to twice breakaway (some joints held, some slipping), and a few joints placed at,
 /// just past or one step short of a limit, moving towards it (stop rows).
-void RandomConstrainedState(SimWorld& world, const urdf::ModelInterface& arm_urdf,
+void RandomConstrainedState(SimWorld& world, const urdf::ModelInterface& arm_urdf, double at_limits,
                             std::mt19937& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (UrdfMultiBody* body : {&world.exo(), &world.arm()}) {
@@ -197,10 +197,10 @@ void RandomConstrainedState(SimWorld& world, const urdf::ModelInterface& arm_urd
       v[j] = 0.15 * (2.0 * unit(rng) - 1.0);
       const auto& lim = urdf.getJoint(body->joint_name(static_cast<int>(j)))->limits;
       const double pick = unit(rng);
-      if (pick < 0.15) {  // just past (up to 0.01 rad) or on the lower stop, moving down
+      if (pick < 0.5 * at_limits) {  // just past (up to 0.01 rad) or on the lower stop, moving down
         q[j] = lim->lower - 0.01 * unit(rng);
         v[j] = -0.5 * unit(rng);
-      } else if (pick < 0.3) {  // short of the upper stop by less than a step's travel
+      } else if (pick < at_limits) {  // short of the upper stop by less than a step's travel
         v[j] = 0.5 + unit(rng);
         q[j] = lim->upper - 0.5 * v[j] * 1e-3;
       }
@@ -216,9 +216,12 @@ void RandomConstrainedState(SimWorld& world, const urdf::ModelInterface& arm_urd
 }
 
 // The pivoting solution against projected Gauss-Seidel (the plain iteration, converged to 1e-12
-// of the impulse scale), from 300 random constrained states of the full scene (exoskeleton,
-// arm, straps), one sub-step each: the joint velocities after the step must agree, and no joint
-// that started inside its range may end the step past a limit.
+// of the impulse scale), from 600 random constrained states of the full scene (exoskeleton,
+// arm, straps), one sub-step each, 30 % of the joints at or near a limit in half of them and 90 %
+// in the other half (a review found the first pivoting version cycling in such states): the
+// joint velocities after the step must agree, pivoting must settle every time (no
+// unconverged or skipped solve), and no joint that started inside its range may end the step
+// past a limit.
 TEST(JointConstraintSolverTest, PivotingAgreesWithGaussSeidel) {
   const auto arm_urdf = test::ArmUrdf(1);
   SceneParams exact_params;
@@ -230,9 +233,11 @@ TEST(JointConstraintSolverTest, PivotingAgreesWithGaussSeidel) {
   std::mt19937 rng_exact(11), rng_iterated(11);
   double worst = 0.0, worst_overshoot = 0.0;
   int rows = 0, stop_rows = 0, pivoted = 0, max_sweeps = 0;
-  for (int s = 0; s < 300; ++s) {
-    RandomConstrainedState(exact, *arm_urdf, rng_exact);
-    RandomConstrainedState(iterated, *arm_urdf, rng_iterated);
+  int solves_with_rows = 0;
+  for (int s = 0; s < 600; ++s) {
+    const double at_limits = s < 300 ? 0.3 : 0.9;
+    RandomConstrainedState(exact, *arm_urdf, at_limits, rng_exact);
+    RandomConstrainedState(iterated, *arm_urdf, at_limits, rng_iterated);
     std::array<std::vector<double>, 2> q0;
     for (int b = 0; b < 2; ++b) {
       const UrdfMultiBody& body = b == 0 ? exact.exo() : exact.arm();
@@ -245,6 +250,7 @@ TEST(JointConstraintSolverTest, PivotingAgreesWithGaussSeidel) {
     for (const JointConstraintSolver* solver : {&exact.exo_solver(), &exact.arm_solver()}) {
       rows += solver->last_rows();
       stop_rows += solver->last_stop_rows();
+      if (solver->last_rows() > 0) ++solves_with_rows;
       if (solver->last_rows() > 0 && solver->last_sweeps() == 0) ++pivoted;
     }
     max_sweeps = std::max(
@@ -267,12 +273,16 @@ TEST(JointConstraintSolverTest, PivotingAgreesWithGaussSeidel) {
     }
   }
   std::printf(
-      "300 states: %d rows (%d stops), %d of the solves exact by pivoting, Gauss-Seidel up to %d "
+      "600 states: %d rows (%d stops), %d of %d solves exact by pivoting, Gauss-Seidel up to %d "
       "sweeps; largest velocity difference %.3g rad/s, largest overshoot %.3g rad\n",
-      rows, stop_rows, pivoted, max_sweeps, worst, worst_overshoot);
-  EXPECT_GT(stop_rows, 300);  // the states do exercise the stops (and the friction rows)
-  EXPECT_GT(rows - stop_rows, 1000);
-  EXPECT_GT(pivoted, 500);  // pivoting settles in most (it falls back to iterating otherwise)
+      rows, stop_rows, pivoted, solves_with_rows, max_sweeps, worst, worst_overshoot);
+  EXPECT_GT(stop_rows, 1000);  // the states do exercise the stops (and the friction rows)
+  EXPECT_GT(rows - stop_rows, 2000);
+  EXPECT_EQ(pivoted, solves_with_rows);
+  for (const JointConstraintSolver* solver : {&exact.exo_solver(), &exact.arm_solver()}) {
+    EXPECT_EQ(solver->unconverged_solves(), 0U);
+    EXPECT_EQ(solver->skipped_solves(), 0U);
+  }
   // Gauss-Seidel stops when no impulse changes by 1e-12 of the scale (about 1e-3 N m s) per
   // sweep; with the arm's condition number near 1e4 its residual velocity error can be
   // 1e4 times that step over the smallest inertia (~1e-3 kg m^2): ~1e-8 rad/s. Bound 1e-6.
@@ -317,6 +327,28 @@ TEST(JointConstraintSolverTest, FrictionAndStopOnOneJoint) {
       lower - lowest, held, lifted);
   EXPECT_LT(std::abs(held), 1e-9);  // friction holds it on the stop
   EXPECT_GT(lifted, 0.01);
+}
+
+TEST(JointConstraintSolverTest, RejectsBadConfiguration) {
+  UrdfMultiBody exo(*test::ExoUrdf(), "exoskeleton");
+  btMultiBody& mb = exo.multibody();
+  const int el2 = exo.joint_link(exo.JointIndex("EL2"));
+  const auto message = [&](std::vector<JointStop> stops, JointSolverParams params = {}) {
+    try {
+      JointConstraintSolver solver(mb, {}, std::move(stops), params);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(message({{el2, -0.1, 0.0}, {el2, 0.0, 1.0}}).find("two stops on link"),
+            std::string::npos);
+  EXPECT_NE(message({{el2, 1.0, 0.5}}).find("lower < upper"), std::string::npos);
+  EXPECT_NE(message({{-1, 0.0, 1.0}}).find("not a revolute joint"), std::string::npos);
+  JointSolverParams bad;
+  bad.stop_erp = 0.0;
+  EXPECT_NE(message({}, bad).find("stop_erp"), std::string::npos);
+  EXPECT_EQ(message({{el2, -0.1, 2.0}}), "");
 }
 
 }  // namespace

@@ -31,12 +31,17 @@
 ///   1. principal pivoting: guess which rows sit at a bound from the previous sub-step's
 ///      impulses of the same rows, solve the free rows' equations exactly (Cholesky of their
 ///      block of A), move a free row that leaves its bounds onto the bound and free a bound
-///      row whose velocity is on the wrong side of its target, repeat (at most 8 rounds). A
-///      joint's friction and stop rows are never both free (equal columns): with its stop
-///      free, the friction sits at the bound that pushes towards its own target. Exact when it
-///      settles, which is every sub-step of the benchmark scene (last_sweeps() = 0);
-///   2. otherwise projected Gauss-Seidel from that point until no impulse changes by more than
-///      1e-12 of the problem's impulse scale in a sweep (at most max_sweeps sweeps).
+///      row whose velocity is on the wrong side of its target, repeat: all such rows at once
+///      for 4 rounds, then one per round, the lowest index (Murty's rule; block swaps alone can
+///      cycle), at most 12 + 8 k rounds. A joint's friction and stop rows are never both free
+///      (equal columns): with its stop free, the friction sits at the bound that pushes
+///      towards its own target. Exact when it settles, which is every sub-step of the
+///      benchmark scene and all 1182 solves of JointConstraintSolverTest (last_sweeps() = 0);
+///   2. otherwise projected Gauss-Seidel from the last pivoting iterate until no impulse
+///      changes by more than 1e-12 of the problem's impulse scale in a sweep (at most
+///      max_sweeps sweeps; unconverged_solves() counts the times it stopped there).
+/// A sub-step whose M is not positive definite or whose velocities or impulses are not finite
+/// applies no impulse (skipped_solves() counts them); Solve() never throws.
 /// Then the velocity change M^-1 S^T p is applied to the body. The same formulation as
 /// Bullet's joint motors (impulse limit) and joint limits (unilateral), which its
 /// btMultiBodyConstraintSolver iterates for a fixed number of sweeps after setting each row up
@@ -49,6 +54,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -112,8 +118,14 @@ class JointConstraintSolver {
   [[nodiscard]] int last_rows() const noexcept { return num_rows_; }
   /// Of them, hard-stop rows.
   [[nodiscard]] int last_stop_rows() const noexcept { return num_stop_rows_; }
-  /// Sweeps used by the last Solve() (0 when there was nothing to solve).
+  /// Sweeps used by the last Solve() (0 when there was nothing to solve or pivoting settled).
   [[nodiscard]] int last_sweeps() const noexcept { return last_sweeps_; }
+  /// Solves so far whose Gauss-Seidel stopped at max_sweeps before its tolerance (their
+  /// impulses were applied as they stood).
+  [[nodiscard]] std::uint64_t unconverged_solves() const noexcept { return unconverged_solves_; }
+  /// Sub-steps so far whose rows were dropped unsolved (M not positive definite, or a
+  /// non-finite velocity or impulse): the joints moved free of friction and stops then.
+  [[nodiscard]] std::uint64_t skipped_solves() const noexcept { return skipped_solves_; }
   /// Impulse [N m s] of stop `i` (constructor order) in the last Solve(): > 0 pushing up from
   /// the lower limit, < 0 down from the upper one, 0 when it had no row.
   [[nodiscard]] double stop_impulse(int i) const noexcept {
@@ -138,8 +150,11 @@ class JointConstraintSolver {
   bool AddStopRow(int stop, double velocity, double dt, int& k) noexcept;
   /// Column of M^-1, coupling with rows 0..r and velocity without impulses of row r.
   void PrepareRow(int n, int r) noexcept;
-  /// Projected Gauss-Seidel from the rows' current impulses (see the file comment).
-  void SolveIterative(int k) noexcept;
+  /// Projected Gauss-Seidel from the rows' current impulses (see the file comment); false when
+  /// it stopped at max_sweeps before its tolerance.
+  bool SolveIterative(int k) noexcept;
+  /// Gives up this sub-step's rows (no impulse applied, warm starts cleared) and counts it.
+  void Skip(int k) noexcept;
   /// Cholesky factor of mass_ into chol_ (lower); false when M is not positive definite.
   bool Factor(int n) noexcept;
   /// Column `dof` of M^-1 into column `c` of columns_.
@@ -163,6 +178,7 @@ class JointConstraintSolver {
   std::array<double, kRows * kDofs> columns_{};      // per row: its column of M^-1
   std::array<double, kRows * kRows> coupling_{};     // A = S M^-1 S^T, row-major
   std::array<double, kRows * kRows> free_factor_{};  // Cholesky of the free rows' A
+  std::array<double, kMaxRows> pivot_impulse_{};     // the pivoting's iterate
   std::array<Row, kMaxRows> rows_{};
   std::array<double, kMaxRows> v0_{};        // rows' joint velocities without impulses
   std::array<double, kMaxRows> velocity_{};  // rows' joint velocities during the iteration
@@ -173,6 +189,8 @@ class JointConstraintSolver {
   int num_rows_ = 0;
   int num_stop_rows_ = 0;
   int last_sweeps_ = 0;
+  std::uint64_t unconverged_solves_ = 0;
+  std::uint64_t skipped_solves_ = 0;
 };
 
 }  // namespace exo::sim
