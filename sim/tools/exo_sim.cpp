@@ -200,6 +200,24 @@ void Report(dev::SimSession& s, double wall_s, double window_s, std::uint64_t cy
                "%.2f\n",
                wall_s, bus.stats().cycles, static_cast<double>(cycles_in_window) / window_s,
                s.world().time_s(), sim_in_window / window_s);
+  // What the physics is doing now: drives enabled, the true strap forces, the person's task.
+  std::size_t enabled = 0;
+  for (std::size_t i = 0; i < bus.num_drives(); ++i) {
+    if (bus.drive(i).state() == exo::hil::cia402::State::kOperationEnabled) ++enabled;
+  }
+  std::fprintf(stderr, "exo-sim: [%7.1f s] drives enabled %zu/%zu; true strap force", wall_s,
+               enabled, bus.num_drives());
+  const exo::sim::SimWorld& w = s.world();
+  for (int i = 0; i < w.num_straps(); ++i) {
+    std::fprintf(stderr, " %s %.1f N", w.strap(i).params().name.c_str(),
+                 w.strap(i).state().force.length());
+  }
+  if (w.num_straps() == 0) std::fprintf(stderr, " (no arm)");
+  if (s.human() != nullptr) {
+    std::fprintf(stderr, "; scenario %s%s", s.scenario().name.c_str(),
+                 s.human()->Finished(w.time_s()) ? " (complete)" : "");
+  }
+  std::fprintf(stderr, "\n");
 }
 
 }  // namespace
@@ -355,6 +373,19 @@ int main(int argc, char** argv) {
                ", frames muted %" PRIu64 ", over-current trips %" PRIu64 "\n",
                st.cycles, session->world().time_s(), st.frames_received, st.tx_failed,
                st.held_syncs, st.faults_begun, st.frames_muted, st.overcurrent_faults);
+  {
+    const exo::sim::SimWorld& w = session->world();
+    std::uint64_t unconverged = w.exo_solver().unconverged_solves();
+    std::uint64_t skipped = w.exo_solver().skipped_solves();
+    if (w.has_arm()) {
+      unconverged += w.arm_solver().unconverged_solves();
+      skipped += w.arm_solver().skipped_solves();
+    }
+    std::fprintf(stderr,
+                 "  joint constraints (friction, stops): sub-steps %" PRIu64
+                 ", unconverged %" PRIu64 ", skipped %" PRIu64 "\n",
+                 w.sub_steps(), unconverged, skipped);
+  }
   for (std::size_t i = 0; i < bus.num_drives(); ++i) {
     const auto& d = bus.drive(i);
     std::fprintf(stderr, "  node %u %s: NMT %s, %s, SYNCs %" PRIu64 "\n",
