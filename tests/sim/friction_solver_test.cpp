@@ -4,10 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -327,6 +330,147 @@ TEST(JointConstraintSolverTest, FrictionAndStopOnOneJoint) {
       lower - lowest, held, lifted);
   EXPECT_LT(std::abs(held), 1e-9);  // friction holds it on the stop
   EXPECT_GT(lifted, 0.01);
+}
+
+/// Bullet's own inverse mass matrix of `mb` at its current pose (columns from
+/// calcAccelerationDeltasMultiDof after an articulated-body pass with dt = 0, which leaves the
+/// velocities alone), inverted: M, independent of MultiBodyMassMatrix.
+Eigen::MatrixXd BulletMassMatrix(btMultiBody& mb) {
+  btAlignedObjectArray<btScalar> r;
+  btAlignedObjectArray<btVector3> v;
+  btAlignedObjectArray<btMatrix3x3> m;
+  mb.clearForcesAndTorques();
+  mb.computeAccelerationsArticulatedBodyAlgorithmMultiDof(0.0, r, v, m, false, false, false);
+  const int n = mb.getNumDofs();
+  Eigen::MatrixXd minv(n, n);
+  std::vector<btScalar> force(static_cast<std::size_t>(n) + 6), out(force.size());
+  for (int j = 0; j < n; ++j) {
+    std::fill(force.begin(), force.end(), 0.0);
+    force[6 + static_cast<std::size_t>(j)] = 1.0;
+    mb.calcAccelerationDeltasMultiDof(force.data(), out.data(), r, v);
+    for (int i = 0; i < n; ++i) minv(i, j) = out[6 + static_cast<std::size_t>(i)];
+  }
+  return minv.inverse();
+}
+
+// The solver's answers against the conditions themselves, without its rows: one sub-step by
+// hand on the exoskeleton (drives, gravity, Bullet's articulated-body pass, Solve()), then the
+// joint impulses it applied, P = M (v' - v) with Bullet's own M, must split per joint into a
+// friction part (within +-F(v) dt, and at -F / +F when the joint ends faster / slower than its
+// stick target), a lower-stop part >= 0 (non-zero only when the joint ends exactly at the stop's
+// velocity) and an upper-stop part <= 0, where the stops' velocities follow from the limits
+// (landing on the limit; erp 0.2 of a penetration); no joint may end past a limit it started
+// inside; joints with neither get no impulse. 400 random states, 30 % or 90 % of the joints at
+// or near a limit.
+TEST(JointConstraintSolverTest, SolutionsMeetTheConditionsWithBulletsMassMatrix) {
+  UrdfMultiBody exo(*test::ExoUrdf(), "exoskeleton", [] {
+    MultiBodyOptions o;
+    o.merge_fixed_links = true;
+    return o;
+  }());
+  btMultiBody& mb = exo.multibody();
+  const int n = exo.num_joints();
+  std::vector<std::unique_ptr<JointDriveModel>> drives;
+  std::vector<JointDriveModel*> drive_ptrs;
+  std::vector<JointStop> stops;
+  for (int j = 0; j < n; ++j) {
+    const auto& lim = test::ExoUrdf()->getJoint(exo.joint_name(j))->limits;
+    drives.push_back(std::make_unique<JointDriveModel>(mb, exo.joint_link(j), exo.joint_name(j),
+                                                       DefaultJointDriveParams(lim->effort)));
+    drive_ptrs.push_back(drives.back().get());
+    stops.push_back({exo.joint_link(j), lim->lower, lim->upper});
+  }
+  JointConstraintSolver solver(mb, drive_ptrs, stops);
+  constexpr double kDt = 1e-3;
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  double worst_split = 0.0, worst_overshoot = 0.0;
+  int friction_rows = 0, stop_contacts = 0;
+  for (int s = 0; s < 400; ++s) {
+    const double at_limits = s < 200 ? 0.3 : 0.9;
+    std::vector<double> q = RandomPose(exo, *test::ExoUrdf(), rng);
+    std::vector<double> v(q.size());
+    for (std::size_t j = 0; j < q.size(); ++j) {
+      const auto& lim = test::ExoUrdf()->getJoint(exo.joint_name(static_cast<int>(j)))->limits;
+      v[j] = 0.15 * (2.0 * unit(rng) - 1.0);
+      const double pick = unit(rng);
+      if (pick < 0.5 * at_limits) {
+        q[j] = lim->lower - 0.01 * unit(rng);
+        v[j] = -0.5 * unit(rng);
+      } else if (pick < at_limits) {
+        v[j] = 0.5 + unit(rng);
+        q[j] = lim->upper - 0.5 * v[j] * kDt;
+      }
+    }
+    exo.SetJointPositions(q);
+    exo.SetJointVelocities(v);
+    for (int j = 0; j < n; ++j) {
+      const double fs = drives[static_cast<std::size_t>(j)]->params().friction.static_nm;
+      drives[static_cast<std::size_t>(j)]->SetTorqueCommand(2.0 * fs * (2.0 * unit(rng) - 1.0));
+    }
+    // One sub-step by hand, as CollisionFreeMultiBodyWorld does it.
+    mb.clearForcesAndTorques();
+    exo.AddGravity(btVector3(0, 0, -9.81));
+    for (auto& d : drives) d->BeforeSubStep(kDt);
+    btAlignedObjectArray<btScalar> r;
+    btAlignedObjectArray<btVector3> sv;
+    btAlignedObjectArray<btMatrix3x3> sm;
+    mb.computeAccelerationsArticulatedBodyAlgorithmMultiDof(kDt, r, sv, sm, false, false, false);
+    // Velocities by Bullet dof (the mass matrix's order).
+    const auto dof = [&](int j) { return mb.getLink(exo.joint_link(j)).m_dofOffset; };
+    Eigen::VectorXd before(n), after(n);
+    for (int j = 0; j < n; ++j) before(dof(j)) = mb.getJointVel(exo.joint_link(j));
+    solver.Solve(kDt);
+    for (int j = 0; j < n; ++j) after(dof(j)) = mb.getJointVel(exo.joint_link(j));
+    const Eigen::VectorXd impulse = BulletMassMatrix(mb) * (after - before);
+    for (int j = 0; j < n; ++j) {
+      const auto js = static_cast<std::size_t>(j);
+      const JointDriveModel& d = *drives[js];
+      const double vp = after(dof(j)), p = impulse(dof(j));
+      const double scale = 1e-9 * (1.0 + std::abs(p));  // impulse round-off [N m s]
+      const double vtol = 1e-9;                         // velocity round-off [rad/s]
+      // Friction part: an interval, or one end of it, by the end velocity.
+      double lo = 0.0, hi = 0.0;
+      if (d.motor_active() && d.stick_impulse_limit() > 0.0) {
+        ++friction_rows;
+        const double f = d.stick_impulse_limit(), target = d.stick_target_velocity();
+        lo = vp > target + vtol ? -f : vp < target - vtol ? f : -f;
+        hi = vp > target + vtol ? -f : vp < target - vtol ? f : f;
+      }
+      // Stop parts: only at the stop's velocity may they push (up from lower, down from upper).
+      const double qj = q[js];
+      const double lower = stops[js].lower_rad, upper = stops[js].upper_rad;
+      const double lower_target = qj <= lower ? 0.2 * (lower - qj) / kDt : (lower - qj) / kDt;
+      const double upper_target = qj >= upper ? 0.2 * (upper - qj) / kDt : (upper - qj) / kDt;
+      if (std::abs(vp - lower_target) <= vtol * (1.0 + std::abs(lower_target))) {
+        hi = std::numeric_limits<double>::infinity();
+        ++stop_contacts;
+      }
+      if (std::abs(vp - upper_target) <= vtol * (1.0 + std::abs(upper_target))) {
+        lo = -std::numeric_limits<double>::infinity();
+        ++stop_contacts;
+      }
+      worst_split = std::max({worst_split, (lo - p) / scale, (p - hi) / scale});
+      // Started past a limit: it must move back at least at erp of the penetration per step.
+      if (qj <= lower) worst_overshoot = std::max(worst_overshoot, (lower_target - vp) * kDt);
+      if (qj >= upper) worst_overshoot = std::max(worst_overshoot, (vp - upper_target) * kDt);
+      if (qj > lower && qj < upper) {
+        worst_overshoot =
+            std::max({worst_overshoot, lower - (qj + vp * kDt), (qj + vp * kDt) - upper});
+      }
+    }
+  }
+  std::printf(
+      "400 states: %d friction rows, %d joints on a stop; worst split violation %.3g "
+      "(in round-off units), worst overshoot %.3g rad\n",
+      friction_rows, stop_contacts, worst_split, worst_overshoot);
+  EXPECT_GT(friction_rows, 1000);
+  EXPECT_GT(stop_contacts, 500);
+  // Bullet's M and the solver's agree to ~1e-13 relative; 1 unit = 1e-9 (1 + |P|) N m s.
+  EXPECT_LE(worst_split, 1.0);
+  EXPECT_LT(worst_overshoot, 1e-12);
+  EXPECT_EQ(solver.unconverged_solves(), 0U);
+  EXPECT_EQ(solver.skipped_solves(), 0U);
 }
 
 TEST(JointConstraintSolverTest, RejectsBadConfiguration) {
