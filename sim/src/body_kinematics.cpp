@@ -1,9 +1,14 @@
 #include "exo/sim/body_kinematics.hpp"
 
+#include <algorithm>
+
 namespace exo::sim {
 
 BodyKinematics::BodyKinematics(UrdfMultiBody& body) : body_(&body) {
-  const int n = body.multibody().getNumLinks() + 1;
+  // getNumLinks() is never negative, but clang-analyzer cannot know it and follows a path with a
+  // negative size into btAlignedObjectArray::resize (a false "null m_data" report in Bullet's
+  // header, where a NOLINT cannot go): the std::max states the invariant.
+  const int n = std::max(body.multibody().getNumLinks(), 0) + 1;
   omega_.resize(n, btVector3(0, 0, 0));
   vel_.resize(n, btVector3(0, 0, 0));
   motion_.resize(n, LinkMotion{});

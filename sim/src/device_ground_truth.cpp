@@ -1,14 +1,15 @@
+#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <stdexcept>
+#include <system_error>
 
 #include "exo/sim/devices/ground_truth.hpp"
 
 namespace exo::sim::devices {
 namespace {
 
-constexpr std::size_t kLineBytes = 64 * 1024;
+constexpr std::size_t kLineBytes = std::size_t{64} * 1024;
 constexpr const char* kAxes[6] = {"fx", "fy", "fz", "tx", "ty", "tz"};
 
 }  // namespace
@@ -50,8 +51,8 @@ GroundTruthWriter::GroundTruthWriter(const std::filesystem::path& path, const Si
       line_(kLineBytes) {
   file_ = std::fopen(path.c_str(), "w");
   if (file_ == nullptr) {
-    throw std::runtime_error(
-        path.string() + ": cannot open the ground-truth file for writing: " + std::strerror(errno));
+    throw std::runtime_error(path.string() + ": cannot open the ground-truth file for writing: " +
+                             std::generic_category().message(errno));
   }
   std::setvbuf(file_, stream_buffer_.data(), _IOFBF, stream_buffer_.size());
   std::fprintf(file_, "# exo-sim ground truth, format 1 (columns: docs/simulator.md)\n");

@@ -137,8 +137,13 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
     try {
       slot.frame_link = world.exo().LinkIndex(frame);
     } catch (const std::exception& e) {
-      throw std::runtime_error(what + ": the exoskeleton has no sensor frame '" + frame + "' (" +
-                               e.what() + ")");
+      std::string message = what;
+      message += ": the exoskeleton has no sensor frame '";
+      message += frame;
+      message += "' (";
+      message += e.what();
+      message += ')';
+      throw std::runtime_error(message);
     }
     slot.strap = world.StrapIndex(s.name);
     FtSensorParams p = params.sensor;
@@ -166,6 +171,7 @@ std::int64_t SimBus::DrivePeriodNs(std::size_t i) const noexcept {
   const auto index = od.Get<std::int8_t>(0x60C2, 2);
   if (!value || !index || *index < -9 || *index > 0) return 0;
   std::int64_t scale = 1'000'000'000;
+  // NOLINTNEXTLINE(bugprone-signed-char-misuse): 0x60C2:2 is a signed exponent (CiA 402 INTEGER8).
   for (int e = *index; e < 0; ++e) scale /= 10;
   return std::int64_t{*value} * scale;
 }

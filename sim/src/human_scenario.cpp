@@ -154,9 +154,10 @@ std::vector<Scenario> LoadScenarioFile(const std::string& path) {
   if (!root["task"]) r.Fail(root, "task", "missing (one of: " + TaskKindNames() + ")");
   const std::string kind_name = r.String(root["task"], "task");
   const std::optional<TaskKind> kind = ParseTaskKind(kind_name);
-  if (!kind)
+  if (!kind) {
     r.Fail(root["task"], "task",
            "unknown task '" + kind_name + "' (one of: " + TaskKindNames() + ")");
+  }
   std::vector<std::string> allowed = common;
   const std::vector<std::string>* specific = &pendulum;
   switch (*kind) {
@@ -177,9 +178,12 @@ std::vector<Scenario> LoadScenarioFile(const std::string& path) {
                             std::find(punch.begin(), punch.end(), key) != punch.end();
     std::string list;
     for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
-    r.Fail(item.first, key,
-           std::string(other_task ? "not a parameter of task '" + kind_name + "'" : "unknown key") +
-               " (expected one of: " + list + ")");
+    std::string message =
+        other_task ? "not a parameter of task '" + kind_name + "'" : "unknown key";
+    message += " (expected one of: ";
+    message += list;
+    message += ')';
+    r.Fail(item.first, key, message);
   }
 
   Scenario base;
@@ -264,9 +268,10 @@ std::vector<Scenario> LoadScenarioFile(const std::string& path) {
   if (root["plane"]) {
     const std::string plane = r.String(root["plane"], "plane");
     const std::optional<PathPlane> p = ParsePlane(plane);
-    if (!p)
+    if (!p) {
       r.Fail(root["plane"], "plane",
              "unknown plane '" + plane + "' (expected frontal, sagittal or horizontal)");
+    }
     t.plane = *p;
   }
   if (root["side_m"]) t.side = r.Positive(root["side_m"], "side_m");
@@ -311,8 +316,12 @@ std::vector<Scenario> LoadScenarioDirectory(const std::string& directory) {
   for (const std::string& f : files) {
     for (Scenario& s : LoadScenarioFile(f)) {
       if (!names.insert(s.name).second) {
-        throw std::runtime_error(f + ": name: scenario '" + s.name +
-                                 "' is also defined by another file in " + directory);
+        std::string message = f;
+        message += ": name: scenario '";
+        message += s.name;
+        message += "' is also defined by another file in ";
+        message += directory;
+        throw std::runtime_error(message);
       }
       all.push_back(std::move(s));
     }

@@ -138,7 +138,7 @@ UrdfMultiBody::UrdfMultiBody(const urdf::ModelInterface& urdf, std::string_view 
   for (std::size_t i = 0; i < num_urdf; ++i) {
     const LinkSetup& s = links[i];
     const bool merged = i > 0 && options.merge_fixed_links && s.joint->type == urdf::Joint::FIXED;
-    carrier[i] = merged ? carrier[static_cast<std::size_t>(s.parent + 1)] : i;
+    carrier[i] = merged ? carrier[static_cast<std::size_t>(s.parent) + 1] : i;
   }
   // Mass properties of each carrier: its own inertial, or the sum over everything it carries.
   for (std::size_t c = 1; c < num_urdf; ++c) {
@@ -175,14 +175,14 @@ UrdfMultiBody::UrdfMultiBody(const urdf::ModelInterface& urdf, std::string_view 
   carrier_link_.assign(num_ids, -1);
   for (std::size_t i = 0; i < num_urdf; ++i) {
     const LinkSetup& s = links[i];
-    const std::size_t slot = static_cast<std::size_t>(id[i] + 1);
+    const std::size_t slot = static_cast<std::size_t>(id[i]) + 1;
     const LinkSetup& body_setup = links[carrier[i]];
     link_names_[slot] = s.link->name;
     link_to_urdf_[slot] = body_setup.bullet_world.inverse() * s.urdf_world;
     carrier_link_[slot] = bullet_index[carrier[i]];
     if (i == 0 || carrier[i] != i) continue;
     const int link = bullet_index[i];
-    const std::size_t parent_urdf = carrier[static_cast<std::size_t>(s.parent + 1)];
+    const std::size_t parent_urdf = carrier[static_cast<std::size_t>(s.parent) + 1];
     const int parent = bullet_index[parent_urdf];
     const LinkSetup& p = links[parent_urdf];
     const btMatrix3x3& r_parent = p.bullet_world.getBasis();

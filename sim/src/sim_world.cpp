@@ -15,6 +15,7 @@ CollisionFreeMultiBodyWorld::CollisionFreeMultiBodyWorld(btDispatcher* dispatche
 
 void CollisionFreeMultiBodyWorld::predictUnconstraintMotion(btScalar time_step) {
   // Rigid bodies only (there are none); the multibodies' predicted transforms serve colliders.
+  // NOLINTNEXTLINE(bugprone-parent-virtual-call): skips btMultiBodyDynamicsWorld's on purpose.
   btDiscreteDynamicsWorld::predictUnconstraintMotion(time_step);
 }
 
@@ -55,6 +56,8 @@ void CollisionFreeMultiBodyWorld::solveConstraints(btContactSolverInfo& info) {
 }
 
 void CollisionFreeMultiBodyWorld::integrateTransforms(btScalar time_step) {
+  // Rigid bodies only; btMultiBodyDynamicsWorld's would also move the colliders (skipped).
+  // NOLINTNEXTLINE(bugprone-parent-virtual-call): skips btMultiBodyDynamicsWorld's on purpose.
   btDiscreteDynamicsWorld::integrateTransforms(time_step);
   // btMultiBodyDynamicsWorld::integrateMultiBodyTransforms without the collider transforms.
   for (int b = 0; b < m_multiBodies.size(); ++b) {

@@ -16,11 +16,11 @@
 #include <cinttypes>
 #include <cstdint>
 #include <cstdio>
-#include <cstring>
 #include <set>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <system_error>
 #include <vector>
 
 namespace {
@@ -66,13 +66,14 @@ class RawCan {
  public:
   explicit RawCan(const std::string& iface) {
     fd_ = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
-    if (fd_ < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
+    if (fd_ < 0)
+      throw std::runtime_error(std::string("socket: ") + std::generic_category().message(errno));
     sockaddr_can addr{};
     addr.can_family = AF_CAN;
     addr.can_ifindex = static_cast<int>(::if_nametoindex(iface.c_str()));
     if (addr.can_ifindex == 0 ||
         ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {  // NOLINT
-      throw std::runtime_error(iface + ": " + std::strerror(errno));
+      throw std::runtime_error(iface + ": " + std::generic_category().message(errno));
     }
   }
   ~RawCan() { ::close(fd_); }
@@ -86,7 +87,7 @@ class RawCan {
     std::copy(data.begin(), data.end(), f.data);
     while (::write(fd_, &f, sizeof f) != static_cast<ssize_t>(sizeof f)) {
       if (errno != ENOBUFS && errno != EAGAIN && errno != EINTR) {
-        throw std::runtime_error(std::string("write: ") + std::strerror(errno));
+        throw std::runtime_error(std::string("write: ") + std::generic_category().message(errno));
       }
       ::usleep(100);
     }

@@ -20,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <system_error>
 #include <vector>
 
 #include "exo/hil/cia402/state_machine.hpp"
@@ -86,14 +87,15 @@ class ErrorFrameSocket {
  public:
   explicit ErrorFrameSocket(const std::string& iface) {
     fd_ = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
-    if (fd_ < 0) throw std::runtime_error("error-frame socket: " + std::string(strerror(errno)));
+    if (fd_ < 0)
+      throw std::runtime_error("error-frame socket: " + std::generic_category().message(errno));
     ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, nullptr, 0);  // receive nothing
     sockaddr_can addr{};
     addr.can_family = AF_CAN;
     addr.can_ifindex = static_cast<int>(::if_nametoindex(iface.c_str()));
     if (addr.can_ifindex == 0 ||
         ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {  // NOLINT
-      const std::string why = strerror(errno);
+      const std::string why = std::generic_category().message(errno);
       ::close(fd_);
       throw std::runtime_error("error-frame socket on " + iface + ": " + why);
     }
@@ -220,9 +222,8 @@ void Report(dev::SimSession& s, double wall_s, double window_s, std::uint64_t cy
   std::fprintf(stderr, "\n");
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+/// The whole tool; main() turns an exception that escapes it into a message and exit code 1.
+int Run(int argc, char** argv) {
   Options opt;
   dev::SimConfig config;
   try {
@@ -407,4 +408,17 @@ int main(int argc, char** argv) {
   }
   session.reset();  // closes (and flushes) the ground truth
   return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "exo-sim: " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "exo-sim: unknown exception\n";
+  }
+  return 1;
 }

@@ -2,7 +2,8 @@
 add_test(NAME lint.clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format)
 set_tests_properties(lint.clang_format PROPERTIES LABELS "lint")
 
-# clang-tidy (the repository's .clang-tidy, clang-tidy 14) over every .cpp of hil/ and tests/hil,
-# with this build's compile_commands.json; two files at a time (PROCESSORS tells ctest so).
+# clang-tidy (the repository's .clang-tidy, clang-tidy 14) over every .cpp of hil/, tests/hil,
+# sim/src and sim/tools, with this build's compile_commands.json; two files at a time (PROCESSORS
+# tells ctest so). About 8.5 min on two cores: the timeout leaves room for a loaded machine.
 add_test(NAME lint.clang_tidy COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-tidy ${CMAKE_BINARY_DIR})
 set_tests_properties(lint.clang_tidy PROPERTIES LABELS "lint" PROCESSORS 2 TIMEOUT 1800)

@@ -82,7 +82,7 @@ class UrdfMultiBody {
   /// Bullet link index (-1 = base) of the rigid body that carries link id `link`: `link`
   /// itself for a Bullet link, the carrier for a merged one.
   [[nodiscard]] int body_link(int link) const noexcept {
-    return carrier_link_[static_cast<std::size_t>(link + 1)];
+    return carrier_link_[static_cast<std::size_t>(link) + 1];
   }
   /// Index of movable joint `name` in [0, num_joints()).
   /// @throws std::runtime_error when there is no such movable joint
