@@ -73,7 +73,9 @@ class RawCan {
     addr.can_ifindex = static_cast<int>(::if_nametoindex(iface.c_str()));
     if (addr.can_ifindex == 0 ||
         ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {  // NOLINT
-      throw std::runtime_error(iface + ": " + std::generic_category().message(errno));
+      const int error = errno;
+      ::close(fd_);  // the destructor does not run for a constructor that throws
+      throw std::runtime_error(iface + ": " + std::generic_category().message(error));
     }
   }
   ~RawCan() { ::close(fd_); }
