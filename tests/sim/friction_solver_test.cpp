@@ -189,28 +189,36 @@ TEST(JointConstraintSolverTest, HoldsAllJointsTogetherBelowBreakaway) {
 /// random velocity (so that most drives are near rest and their friction is a row), a random
 /// command up to twice breakaway (some joints held, some slipping), and a few joints placed at,
 /// just past or one step short of a limit, moving towards it (stop rows).
+/// Sets `body` to a random pose and slow random velocities, with a fraction `at_limits` of its
+/// joints just past (up to 0.01 rad) or on the lower stop moving down, or short of the upper stop
+/// by less than a 1 ms step's travel moving up; returns the positions [rad].
+std::vector<double> RandomJointState(UrdfMultiBody& body, const urdf::ModelInterface& urdf,
+                                     double at_limits, std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<double> q = RandomPose(body, urdf, rng);
+  std::vector<double> v(q.size());
+  for (std::size_t j = 0; j < q.size(); ++j) {
+    v[j] = 0.15 * (2.0 * unit(rng) - 1.0);
+    const auto& lim = urdf.getJoint(body.joint_name(static_cast<int>(j)))->limits;
+    const double pick = unit(rng);
+    if (pick < 0.5 * at_limits) {
+      q[j] = lim->lower - 0.01 * unit(rng);
+      v[j] = -0.5 * unit(rng);
+    } else if (pick < at_limits) {
+      v[j] = 0.5 + unit(rng);
+      q[j] = lim->upper - 0.5 * v[j] * 1e-3;
+    }
+  }
+  body.SetJointPositions(q);
+  body.SetJointVelocities(v);
+  return q;
+}
+
 void RandomConstrainedState(SimWorld& world, const urdf::ModelInterface& arm_urdf, double at_limits,
                             std::mt19937& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  for (UrdfMultiBody* body : {&world.exo(), &world.arm()}) {
-    const urdf::ModelInterface& urdf = body == &world.exo() ? *test::ExoUrdf() : arm_urdf;
-    std::vector<double> q = RandomPose(*body, urdf, rng);
-    std::vector<double> v(q.size());
-    for (std::size_t j = 0; j < q.size(); ++j) {
-      v[j] = 0.15 * (2.0 * unit(rng) - 1.0);
-      const auto& lim = urdf.getJoint(body->joint_name(static_cast<int>(j)))->limits;
-      const double pick = unit(rng);
-      if (pick < 0.5 * at_limits) {  // just past (up to 0.01 rad) or on the lower stop, moving down
-        q[j] = lim->lower - 0.01 * unit(rng);
-        v[j] = -0.5 * unit(rng);
-      } else if (pick < at_limits) {  // short of the upper stop by less than a step's travel
-        v[j] = 0.5 + unit(rng);
-        q[j] = lim->upper - 0.5 * v[j] * 1e-3;
-      }
-    }
-    body->SetJointPositions(q);
-    body->SetJointVelocities(v);
-  }
+  RandomJointState(world.exo(), *test::ExoUrdf(), at_limits, rng);
+  RandomJointState(world.arm(), arm_urdf, at_limits, rng);
   world.Refresh();
   for (int j = 0; j < 9; ++j) {
     const double fs = world.drive(j).params().friction.static_nm;
@@ -388,22 +396,7 @@ TEST(JointConstraintSolverTest, SolutionsMeetTheConditionsWithBulletsMassMatrix)
   int friction_rows = 0, stop_contacts = 0;
   for (int s = 0; s < 400; ++s) {
     const double at_limits = s < 200 ? 0.3 : 0.9;
-    std::vector<double> q = RandomPose(exo, *test::ExoUrdf(), rng);
-    std::vector<double> v(q.size());
-    for (std::size_t j = 0; j < q.size(); ++j) {
-      const auto& lim = test::ExoUrdf()->getJoint(exo.joint_name(static_cast<int>(j)))->limits;
-      v[j] = 0.15 * (2.0 * unit(rng) - 1.0);
-      const double pick = unit(rng);
-      if (pick < 0.5 * at_limits) {
-        q[j] = lim->lower - 0.01 * unit(rng);
-        v[j] = -0.5 * unit(rng);
-      } else if (pick < at_limits) {
-        v[j] = 0.5 + unit(rng);
-        q[j] = lim->upper - 0.5 * v[j] * kDt;
-      }
-    }
-    exo.SetJointPositions(q);
-    exo.SetJointVelocities(v);
+    const std::vector<double> q = RandomJointState(exo, *test::ExoUrdf(), at_limits, rng);
     for (int j = 0; j < n; ++j) {
       const double fs = drives[static_cast<std::size_t>(j)]->params().friction.static_nm;
       drives[static_cast<std::size_t>(j)]->SetTorqueCommand(2.0 * fs * (2.0 * unit(rng) - 1.0));
