@@ -21,6 +21,12 @@
 //   SimWorld uses), gravity only, plus the forward-kinematics refresh SimWorld does after each
 //   step: what the full scene costs without its models, so full / lean is the models' own
 //   overhead.
+// - BM_HostClock: the host's effective clock, a chain of kHostClockAdds dependent integer adds
+//   (one per cycle on any superscalar core: each needs the previous one's result). A shared
+//   host's speed changes by several times between hours; dividing a step's time by this
+//   chain's, measured in the same interleaved run, gives the step in cycles, a figure that can
+//   be compared between runs and hosts (with the callgrind instruction counts of
+//   scripts/bench-sim-step --instructions, the instructions per cycle).
 
 #include <benchmark/benchmark.h>
 
@@ -250,6 +256,28 @@ void BM_LeanBareStep(benchmark::State& state) {
 }
 BENCHMARK(BM_LeanBareStep)->Unit(benchmark::kMicrosecond);
 
+/// Length of BM_HostClock's chain: 1e6 adds, about 0.5 ms at 2 GHz, so that one iteration is
+/// long against the timer and short against the host's changes of speed.
+constexpr long kHostClockAdds = 1'000'000;
+
+void BM_HostClock(benchmark::State& state) {
+  for (auto _ : state) {
+    unsigned long x = 0;
+    for (long i = 0; i < kHostClockAdds; i += 8) {
+      // Eight dependent adds per pass, so the loop's own counter and branch (independent of x,
+      // executed alongside) do not set the pace. The empty asm makes each add an instruction of
+      // its own that the compiler can neither fold nor vectorise; the pragma unrolls the eight.
+#pragma GCC unroll 8
+      for (int k = 0; k < 8; ++k) {
+        x += 1;
+        __asm__ volatile("" : "+r"(x));
+      }
+    }
+    benchmark::DoNotOptimize(x);
+  }
+}
+BENCHMARK(BM_HostClock)->Unit(benchmark::kMicrosecond);
+
 /// Console output plus a copy of every median (or, without repetitions, of every run), wall
 /// clock and CPU time.
 class MedianReporter : public benchmark::ConsoleReporter {
@@ -304,5 +332,20 @@ int main(int argc, char** argv) {
   };
   line("wall clock", full->wall_us, bare->wall_us, lean ? &lean->wall_us : nullptr);
   line("CPU time  ", full->cpu_us, bare->cpu_us, lean ? &lean->cpu_us : nullptr);
+  const MedianReporter::Figures* clock = reporter.Find("BM_HostClock");
+  if (clock != nullptr && clock->wall_us > 0.0 && clock->cpu_us > 0.0) {
+    // kHostClockAdds cycles took wall_us (cpu_us): the effective clock [GHz] = cycles per ns.
+    // A step's time times the clock of the same time base is the step in cycles: other jobs
+    // on the host stretch both alike, so the two bases should agree.
+    const double wall_ghz = static_cast<double>(kHostClockAdds) / (clock->wall_us * 1e3);
+    const double cpu_ghz = static_cast<double>(kHostClockAdds) / (clock->cpu_us * 1e3);
+    std::printf(
+        "  host: effective clock %.2f GHz by wall clock, %.2f GHz by CPU time (a dependent add "
+        "chain)\n  in cycles (wall clock | CPU time): full scene step %.1f k | %.1f k, bare "
+        "Bullet step %.1f k | %.1f k; 80x at 1 kHz physics (12.5 us a step) allows %.1f k | "
+        "%.1f k cycles at these clocks\n",
+        wall_ghz, cpu_ghz, full->wall_us * wall_ghz, full->cpu_us * cpu_ghz,
+        bare->wall_us * wall_ghz, bare->cpu_us * cpu_ghz, 12.5 * wall_ghz, 12.5 * cpu_ghz);
+  }
   return 0;
 }
