@@ -2,7 +2,8 @@
 #   build/sim/bench/exo_sim_bench --benchmark_repetitions=10 \
 #     --benchmark_enable_random_interleaving=true --benchmark_report_aggregates_only=true
 # (scripts/bench-sim-step). It prints the medians of the full-scene step and the bare Bullet
-# step, their ratio and the real-time factor.
+# step, their ratio and the real-time factor, the host's effective clock and each step in cycles,
+# with Bullet's articulated-body pass of the two bodies alone.
 add_executable(exo_sim_bench sim_bench.cpp)
 target_link_libraries(exo_sim_bench PRIVATE exo::sim exo::controller benchmark::benchmark)
 target_compile_definitions(exo_sim_bench PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -21,6 +21,8 @@
 //   SimWorld uses), gravity only, plus the forward-kinematics refresh SimWorld does after each
 //   step: what the full scene costs without its models, so full / lean is the models' own
 //   overhead.
+// - BM_BulletArticulatedBodyPass: Bullet's articulated-body pass (gravity, accelerations,
+//   velocity update) of the same two bodies alone: the floor under any step of them in Bullet.
 // - BM_HostClock: the host's effective clock, a chain of kHostClockAdds dependent integer adds
 //   (one per cycle on any superscalar core: each needs the previous one's result). A shared
 //   host's speed changes by several times between hours; dividing a step's time by this
@@ -256,6 +258,43 @@ void BM_LeanBareStep(benchmark::State& state) {
 }
 BENCHMARK(BM_LeanBareStep)->Unit(benchmark::kMicrosecond);
 
+/// Bullet's articulated-body pass of both bodies with gravity, the part of Bullet's step that
+/// any simulation of these btMultiBody bodies runs every sub-step: gravity as link forces (what
+/// applyGravity adds), computeAccelerationsArticulatedBodyAlgorithmMultiDof (accelerations and
+/// the velocity update), the forces cleared. No position update: the bodies stay at BareSwing's
+/// pose while their velocities grow for 0.5 s, then are put back. noinline for callgrind.
+[[gnu::noinline]] void TimedArticulatedBodyPass(btMultiBody* const (&bodies)[2],
+                                                btAlignedObjectArray<btScalar>& scratch_r,
+                                                btAlignedObjectArray<btVector3>& scratch_v,
+                                                btAlignedObjectArray<btMatrix3x3>& scratch_m) {
+  const btVector3 g(0, 0, -9.81);
+  for (btMultiBody* body : bodies) {
+    body->addBaseForce(body->getBaseMass() * g);
+    for (int i = 0; i < body->getNumLinks(); ++i) body->addLinkForce(i, body->getLinkMass(i) * g);
+    body->computeAccelerationsArticulatedBodyAlgorithmMultiDof(1e-3, scratch_r, scratch_v,
+                                                               scratch_m, false, false, false);
+    body->clearForcesAndTorques();
+  }
+}
+
+void BM_BulletArticulatedBodyPass(benchmark::State& state) {
+  const auto exo_urdf = Exo();
+  const auto arm_urdf = Arm();
+  exo::sim::UrdfMultiBody exo(*exo_urdf, "exoskeleton", SimOptions());
+  exo::sim::UrdfMultiBody arm(*arm_urdf, "arm", SimOptions());
+  btMultiBody* const bodies[2] = {&exo.multibody(), &arm.multibody()};
+  btAlignedObjectArray<btScalar> scratch_r;
+  btAlignedObjectArray<btVector3> scratch_v;
+  btAlignedObjectArray<btMatrix3x3> scratch_m;
+  BareSwing swing(exo, arm);
+  for (auto _ : state) {
+    swing.Next();
+    TimedArticulatedBodyPass(bodies, scratch_r, scratch_v, scratch_m);
+    benchmark::DoNotOptimize(exo.multibody().getJointVel(0));
+  }
+}
+BENCHMARK(BM_BulletArticulatedBodyPass)->Unit(benchmark::kMicrosecond);
+
 /// Length of BM_HostClock's chain: 1e6 adds, about 0.5 ms at 2 GHz, so that one iteration is
 /// long against the timer and short against the host's changes of speed.
 constexpr long kHostClockAdds = 1'000'000;
@@ -339,6 +378,7 @@ int main(int argc, char** argv) {
     // on the host stretch both alike, so the two bases should agree.
     const double wall_ghz = static_cast<double>(kHostClockAdds) / (clock->wall_us * 1e3);
     const double cpu_ghz = static_cast<double>(kHostClockAdds) / (clock->cpu_us * 1e3);
+    const MedianReporter::Figures* aba = reporter.Find("BM_BulletArticulatedBodyPass");
     std::printf(
         "  host: effective clock %.2f GHz by wall clock, %.2f GHz by CPU time (a dependent add "
         "chain)\n  in cycles (wall clock | CPU time): full scene step %.1f k | %.1f k, bare "
@@ -346,6 +386,12 @@ int main(int argc, char** argv) {
         "%.1f k cycles at these clocks\n",
         wall_ghz, cpu_ghz, full->wall_us * wall_ghz, full->cpu_us * cpu_ghz,
         bare->wall_us * wall_ghz, bare->cpu_us * cpu_ghz, 12.5 * wall_ghz, 12.5 * cpu_ghz);
+    if (aba != nullptr) {
+      std::printf(
+          "  Bullet's articulated-body pass of the two bodies alone: %.2f us wall clock, %.2f us "
+          "CPU time, %.1f k | %.1f k cycles\n",
+          aba->wall_us, aba->cpu_us, aba->wall_us * wall_ghz, aba->cpu_us * cpu_ghz);
+    }
   }
   return 0;
 }
