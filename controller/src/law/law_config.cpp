@@ -47,7 +47,8 @@ class Reader {
       bool known = false;
       for (const char* a : allowed) known = known || name == a;
       if (!known) {
-        Fail(key.empty() ? name : key + "." + name, "unknown key (expected " + Join(allowed) + ")");
+        Fail(key.empty() ? name : std::string(key).append(".").append(name),
+             "unknown key (expected " + Join(allowed) + ")");
       }
     }
   }

@@ -80,7 +80,7 @@ class Reader {
     if (!node.IsMap()) Fail(node, prefix, "expected a mapping");
     for (const auto& kv : node) {
       const std::string k = kv.first.as<std::string>();
-      const std::string full = prefix.empty() ? k : prefix + "." + k;
+      const std::string full = prefix.empty() ? k : std::string(prefix).append(".").append(k);
       const auto it = known.find(k);
       if (it == known.end()) {
         std::string list;

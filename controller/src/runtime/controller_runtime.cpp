@@ -324,7 +324,7 @@ void ControllerRuntime::Run(RuntimeClock& clock) noexcept {
 }
 
 DeactivateResult ControllerRuntime::Shutdown(RuntimeClock& clock) noexcept {
-  const DeactivateResult r = hardware_->Deactivate(clock);
+  DeactivateResult r = hardware_->Deactivate(clock);
   if (log_) {
     log_->Close();
     summary_.log_written = log_->written();

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
-#include <cstring>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 namespace exo::controller {
 
@@ -57,8 +57,8 @@ SignalLog::SignalLog(const std::filesystem::path& path, std::size_t capacity)
     : ring_(std::max<std::size_t>(capacity, 16) + 1) {
   file_ = std::fopen(path.string().c_str(), "w");
   if (file_ == nullptr) {
-    throw std::runtime_error("log: " + path.string() +
-                             ": cannot be opened for writing: " + std::strerror(errno));
+    throw std::runtime_error("log: " + path.string() + ": cannot be opened for writing: " +
+                             std::generic_category().message(errno));
   }
   std::fprintf(file_, "# exo-controller signal log, format 1 (docs/controller.md)\n%s\n",
                Header().c_str());

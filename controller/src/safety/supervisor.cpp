@@ -3,8 +3,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
-#include <cstring>
+#include <cstdint>
 #include <sstream>
 #include <string>
 
@@ -48,8 +49,12 @@ void CheckCount(const std::string& key, int v, int min, std::string_view what) {
   throw SafetyConfigError(file + ": " + key + ": " + what);
 }
 
+/// The same bits on every axis (as memcmp: +0.0 and -0.0 differ; the callers pass finite ones).
 bool BitIdentical(const Wrench& a, const Wrench& b) noexcept {
-  return std::memcmp(a.data(), b.data(), sizeof(double) * 6) == 0;
+  for (int i = 0; i < 6; ++i) {
+    if (std::bit_cast<std::uint64_t>(a(i)) != std::bit_cast<std::uint64_t>(b(i))) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -267,7 +272,7 @@ SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_vie
   };
   for (const auto& entry : node) {
     const std::string name = entry.first.as<std::string>();
-    const std::string key = sec + "." + name;
+    const std::string key = std::string(sec).append(".").append(name);
     const YAML::Node& v = entry.second;
     if (name == "wall_margin_rad") {
       c.wall_margin_rad = number(key, v);

@@ -135,7 +135,7 @@ class ControllerRuntime {
   SafetyOutput safety_out_;
   HardwareCommand command_;
   SignalRecord record_;
-  std::array<EmcyEvent, kJoints * 8> emcy_{};
+  std::array<EmcyEvent, std::size_t{kJoints} * 8> emcy_{};
   std::array<hil::BusState, kMaxBuses> bus_states_{};
   /// A refused tare is restarted during the first this many cycles (2 s at 80 Hz).
   static constexpr std::uint64_t kTareRetryCycles = 160;

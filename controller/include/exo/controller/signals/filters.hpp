@@ -64,7 +64,7 @@ class LowPassFilter {
   }
   /// One sample in, one sample out.
   Vector Step(const Vector& x) noexcept {
-    const Vector y = c_.b0 * x + s1_;
+    Vector y = c_.b0 * x + s1_;  // not const: returned by move
     s1_ = c_.b1 * x - c_.a1 * y + s2_;
     s2_ = c_.b2 * x - c_.a2 * y;
     return y;
