@@ -210,21 +210,22 @@ void Cia402Drive::OnSync(std::int64_t now_ns) noexcept {
     if (torque_offset_) demand += od_.Get(*torque_offset_);
     clipped = demand > limit || demand < -limit;
   } else if (f == DriveFunction::kBraking) {
-    const double brake = -params_.brake_gain * plant_state_.velocity_counts_s;
-    demand = static_cast<std::int32_t>(std::clamp(brake, -32767.0, 32767.0));
+    demand = limit;  // the brake's bound; the plant runs the brake
   }
   demand = std::clamp(demand, -limit, limit);
   if (clipped) ++stats_.torque_clipped;
   command_ = {f, static_cast<std::int16_t>(demand)};
   if (plant_ != nullptr) {
     plant_->OnSync(command_, plant_state_);
-  } else {
-    plant_state_.torque_per_mille = command_.torque_per_mille;
+  } else {  // no motor: the demand is the torque, no brake torque without a motion to stop
+    plant_state_.torque_per_mille =
+        f == DriveFunction::kFollowTarget ? command_.torque_per_mille : 0;
+    plant_state_.torque_limited = false;
   }
   od_.Set(position_, plant_state_.position_counts);
   od_.Set(velocity_, plant_state_.velocity_counts_s);
   od_.Set(torque_actual_, plant_state_.torque_per_mille);
-  sm_.SetInternalLimit(clipped);
+  sm_.SetInternalLimit(clipped || plant_state_.torque_limited);
   // Automatic transitions on the state just sampled (quick stop complete at standstill, fault
   // reaction complete), before the TPDOs are sampled.
   const bool standstill = std::abs(plant_state_.velocity_counts_s) <= params_.standstill_counts_s;

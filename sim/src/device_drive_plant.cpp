@@ -42,19 +42,39 @@ void SimDrivePlant::OnSync(const hil::cia402::PlantCommand& command,
   state.velocity_counts_s =
       Quantise<std::int32_t>(joint_->velocity_rad_s() * scaling_.counts_per_rad, stats_.saturated);
   state.torque_per_mille = Quantise<std::int16_t>(
-      joint_->command_nm() / scaling_.joint_nm_per_per_mille, stats_.saturated);
+      joint_->motor_torque_nm() / scaling_.joint_nm_per_per_mille, stats_.saturated);
   // The command for the coming cycle.
-  demand_nm_ =
-      command.function == hil::cia402::DriveFunction::kOff
-          ? 0.0
-          : static_cast<double>(command.torque_per_mille) * scaling_.joint_nm_per_per_mille;
-  if (joint_->SetTorqueCommand(demand_nm_)) ++stats_.limited;
+  const double per_mille_nm =
+      static_cast<double>(command.torque_per_mille) * scaling_.joint_nm_per_per_mille;
+  bool limited = false;
+  switch (command.function) {
+    case hil::cia402::DriveFunction::kFollowTarget:
+      demand_nm_ = per_mille_nm;
+      joint_->SetBrake(0.0);
+      limited = joint_->SetTorqueCommand(demand_nm_);
+      break;
+    case hil::cia402::DriveFunction::kBraking:
+      // The brake runs in the joint's model every sub-step, bounded by the drive's limit.
+      demand_nm_ = 0.0;
+      joint_->SetTorqueCommand(0.0);
+      joint_->SetBrake(std::abs(per_mille_nm));  // a bound, not a demand: nothing is clipped
+      break;
+    case hil::cia402::DriveFunction::kOff:
+    case hil::cia402::DriveFunction::kPoweredIdle:
+      demand_nm_ = 0.0;
+      joint_->SetBrake(0.0);
+      joint_->SetTorqueCommand(0.0);
+      break;
+  }
+  if (limited) ++stats_.limited;
+  state.torque_limited = limited;
 }
 
 void SimDrivePlant::SetPowered(bool powered) noexcept {
   if (powered) return;
   if (demand_nm_ != 0.0 || joint_->command_nm() != 0.0) ++stats_.powered_off;
   demand_nm_ = 0.0;
+  joint_->SetBrake(0.0);
   joint_->SetTorqueCommand(0.0);
 }
 

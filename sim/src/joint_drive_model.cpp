@@ -74,11 +74,37 @@ bool JointDriveModel::SetTorqueCommand(double torque_nm) noexcept {
   return command_nm_ != torque_nm;
 }
 
+void JointDriveModel::SetBrake(double max_torque_nm) noexcept {
+  if (!(max_torque_nm > 0.0)) {  // also NaN
+    brake_nm_ = 0.0;
+    return;
+  }
+  brake_nm_ = std::min(max_torque_nm, params_.torque_limit_nm);
+  command_nm_ = 0.0;
+}
+
 void JointDriveModel::BeforeSubStep(double dt) noexcept {
   const FrictionParams& f = params_.friction;
   const double v = body_->getJointVel(link_);
+  if (brake_nm_ > 0.0) command_nm_ = 0.0;
   double torque = command_nm_ - f.viscous_nm_s * v;
   last_dt_ = dt;
+  last_dry_nm_ = f.static_nm > 0.0 ? DryFriction(f, v) : 0.0;
+  if (brake_nm_ > 0.0) {
+    // Braking: one constraint at every speed, the motor and the dry friction together.
+    body_->addJointTorque(link_, torque);
+    explicit_dry_nm_ = 0.0;
+    sliding_ = false;
+    const double q = body_->getJointPos(link_);
+    if (!motor_active_ || impulse_limit_ == 0.0 ||
+        std::abs(applied_impulse_) >= 0.999 * impulse_limit_) {
+      anchor_rad_ = q;
+    }
+    target_velocity_ = kAnchorGain * (anchor_rad_ - q) / dt;
+    impulse_limit_ = (last_dry_nm_ + brake_nm_) * dt;
+    motor_active_ = true;
+    return;
+  }
   if (f.static_nm <= 0.0) {  // frictionless: no constraint, no dry torque
     motor_active_ = false;
     explicit_dry_nm_ = 0.0;
@@ -119,7 +145,17 @@ void JointDriveModel::BeforeSubStep(double dt) noexcept {
 double JointDriveModel::dry_friction_nm() const noexcept {
   if (sliding_) return explicit_dry_nm_;
   if (last_dt_ <= 0.0 || !motor_active_ || impulse_limit_ == 0.0) return 0.0;
-  return applied_impulse_ / last_dt_;
+  const double total = applied_impulse_ / last_dt_;
+  if (brake_nm_ > 0.0) return std::clamp(total, -last_dry_nm_, last_dry_nm_);  // friction first
+  return total;
+}
+
+double JointDriveModel::motor_torque_nm() const noexcept {
+  if (brake_nm_ <= 0.0) return command_nm_;
+  if (last_dt_ <= 0.0 || !motor_active_) return 0.0;
+  // The brake constraint's torque less the friction's share (friction first, up to F(v)).
+  const double total = applied_impulse_ / last_dt_;
+  return std::clamp(total - std::clamp(total, -last_dry_nm_, last_dry_nm_), -brake_nm_, brake_nm_);
 }
 
 double JointDriveModel::position_rad() const noexcept { return body_->getJointPos(link_); }

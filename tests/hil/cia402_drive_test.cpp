@@ -184,7 +184,7 @@ TEST_F(Cia402DriveTest, EveryTransitionBySdoAndRpdo) {
   SyncStatusword();         // the drive samples the velocity
   EXPECT_EQ(Rpdo(0x02), 0x0217 | kSync) << "transition 11";
   EXPECT_EQ(plant_.last.function, DriveFunction::kBraking);
-  EXPECT_EQ(plant_.last.torque_per_mille, -500) << "brake = -0.01 x 50000 counts/s";
+  EXPECT_EQ(plant_.last.torque_per_mille, 1000) << "the brake's bound: 0x6072 (EDS default)";
   EXPECT_EQ(SyncStatusword(), 0x0217 | kSync) << "still moving: stays in Quick stop active";
   plant_.velocity = 0;  // the plant reports standstill at the next SYNC
   EXPECT_EQ(SyncStatusword(), 0x0240 | kSync) << "transition 12 (stop complete, 0x605A = 2)";

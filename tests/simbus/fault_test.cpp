@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -493,8 +494,10 @@ TEST(SimFaultTest, SustainedOverCurrentFaultsTheDriveWithEmcy2310) {
   config.i2t = {1.0, 0.25};  // X = (2² - 1) x 0.25 s = 0.75 s at 0x6072 = 2000
   Rig rig({}, config);
   rig.StartAll();
-  // SC1 (node 1: 300 mN m x 100 = 30 N m rated, URDF effort 60 N m) and EL1 (node 5) may give
-  // twice the rated torque.
+  // SC1 (node 1: 300 mN m x 100 = 30 N m rated, URDF effort 60 N m) may give twice its rated
+  // torque. EL1 (node 5: 200 mN m x 100 = 20 N m rated) is allowed twice by 0x6072 too, but its
+  // joint delivers at most its URDF effort, 18 N m = 900 per mille: the plant's limit, which the
+  // drive reports in statusword bit 11 (internal limit active) and 0x6077.
   rig.Sdo(1, 0x6072, 0, 2000, 2);
   rig.Sdo(5, 0x6072, 0, 2000, 2);
   rig.EnableAll();  // SYNC 1..3
@@ -529,6 +532,16 @@ TEST(SimFaultTest, SustainedOverCurrentFaultsTheDriveWithEmcy2310) {
   EXPECT_NEAR(static_cast<double>(expected_trip), 5.0 + 0.75 / (3.0 * kT) - 1.0, 1.0);
   for (std::uint64_t k = 4; k < 120; ++k) EXPECT_TRUE(rig.After(k, 0x85).empty());
   EXPECT_TRUE(IsOperationEnabled(rig.Statusword(119, 5)));
+  for (std::uint64_t k = 6; k < 120; ++k) {
+    const auto el1 = rig.After(k, 0x185);
+    ASSERT_EQ(el1.size(), 1U);
+    EXPECT_EQ(static_cast<std::int16_t>(el1[0].data[6] | (el1[0].data[7] << 8)), 900)
+        << "EL1 delivers its 18 N m effort, not the 20 N m demanded; SYNC " << k;
+    EXPECT_NE(rig.Statusword(k, 5) & 0x0800, 0) << "bit 11: the limit is active; SYNC " << k;
+    if (k < expected_trip) {
+      EXPECT_EQ(rig.Statusword(k, 1) & 0x0800, 0) << "SC1's 60 N m is within its effort";
+    }
+  }
   EXPECT_EQ(rig.bus().stats().overcurrent_faults, 1U);
 }
 
@@ -585,6 +598,95 @@ TEST(SimFaultTest, MasterHeartbeatLossAppliesEachDrivesAbortConnectionOption) {
   // the joint stands still, so both happen between two SYNCs).
   EXPECT_FALSE(IsQuickStopActive(rig.Statusword(lost_from, 5)));
   EXPECT_TRUE(IsSwitchOnDisabled(rig.Statusword(end, 5))) << std::hex << rig.Statusword(end, 5);
+}
+
+// Quick stop of a moving joint (controlword 0x0002, 0x605A = 2, the reaction the controller's
+// supervisor and 0x6007 = 3 rely on): the brake must bring the joint to standstill, not swing
+// it. EL2 (node 6, 20 N m rated, 18 N m URDF effort), driven to over 1 rad/s, then quick-
+// stopped; once with the exoskeleton alone (its light forearm: the hardest case for a brake's
+// stability) and once with the person strapped in.
+TEST(SimFaultTest, QuickStopBringsAMovingJointToStandstillWithoutSwinging) {
+  constexpr double kCountsPerRad = 16384.0 * 100.0 / (2.0 * 3.14159265358979323846);
+  for (const bool human : {false, true}) {
+    SCOPED_TRACE(human ? "person strapped in" : "exoskeleton alone");
+    SimConfig config = FaultConfig();
+    config.human = human;
+    Rig rig({}, config);
+    rig.StartAll();
+    rig.EnableAll();  // SYNC 1..3
+    const auto velocity = [&](std::uint64_t k) {
+      const auto f = rig.After(k, 0x286);
+      EXPECT_EQ(f.size(), 1U) << "TPDO2 node 6 after SYNC " << k;
+      if (f.size() != 1) return 0.0;
+      const auto c = static_cast<std::int32_t>(static_cast<std::uint32_t>(f[0].data[0]) |
+                                               (static_cast<std::uint32_t>(f[0].data[1]) << 8) |
+                                               (static_cast<std::uint32_t>(f[0].data[2]) << 16) |
+                                               (static_cast<std::uint32_t>(f[0].data[3]) << 24));
+      return c / kCountsPerRad;
+    };
+    const auto torque_actual = [&](std::uint64_t k) {
+      const auto f = rig.After(k, 0x186);
+      if (f.size() != 1) return 0;
+      return static_cast<int>(static_cast<std::int16_t>(f[0].data[6] | (f[0].data[7] << 8)));
+    };
+    // Drive EL2 with 150 per mille (3 N m) until it moves faster than 1 rad/s.
+    std::uint64_t k = 3;
+    while (velocity(k) < 1.0) {
+      ASSERT_LT(k, 40U) << "EL2 did not reach 1 rad/s";
+      for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, n == 6 ? 150 : 0);
+      rig.Sync();
+      ++k;
+    }
+    ASSERT_TRUE(IsOperationEnabled(rig.Statusword(k, 6)));
+    // Quick stop, latched at the next SYNC; then 40 SYNCs (0.5 s).
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, n == 6 ? 0x02 : 0x0F, 0);
+    rig.Sync();
+    const std::uint64_t qs = ++k;
+    for (int i = 0; i < 40; ++i) {
+      for (int n = 1; n <= 9; ++n) rig.Rpdo(n, n == 6 ? 0x02 : 0x0F, 0);
+      rig.Sync();
+    }
+    // Braking with up to 18 N m (EL2's effort; 0x6072 = 1000 allows 20) against the forearm's
+    // inertia (and, strapped in, the person's): measured, standstill at the first SYNC after
+    // the latch from 4.6 rad/s (alone) and 3.7 rad/s (strapped in), so the joint's effective
+    // inertia is below 18 N m x 12.5 ms / 4.6 rad/s = 0.05 kg m^2. Allowed: 3 SYNCs (37.5 ms),
+    // room for twice that inertia and a faster start. The old brake (a velocity gain held over
+    // the 12.5 ms cycle) swung the joint between -18 and +15 rad/s and never stood still within
+    // 50 SYNCs; this test fails on it within the first few SYNCs.
+    // The cycle before SYNC qs still ran the drive's last torque: the brake starts at qs.
+    const double v_brake = velocity(qs);
+    std::uint64_t disabled = 0;
+    int sign_changes = 0;
+    int last_sign = 0;
+    double last_speed = std::abs(v_brake);
+    for (std::uint64_t j = qs; j < qs + 40 && disabled == 0; ++j) {
+      const int sw = rig.Statusword(j, 6);
+      if (IsSwitchOnDisabled(sw)) {
+        disabled = j;
+        break;
+      }
+      EXPECT_TRUE(IsQuickStopActive(sw)) << "SYNC " << j << " statusword 0x" << std::hex << sw;
+      // While braking: the speed falls (to 0.05 rad/s, the velocity's resolution and the
+      // gravity a still-held joint feels within one sub-step) and the torque does not flip
+      // back and forth.
+      const double speed = std::abs(velocity(j));
+      EXPECT_LE(speed, last_speed + 0.05) << "SYNC " << j;
+      last_speed = speed;
+      const int t = torque_actual(j);
+      const int sign = (t > 0) - (t < 0);
+      if (sign != 0 && last_sign != 0 && sign != last_sign) ++sign_changes;
+      if (sign != 0) last_sign = sign;
+    }
+    std::printf(
+        "quick stop (%s): %.2f rad/s when the brake began, standstill after %d SYNCs, "
+        "0x6077 sign changes %d\n",
+        human ? "person strapped in" : "exoskeleton alone", v_brake,
+        static_cast<int>(disabled - qs), sign_changes);
+    EXPECT_GT(std::abs(v_brake), 1.0) << "the joint was moving when the brake began";
+    ASSERT_GT(disabled, 0U) << "never reached Switch on disabled (standstill) within 40 SYNCs";
+    EXPECT_LE(disabled - qs, 3U) << "standstill " << (disabled - qs) << " SYNCs after the latch";
+    EXPECT_LE(sign_changes, 1) << "0x6077 changed sign " << sign_changes << " times";
+  }
 }
 
 TEST(SimFaultTest, RpdoTimeoutFaultsTheDriveWithEmcy8250) {

@@ -28,6 +28,16 @@
 /// switch-back speed), and the constraint takes over again near zero speed, so stick-slip is
 /// still solved as a constraint. With friction disabled (f_s = f_c = 0) there is no constraint.
 ///
+/// Quick-stop brake (SetBrake(T_b) with T_b > 0, the drive in Quick stop active): the motor
+/// ignores the torque command and brakes the joint to standstill as fast as T_b allows, then
+/// holds it there, evaluated every sub-step as a drive's own velocity loop is (not once per
+/// SYNC: a velocity gain held over a 12.5 ms cycle is unstable on the light joints). It is the
+/// same velocity constraint as the friction near rest, at every speed: target velocity 0 (with
+/// the stick anchor's pull-back once stopped), impulse bound (F(v) + T_b) dt, the motor and the
+/// dry friction acting together on the joint. The solved joint torque is split into friction
+/// first (up to F(v), against the motion) and motor the rest (motor_torque_nm(), at most T_b),
+/// which is what the drive reports as its torque actual.
+///
 /// Encoder: position counts = round(q * counts_per_rev * gear_ratio / (2 pi)) on the motor side
 /// (as 0x6064 in config/can/bus_map.yaml), velocity counts/s the same scale.
 ///
@@ -81,12 +91,21 @@ class JointDriveModel {
   /// Sets the torque command [N m at the joint]; clipped to +-torque_limit_nm (NaN -> 0).
   /// @returns true when the command was clipped
   bool SetTorqueCommand(double torque_nm) noexcept;
+  /// Quick-stop brake with at most `max_torque_nm` [N m at the joint] (clipped to
+  /// torque_limit_nm; 0, negative or NaN: brake off, the torque command applies again). While
+  /// braking the torque command is 0. See the file comment.
+  void SetBrake(double max_torque_nm) noexcept;
   /// Before each sub-step of `dt` [s]: adds the command and the viscous torque (and, sliding
   /// fast, the dry friction) to the joint; near rest, sets the friction constraint (impulse
-  /// limit F(v) dt, stick target) for JointConstraintSolver.
+  /// limit F(v) dt, stick target) for JointConstraintSolver; braking, the brake's constraint.
   void BeforeSubStep(double dt) noexcept;
 
   [[nodiscard]] double command_nm() const noexcept { return command_nm_; }  ///< after the limit
+  /// Brake torque bound [N m] (0: not braking).
+  [[nodiscard]] double brake_nm() const noexcept { return brake_nm_; }
+  /// Torque the motor produced in the last sub-step [N m at the joint]: the command after the
+  /// limit, or while braking the motor's share of the brake constraint's torque.
+  [[nodiscard]] double motor_torque_nm() const noexcept;
   /// Dry friction torque applied in the last sub-step [N m] (the constraint's impulse / dt, or
   /// the explicit torque while sliding).
   [[nodiscard]] double dry_friction_nm() const noexcept;
@@ -113,6 +132,8 @@ class JointDriveModel {
   JointDriveParams params_;
   double rad_per_count_;
   double command_nm_ = 0.0;
+  double brake_nm_ = 0.0;     // quick-stop brake bound [N m], 0 = off
+  double last_dry_nm_ = 0.0;  // F(v) of the last sub-step [N m]
   double last_dt_ = 0.0;
   double anchor_rad_ = 0.0;  // where the joint stuck [rad]
   bool sliding_ = false;     // explicit dry friction (fast sliding)

@@ -12,9 +12,10 @@
 ///   follows. 0x605A and 0x6007 are validated the same way (0x06090030 outside 0..8 / 0..3).
 /// - At every SYNC, after the RPDOs are latched and before the TPDOs are sampled: the automatic
 ///   transitions run (Tick), the torque demand is computed from the state (see DriveFunction:
-///   0x6071 + 0x60B2 clipped to +-0x6072 in Operation enabled / CST, a velocity brake clipped
-///   to +-0x6072 in Quick stop active, 0 otherwise; clipping sets statusword bit 11), the plant
-///   is stepped, and 0x6064 / 0x606C / 0x6077 are written from the plant.
+///   0x6071 + 0x60B2 clipped to +-0x6072 in Operation enabled / CST, the brake with 0x6072 as
+///   its bound in Quick stop active (the plant brakes at its own rate), 0 otherwise; clipping
+///   here or in the plant (PlantState::torque_limited) sets statusword bit 11), the plant is
+///   stepped, and 0x6064 / 0x606C / 0x6077 are written from the plant.
 /// - Fault(code): EMCY (code, error register bit by the code's class) and transition 13; the
 ///   fault reaction (power stage off) completes at the next Poll() or SYNC (transition 14). A
 ///   fault reset (transition 15) clears the error register and sends the error-reset EMCY.
@@ -42,8 +43,10 @@ namespace exo::hil::cia402 {
 /// What the drive asks of the motor for the coming cycle.
 struct PlantCommand {
   DriveFunction function = DriveFunction::kOff;
-  /// Torque demand [per mille of 0x6076], already limited; 0 unless the function is
-  /// kFollowTarget or kBraking.
+  /// kFollowTarget: the torque demand [per mille of 0x6076], already limited to +-0x6072.
+  /// kBraking: the brake's torque bound [per mille of 0x6076, >= 0] (0x6072): the plant brings
+  /// the joint to standstill with at most this torque and holds it, running the brake at its
+  /// own rate as a drive's velocity loop does (not once per SYNC). kOff: 0.
   std::int16_t torque_per_mille = 0;
 };
 
@@ -52,6 +55,9 @@ struct PlantState {
   std::int32_t position_counts = 0;    ///< 0x6064 [encoder counts]
   std::int32_t velocity_counts_s = 0;  ///< 0x606C [counts/s]
   std::int16_t torque_per_mille = 0;   ///< 0x6077 [per mille of 0x6076]
+  /// The plant limited the torque below the demand (its own current or torque limit):
+  /// statusword bit 11, as the drive's 0x6072 clip.
+  bool torque_limited = false;
 };
 
 /// The motor and load behind a drive (the simulator implements it). Called once per SYNC.
@@ -71,9 +77,6 @@ struct DriveParams {
   /// |velocity| at or below which the joint counts as standing still [counts/s]
   /// (completes a quick stop with 0x605A 1..4).
   std::int32_t standstill_counts_s = 2000;
-  /// Quick-stop brake: torque demand = -gain x velocity [per mille per count/s], clipped to
-  /// 0x6072.
-  double brake_gain = 0.01;
   /// Statusword bit 8 (synchronised) is cleared when no SYNC came for this long [ns].
   std::int64_t sync_timeout_ns = 100'000'000;
   canopen::SlaveOptions slave;

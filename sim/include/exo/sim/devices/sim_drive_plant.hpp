@@ -7,12 +7,17 @@
 ///  - command: torque demand [per mille of 0x6076] -> joint torque
 ///      tau [N m] = per_mille / 1000 x rated_torque_mnm / 1000 x gear_ratio   (ideal gear)
 ///    set as the JointDriveModel's command for the coming cycle (the model clips it to the
-///    joint's physical torque limit). A function of kOff (power stage off) commands 0.
+///    joint's physical torque limit, JointDriveParams::torque_limit_nm, the URDF effort; a
+///    clipped command sets PlantState::torque_limited, so statusword bit 11, and is counted).
+///    kBraking (Quick stop active): the JointDriveModel's quick-stop brake for the coming
+///    cycle, bounded by |per_mille| (the drive's 0x6072) and the physical limit, run every
+///    sub-step (joint_drive_model.hpp). A function of kOff (power stage off) commands 0.
 ///  - state, sampled from the joint's true state at this SYNC:
 ///      0x6064 position = round(q x counts_per_rev x gear_ratio / 2 pi)   [counts, motor side]
 ///      0x606C velocity = round(qd x counts_per_rev x gear_ratio / 2 pi)  [counts/s]
-///      0x6077 torque actual = the joint torque the motor produced during the cycle that just
-///             ended (the previous command after the physical limit), in per mille
+///      0x6077 torque actual = the joint torque the motor produced in the last sub-step of the
+///             cycle that just ended (the command after the physical limit, or the brake's
+///             motor torque), in per mille
 ///    i.e. encoder quantisation of the position and of a velocity measured at the encoder's
 ///    resolution, and a current measurement sampled at the SYNC. Values beyond int32 / int16
 ///    saturate and are counted.
@@ -40,7 +45,7 @@ struct DriveScaling {
 /// Counters of a SimDrivePlant (monotonic).
 struct DrivePlantStats {
   std::uint64_t syncs = 0;        ///< OnSync() calls
-  std::uint64_t limited = 0;      ///< commands clipped by the joint's physical torque limit
+  std::uint64_t limited = 0;      ///< cycles whose demand the joint's physical limit clipped
   std::uint64_t saturated = 0;    ///< state values that did not fit their object's type
   std::uint64_t powered_off = 0;  ///< SetPowered(false) calls that zeroed a non-zero command
 };
