@@ -290,6 +290,22 @@ int Run(int argc, char** argv) {
                static_cast<double>(config.cycle_period_ns) * 1e-6, bus.sub_steps_per_cycle(),
                session->world().params().world.sub_step_s * 1e3);
 
+  // The bus map's rated torque against the joint's own limit (the URDF effort): a drive whose
+  // rated torque the joint cannot carry clips demands above the limit (statusword bit 11).
+  for (std::size_t i = 0; i < bus.num_drives(); ++i) {
+    const dev::SimDrivePlant& p = bus.plant(i);
+    const double rated_nm = 1000.0 * p.scaling().joint_nm_per_per_mille;
+    const double limit_nm = p.joint().params().torque_limit_nm;
+    if (rated_nm > limit_nm * (1.0 + 1e-9)) {
+      std::fprintf(stderr,
+                   "exo-sim: note: %s: rated torque x gear = %.1f N m at the joint exceeds its "
+                   "torque limit %.1f N m (URDF effort): demands above %.0f per mille are "
+                   "clipped, with statusword bit 11\n",
+                   bus.drive_entry(i).joint.c_str(), rated_nm, limit_nm,
+                   1000.0 * limit_nm / rated_nm);
+    }
+  }
+
   for (const dev::ScheduledFault& f : bus.faults()) {
     std::fprintf(stderr, "exo-sim: fault %s: SYNC %" PRIu64 " of %s", f.spec.text.c_str(),
                  f.window.first_sync, bus.bus_name(f.bus).c_str());
@@ -389,10 +405,13 @@ int Run(int argc, char** argv) {
   }
   for (std::size_t i = 0; i < bus.num_drives(); ++i) {
     const auto& d = bus.drive(i);
-    std::fprintf(stderr, "  node %u %s: NMT %s, %s, SYNCs %" PRIu64 "\n",
+    std::fprintf(stderr,
+                 "  node %u %s: NMT %s, %s, SYNCs %" PRIu64 ", cycles clipped by 0x6072 %" PRIu64
+                 ", by the joint's torque limit %" PRIu64 "\n",
                  unsigned{bus.drive_entry(i).node}, bus.drive_entry(i).joint.c_str(),
                  std::string(exo::hil::canopen::ToString(bus.drive(i).node().State())).c_str(),
-                 std::string(exo::hil::cia402::ToString(d.state())).c_str(), d.stats().syncs);
+                 std::string(exo::hil::cia402::ToString(d.state())).c_str(), d.stats().syncs,
+                 d.stats().torque_clipped, bus.plant(i).stats().limited);
   }
   for (std::size_t i = 0; i < bus.num_sensors(); ++i) {
     const auto& s = bus.sensor(i);
