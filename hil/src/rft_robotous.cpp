@@ -66,12 +66,14 @@ SensorCommand RobotousRft::DecodeCommand(const CanFrame& f) const noexcept {
   return SensorCommand::kMalformed;
 }
 
-EncodeResult RobotousRft::EncodeReading(const Wrench& w, std::span<CanFrame> out) const noexcept {
+EncodeResult RobotousRft::EncodeReading(const Wrench& w, std::uint8_t overload_mask,
+                                        std::span<CanFrame> out) const noexcept {
   EncodeResult r;
   if (out.size() < 2) return r;
   std::array<std::uint8_t, kRftResponseBytes> b{};
   b[0] = kRftStart;
-  std::uint8_t range_flags = 0;
+  // The sensor's own saturation (values already clipped to the range) is an overload too.
+  auto range_flags = static_cast<std::uint8_t>(overload_mask & 0x3FU);
   std::uint8_t wire_flags = 0;
   for (std::size_t axis = 0; axis < kAxes; ++axis) {
     const auto bit = static_cast<std::uint8_t>(1U << axis);

@@ -80,7 +80,8 @@ void SimFtSensor::Update(double time_s, const Wrench& true_wrench) noexcept {
 void SimFtSensor::SetFault(SensorFault fault) noexcept {
   if (fault == SensorFault::kStuck && fault_ != SensorFault::kStuck && last_frames_ == 0) {
     // Nothing sent yet: the sensor sticks at the reading it holds now.
-    last_frames_ = profile_->EncodeReading(model_.output().wrench, last_).frames;
+    const FtSample& held = model_.output();
+    last_frames_ = profile_->EncodeReading(held.wrench, held.overload_mask, last_).frames;
   }
   fault_ = fault;
 }
@@ -116,7 +117,9 @@ void SimFtSensor::OnSync() noexcept {
     }
     r = garbage_encoder_->EncodeReading(w, frames);
   } else {
-    r = profile_->EncodeReading(held, frames);
+    // The model's saturation goes out as the profile's overload flags: its clipped values sit
+    // exactly at the range, where the encoder alone would not flag them.
+    r = profile_->EncodeReading(held, model_.output().overload_mask, frames);
     last_ = frames;
     last_frames_ = r.frames;
   }
@@ -128,9 +131,7 @@ void SimFtSensor::OnSync() noexcept {
     }
   }
   if (ok) ++stats_.readings_sent;
-  if ((r.overload_mask | (fault_ == SensorFault::kNone ? model_.output().overload_mask : 0)) != 0) {
-    ++stats_.overloads;
-  }
+  if (r.overload_mask != 0) ++stats_.overloads;
 }
 
 }  // namespace exo::sim::devices

@@ -12,9 +12,10 @@
 ///
 /// Signal chain of one sample, per axis i: x = true_i + bias_i + noise_i (Gaussian, std_i,
 /// seeded: the same seed gives the same sequence); |x| > range -> clipped to +-range and
-/// overload bit i set; then quantised to the protocol resolution (round to nearest multiple of
-/// 1/50 N, 1/2000 N m for the Robotous profile). Sample-and-hold: a new sample is taken at the
-/// first Update() at or after each sampling instant k / rate_hz; in between the output holds.
+/// overload bit i set (SimFtSensor sends it as the profile's overload flag); then quantised to
+/// the protocol resolution (round to nearest multiple of 1/50 N, 1/2000 N m for the Robotous
+/// profile). Sample-and-hold: a new sample is taken at the first Update() at or after each
+/// sampling instant k / rate_hz; in between the output holds.
 ///
 /// Construction is configuration (throws); Update() is noexcept and allocates nothing.
 

@@ -94,9 +94,18 @@ class FtSensorProfile {
   /// Sensor side: classifies a received frame.
   [[nodiscard]] virtual SensorCommand DecodeCommand(const CanFrame& frame) const noexcept = 0;
   /// Sensor side: encodes `wrench` [N, N m] as the response frames, in transmission order,
-  /// saturating at the sensor's range and the wire's integer range.
-  virtual EncodeResult EncodeReading(const Wrench& wrench,
+  /// saturating at the sensor's range and the wire's integer range. `overload_mask` (bit i =
+  /// axis i) is the sensor's own saturation: axes its transducer found beyond the range, whose
+  /// values in `wrench` are already clipped to the range (so the encoder cannot tell them from
+  /// a reading exactly at the range). The profile reports them as overloaded in its overload
+  /// indication, together with the axes it clips itself; EncodeResult::overload_mask has both.
+  virtual EncodeResult EncodeReading(const Wrench& wrench, std::uint8_t overload_mask,
                                      std::span<CanFrame> out) const noexcept = 0;
+  /// As above for a reading with no saturation of the sensor's own (overload only where the
+  /// encoder clips).
+  EncodeResult EncodeReading(const Wrench& wrench, std::span<CanFrame> out) const noexcept {
+    return EncodeReading(wrench, 0, out);
+  }
 };
 
 }  // namespace exo::hil::rft

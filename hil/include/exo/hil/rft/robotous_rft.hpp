@@ -25,6 +25,11 @@
 ///
 /// Note the split: Tx straddles the two frames (its high byte is the last byte of frame 1).
 /// FtReading::overload_mask is byte 13 | byte 14.
+///
+/// Byte 13 on encoding: an axis beyond the range given to EncodeReading() is clipped and
+/// flagged; an axis in its `overload_mask` (the sensor's own saturation, its value already
+/// clipped to the range by the sensor model) is flagged and encoded as given. A value exactly
+/// at the range without its mask bit is not flagged (a true reading can round to the limit).
 
 #include <array>
 
@@ -79,7 +84,9 @@ class RobotousRft final : public FtSensorProfile {
   DecodeStatus Decode(const CanFrame& frame, FtDecodeState& state,
                       FtReading& out) const noexcept override;
   [[nodiscard]] SensorCommand DecodeCommand(const CanFrame& frame) const noexcept override;
-  EncodeResult EncodeReading(const Wrench& wrench, std::span<CanFrame> out) const noexcept override;
+  using FtSensorProfile::EncodeReading;
+  EncodeResult EncodeReading(const Wrench& wrench, std::uint8_t overload_mask,
+                             std::span<CanFrame> out) const noexcept override;
 
   /// Decodes a complete 16-byte response (both frames' payloads concatenated).
   static FtReading DecodeResponseBytes(std::span<const std::uint8_t, kRftResponseBytes> b) noexcept;

@@ -8,7 +8,10 @@
 /// command id) switches continuous output on, a stop command (0x0C) off; anything else on the
 /// command id is malformed (counted, ignored). While output is on, every SYNC of the sensor's
 /// bus sends the sample held at that SYNC as the profile's response frames (two for RFT, first
-/// response id 1 then 2). Output is off at power-on.
+/// response id 1 then 2). Output is off at power-on. The sample's overload mask (the axes the
+/// model clipped to the range) goes out as the profile's overload indication (RFT: byte 13,
+/// bit i = axis i), as a real sensor at its range reports overload: a true Fx of 80 N on a
+/// 50 N sensor reads 50.00 N with bit 0 set (`0F1#0B09C40000000000`, `0F2#0000000000010000`).
 ///
 /// Time: Update() is called by the simulator after every physics sub-step with the true wrench
 /// in the sensor frame; the model samples at its own rate (sample-and-hold) and OnSync() sends
