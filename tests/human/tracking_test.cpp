@@ -1,6 +1,8 @@
-// The human arm alone in Bullet (no exoskeleton) tracks every scenario of config/scenarios/:
-// the generated arm as a btMultiBody (sim::UrdfMultiBody) in its own btMultiBodyDynamicsWorld,
-// 1 ms steps, the motor model's torques applied with addJointTorque on every step.
+// The human arm without the exoskeleton tracks every scenario of config/scenarios/ over
+// exo-sim's whole timeline (hold, lead-in, task): SimWorld and devices::HumanArmDriver wired as
+// devices::SimSession wires them from config/sim.yaml, without straps (Track() below). The
+// motor-model tests at the end use the arm alone in a stock Bullet world (ArmWorld, 1 ms steps,
+// torques applied with addJointTorque).
 
 #include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 #include <BulletCollision/CollisionDispatch/btCollisionDispatcher.h>
@@ -13,13 +15,21 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numbers>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "exo/controller/model/exoskeleton_config.hpp"
 #include "exo/controller/model/kinematics.hpp"
+#include "exo/sim/devices/human_driver.hpp"
+#include "exo/sim/devices/sim_config.hpp"
+#include "exo/sim/devices/sim_session.hpp"
 #include "exo/sim/human/motor_model.hpp"
 #include "exo/sim/multibody_builder.hpp"
+#include "exo/sim/sim_world.hpp"
 #include "human_test_util.hpp"
 
 namespace exo::sim::human {
@@ -72,56 +82,126 @@ class ArmWorld {
 };
 
 struct Tracking {
-  double joint_rms = 0.0;  // worst joint's RMS error [rad]
-  double joint_max = 0.0;  // largest |q_ref - q| of any joint at any step [rad]
-  double hand_rms = 0.0;   // RMS |p_ref - p| [m] (hand tasks)
+  double joint_rms = 0.0;  // worst joint's RMS error over the whole timeline [rad]
+  double joint_max = 0.0;  // largest |q_ref - q| of any joint at any sub-step [rad]
+  double hold_max = 0.0;   // the same during the hold [rad]
+  double lead_max = 0.0;   // during the lead-in [rad]
+  double hand_rms = 0.0;   // RMS |p_ref - p| [m] over the task (hand tasks)
   double hand_max = 0.0;   // [m]
   double effort = 0.0;     // integral of sum tau^2 [N^2 m^2 s]
   double peak_torque = 0.0;
+  double seconds = 0.0;          // simulated time covered [s]
+  double torque_mismatch = 0.0;  // max |tau_driver - tau(shadow reference)| [N m]
   std::uint64_t saturated = 0;
   std::uint64_t ik_failures = 0;
 };
 
-Tracking Track(const Scenario& scenario) {
-  const auto model = test::Arm(scenario.subject);
-  Task task(scenario.task, model, scenario.name);
-  HumanMotorModel motor(model, DefaultMotorParameters(*model));
-  ArmWorld world(scenario.subject);
-  TaskSample start;
-  task.Sample(0.0, start);
-  world.SetState(start.q, start.qd);
-  controller::Data<9> data;
-  Vector9 q, qd, sum_sq = Vector9::Zero();
-  HumanEffort effort;
-  Tracking r;
-  double hand_sq = 0.0;
-  const long steps = std::lround(task.duration() / kDt);
-  for (long k = 0; k <= steps; ++k) {
-    world.GetState(q, qd);
-    const Vector9& tau = motor.Compute(q, qd, task, static_cast<double>(k) * kDt);
-    const TaskSample& ref = motor.reference();
-    const Vector9 e = ref.q - q;
-    sum_sq += e.cwiseAbs2();
-    r.joint_max = std::max(r.joint_max, e.cwiseAbs().maxCoeff());
-    if (ref.has_target) {
-      controller::ForwardKinematics(*model, data, q);
-      Eigen::Isometry3d pose;
-      controller::FramePlacement(*model, data, task.hand_frame(), pose);
-      const double d = (ref.p - pose.translation()).norm();
-      hand_sq += d * d;
-      r.hand_max = std::max(r.hand_max, d);
+/// exo-sim's own torque source (devices::HumanArmDriver) with the tracking errors read at each
+/// call, where SimWorld::Step calls it in exo-sim: the reference for sub-step time t against the
+/// arm's state at t. The driver keeps its reference private (its motor model's reference() is
+/// only filled by the Task overload of Compute), so an identical shadow driver, built from the
+/// same world, task and timeline and sampled at the same times, regenerates it; its motor model
+/// recomputing the driver's torques from it must match them exactly (the shadow reference is the
+/// one the driver used).
+class RecordingDriver final : public ArmTorqueSource {
+ public:
+  RecordingDriver(devices::HumanArmDriver& driver, devices::HumanArmDriver& shadow,
+                  std::shared_ptr<const Model9> model, const MotorParameters& motor,
+                  const devices::HumanTimeline& timeline)
+      : driver_(driver), shadow_(shadow), motor_(std::move(model), motor), timeline_(timeline) {}
+
+  void ComputeArmTorques(const SimWorld& world, double time_s, double dt_s,
+                         std::span<double> tau_nm) noexcept override {
+    driver_.ComputeArmTorques(world, time_s, dt_s, tau_nm);
+    shadow_.ReferenceAt(time_s, ref_);
+    driver_.ReadArm(world, q_, qd_);
+    const Vector9& tau = motor_.Compute(q_, qd_, ref_);
+    for (int i = 0; i < 9; ++i) {
+      const double applied = tau_nm[static_cast<std::size_t>(driver_.ArmJoint(i))];
+      r_.torque_mismatch = std::max(r_.torque_mismatch, std::abs(applied - tau(i)));
     }
-    effort.Add(tau, kDt);
-    if (k < steps) world.Step(tau);
+    const Vector9 e = ref_.q - q_;
+    const double e_max = e.cwiseAbs().maxCoeff();
+    sum_sq_ += e.cwiseAbs2();
+    ++samples_;
+    r_.joint_max = std::max(r_.joint_max, e_max);
+    if (time_s < timeline_.hold_s) {
+      r_.hold_max = std::max(r_.hold_max, e_max);
+    } else if (driver_.TaskTime(time_s) < 0.0) {
+      r_.lead_max = std::max(r_.lead_max, e_max);
+    }
+    if (ref_.has_target) {
+      controller::ForwardKinematics(driver_.model(), data_, q_);
+      Eigen::Isometry3d pose;
+      controller::FramePlacement(driver_.model(), data_, driver_.task().hand_frame(), pose);
+      const double d = (ref_.p - pose.translation()).norm();
+      hand_sq_ += d * d;
+      ++hand_samples_;
+      r_.hand_max = std::max(r_.hand_max, d);
+    }
   }
-  const double n = static_cast<double>(steps + 1);
-  r.joint_rms = std::sqrt(sum_sq.maxCoeff() / n);
-  r.hand_rms = std::sqrt(hand_sq / n);
-  r.effort = effort.squared_torque;
-  r.peak_torque = effort.peak_torque;
-  r.saturated = motor.stats().saturated;
-  r.ik_failures = task.stats().ik_failures;
-  return r;
+
+  Tracking Result(double seconds) const {
+    Tracking r = r_;
+    r.joint_rms = std::sqrt(sum_sq_.maxCoeff() / static_cast<double>(samples_));
+    r.hand_rms = hand_samples_ > 0 ? std::sqrt(hand_sq_ / static_cast<double>(hand_samples_)) : 0;
+    r.effort = driver_.effort().squared_torque;
+    r.peak_torque = driver_.effort().peak_torque;
+    r.saturated = driver_.motor().stats().saturated;
+    r.ik_failures = driver_.task().stats().ik_failures;
+    r.seconds = seconds;
+    return r;
+  }
+
+ private:
+  devices::HumanArmDriver& driver_;
+  devices::HumanArmDriver& shadow_;
+  HumanMotorModel motor_;
+  devices::HumanTimeline timeline_;
+  TaskSample ref_;
+  Vector9 q_, qd_;
+  Vector9 sum_sq_ = Vector9::Zero();
+  long samples_ = 0;
+  double hand_sq_ = 0.0;
+  long hand_samples_ = 0;
+  controller::Data<9> data_;
+  Tracking r_;
+};
+
+/// The scenario run as exo-sim runs it (devices::SimSession: config/sim.yaml's physics and human
+/// sections, SceneFor(scenario), SimWorld with the exoskeleton and the arm, HumanArmDriver on the
+/// world's ArmTorqueSource hook, the arm starting at rest in its zero (donning) pose, whole
+/// cycles of sub-steps), with one change: no straps. SimWorld always holds the exoskeleton, but
+/// without straps nothing couples it to the arm (the bodies have no colliders), so the arm moves
+/// as if the exoskeleton were not there; its own hard stops stay. Hold, lead-in and task.
+Tracking Track(const Scenario& scenario) {
+  const devices::SimConfig config = devices::LoadSimConfig(test::SourcePath("config/sim.yaml"));
+  const auto exo_urdf = controller::LoadConfiguredExoskeleton(config.exoskeleton.string());
+  const auto arm_urdf = test::ArmUrdf(scenario.subject);
+  const auto model = test::Arm(scenario.subject);
+  WorldParams wp;
+  wp.sub_step_s = config.SubStep();
+  wp.friction = config.friction;
+  wp.joint_limits = config.joint_limits;
+  wp.solver_iterations = config.solver_iterations;
+  SceneParams scene = devices::SceneFor(scenario, wp);
+  scene.straps.clear();  // the one difference to exo-sim: the exoskeleton is not attached
+  SimWorld world(*exo_urdf, arm_urdf.get(), scene);
+  MotorParameters motor = DefaultMotorParameters(*model);
+  motor.feedforward_scale = config.feedforward_scale;
+  const devices::HumanTimeline timeline{config.hold_s, config.lead_in_s};
+  devices::HumanArmDriver driver(world, model, Task(scenario.task, model, scenario.name), motor,
+                                 timeline);
+  devices::HumanArmDriver shadow(world, model, Task(scenario.task, model, scenario.name), motor,
+                                 timeline);
+  RecordingDriver recorder(driver, shadow, model, motor, timeline);
+  world.SetArmTorqueSource(&recorder);
+  const auto period_s = static_cast<double>(config.cycle_period_ns) * 1e-9;
+  const auto per_cycle = static_cast<int>(std::lround(period_s / wp.sub_step_s));
+  // Until the source has been called once at or after the end of the task (its final sample).
+  while (!driver.Finished(world.time_s() - wp.sub_step_s)) world.Step(per_cycle);
+  world.SetArmTorqueSource(nullptr);
+  return recorder.Result(world.time_s());
 }
 
 std::vector<std::string> ScenarioNames() {
@@ -140,21 +220,31 @@ TEST_P(HumanTrackingTest, TracksTheReferenceWithoutExoskeleton) {
   const Scenario& scenario = FindScenario(test::AllScenarios(), GetParam());
   const Tracking r = Track(scenario);
   std::printf(
-      "%-22s joint rms %.3f max %.3f deg  hand rms %.2f max %.2f mm  peak |tau| %.1f N m  "
-      "effort %.0f N^2m^2s  saturated %llu\n",
-      scenario.name.c_str(), r.joint_rms / kDeg, r.joint_max / kDeg, r.hand_rms * 1e3,
-      r.hand_max * 1e3, r.peak_torque, r.effort, static_cast<unsigned long long>(r.saturated));
-  // Bounds: a person follows a visual 0.5-3.5 rad/s pendulum within a few degrees; the model,
-  // whose internal model is exact here, must stay well inside that: RMS 0.5 deg and at most
-  // 1 deg for every joint. What is left is Bullet's semi-implicit Euler integration against
-  // the continuous reference (O(dt qdd), measured below 0.1 deg at 3.5 rad/s).
-  EXPECT_LT(r.joint_rms, 0.5 * kDeg);
-  EXPECT_LT(r.joint_max, 1.0 * kDeg);
+      "%-22s %.2f s: joint rms %.4f max %.4f deg (hold %.2g, lead-in %.4f)  hand rms %.3f max "
+      "%.3f mm  peak |tau| %.1f N m  effort %.0f N^2m^2s  saturated %llu  shadow %.1g N m\n",
+      scenario.name.c_str(), r.seconds, r.joint_rms / kDeg, r.joint_max / kDeg, r.hold_max / kDeg,
+      r.lead_max / kDeg, r.hand_rms * 1e3, r.hand_max * 1e3, r.peak_torque, r.effort,
+      static_cast<unsigned long long>(r.saturated), r.torque_mismatch);
+  // The shadow reference is the driver's own (its torques recomputed from it match exactly).
+  EXPECT_EQ(r.torque_mismatch, 0.0);
+  // Bounds: about 2x the worst of all 47 scenarios, measured with config/sim.yaml (13 sub-steps
+  // of 0.96 ms per 12.5 ms cycle, hold 0.5 s, lead-in 1 s), so that a regression of the motor
+  // model, the driver's timeline or SimWorld's arm stepping fails here instead of hiding under
+  // a loose bound. What is left is semi-implicit Euler against the continuous reference,
+  // O(dt qdd), largest in the punch (28.7 N m peak). Measured worst: joint RMS 0.047 deg and
+  // max 0.131 deg (punch), lead-in max 0.027 deg (punch), hold 0 (the arm rests in its zero
+  // pose, which is the reference), hand RMS 0.40 mm and max 0.61 mm (fast_circle).
+  // (For scale: a person follows a visual pendulum within a few degrees, and a pencil line is
+  // about 1 mm wide.)
+  EXPECT_LT(r.joint_rms, 0.1 * kDeg);   // 2.1x 0.047 deg
+  EXPECT_LT(r.joint_max, 0.25 * kDeg);  // 1.9x 0.131 deg
+  EXPECT_LT(r.lead_max, 0.05 * kDeg);   // 1.9x 0.027 deg
+  // Hold: the arm starts at rest on its reference and the internal model is exact, so only
+  // round-off may move it (measured exactly 0 rad in every scenario).
+  EXPECT_LT(r.hold_max, 1e-9);
   if (!IsJointTask(scenario.task.kind)) {
-    // Hand paths: within 2 mm RMS and 5 mm at any instant (a pencil line is about 1 mm wide;
-    // the seed paper's accuracy figures are centimetres). Punch and fast circle included.
-    EXPECT_LT(r.hand_rms, 2e-3);
-    EXPECT_LT(r.hand_max, 5e-3);
+    EXPECT_LT(r.hand_rms, 0.8e-3);  // 2.0x 0.40 mm
+    EXPECT_LT(r.hand_max, 1.2e-3);  // 2.0x 0.61 mm
   }
   EXPECT_EQ(r.ik_failures, 0U);
   // The human's torques stay within the strength limits without clipping for the nominal task.
