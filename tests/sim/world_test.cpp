@@ -146,6 +146,128 @@ TEST(SimWorldTest, UnactuatedExoskeletonConservesEnergy) {
   EXPECT_LT(raised.max_gain, 0.005 * raised.swing);
 }
 
+// A small swing about the hanging pose: the shoulder's two pendulum joints SH1 (flexion) and
+// SH2 (abduction) swing, every other joint is held at zero.
+constexpr std::array<bool, 9> kSwinging = {false, false, true,  true, false,
+                                           false, false, false, false};
+constexpr double kSwingAmplitude = 0.1;  // initial offset of SH1 and SH2 from equilibrium [rad]
+
+/// The hanging pose: the other joints at zero, SH1 and SH2 where gravity is in equilibrium
+/// (g(q) = 0 on them, Newton's method on exo::controller's gravity torques). Not the zero pose:
+/// the exoskeleton's links carry their motors off the arm's axis.
+Vector9 HangingPose(const Model9& model) {
+  controller::Data<9> data;
+  Vector9 q = Vector9::Zero();
+  for (int it = 0; it < 30; ++it) {
+    const Vector9 g = controller::Gravity(model, data, q);
+    Eigen::Matrix2d jac;
+    for (int c = 0; c < 2; ++c) {
+      Vector9 dq = Vector9::Zero();
+      dq(2 + c) = 1e-6;
+      const Vector9 plus = controller::Gravity(model, data, Vector9(q + dq));
+      const Vector9 minus = controller::Gravity(model, data, Vector9(q - dq));
+      jac.col(c) = (plus - minus).segment<2>(2) / 2e-6;
+    }
+    q.segment<2>(2) -= jac.inverse() * g.segment<2>(2);
+  }
+  return q;
+}
+
+// The long check the 5 s release above cannot give (its smooth window ends at the first stop,
+// 0.2-0.3 s in): 10 s of a small swing about the hanging pose at 1 ms, no command, the hard
+// stops on but never touched. The swinging joints SH1 and SH2 are frictionless; the others are
+// held by a stiction no load here reaches (only SH1 and SH2 are pendulums in equilibrium near
+// the zero pose; released, SC1, WR2 and EL1 fall or drift to their stops). Semi-implicit Euler
+// on an oscillator does not drift: its energy error oscillates with the motion at O(dt)
+// amplitude instead of growing, so the error of the last seconds must be no larger than that
+// of the first (no secular gain or loss), and the whole error stays a small part of the energy
+// exchanged.
+TEST(SimWorldTest, SmallSwingAboutTheHangingPoseKeepsItsEnergyForTenSeconds) {
+  constexpr double kDtS = 1e-3;
+  constexpr double kSeconds = 10.0;
+  SceneParams p;
+  const Model9 model = Model9::FromUrdf(*test::ExoUrdf(), "exoskeleton");
+  for (int j = 0; j < 9; ++j) {
+    JointDriveParams d =
+        DefaultJointDriveParams(test::ExoUrdf()->getJoint(model.joint_name(j))->limits->effort);
+    // Swinging joints frictionless; the others held by a stiction no load here reaches (a
+    // stuck joint does no work, so the held joints take no energy in or out).
+    const double f = kSwinging[static_cast<std::size_t>(j)] ? 0.0 : 1000.0;
+    d.friction = FrictionParams{f, f, 0.0, d.friction.stribeck_velocity};
+    p.drives.push_back(d);
+  }
+  SimWorld world(*test::ExoUrdf(), nullptr, p);
+  controller::Data<9> data;
+  const Vector9 rest = HangingPose(model);
+  std::array<double, 9> start{};
+  for (int j = 0; j < 9; ++j) {
+    start[static_cast<std::size_t>(j)] =
+        rest(j) + (kSwinging[static_cast<std::size_t>(j)] ? kSwingAmplitude : 0.0);
+  }
+  world.SetExoState(start, std::array<double, 9>{});
+  Vector9 q, v;
+  test::ReadState(world.exo(), model, q, v);
+  const double e0 = test::MechanicalEnergy(model, data, q, v);
+  const double pe0 = e0;       // released at rest
+  double swing = 0.0;          // max |PE(t) - PE(0)|: the energy exchanged [J]
+  double first_max = 0.0;      // max |E - E0| over the first 2 s [J]
+  double last_max = 0.0;       // over the last 2 s [J]
+  double max_dev = 0.0;        // over the whole run [J]
+  double first_mean = 0.0;     // mean E - E0 over the first 2 s [J]
+  double last_mean = 0.0;      // over the last 2 s [J]
+  double margin = 1e9;         // smallest distance of any joint to a stop [rad]
+  double max_speed_ratio = 0;  // largest |qd| / velocity limit
+  int stop_rows = 0;           // most stop rows the joint solver had in any step
+  const int steps = static_cast<int>(std::lround(kSeconds / kDtS));
+  const int window = static_cast<int>(std::lround(2.0 / kDtS));
+  for (int k = 1; k <= steps; ++k) {
+    world.Step(1);
+    stop_rows = std::max(stop_rows, world.exo_solver().last_stop_rows());
+    test::ReadState(world.exo(), model, q, v);
+    const double de = test::MechanicalEnergy(model, data, q, v) - e0;
+    swing =
+        std::max(swing, std::abs(test::MechanicalEnergy(model, data, q, Vector9::Zero()) - pe0));
+    max_dev = std::max(max_dev, std::abs(de));
+    if (k <= window) {
+      first_max = std::max(first_max, std::abs(de));
+      first_mean += de / window;
+    }
+    if (k > steps - window) {
+      last_max = std::max(last_max, std::abs(de));
+      last_mean += de / window;
+    }
+    for (int j = 0; j < 9; ++j) {
+      const auto& lim = test::ExoUrdf()->getJoint(model.joint_name(j))->limits;
+      margin = std::min({margin, q(j) - lim->lower, lim->upper - q(j)});
+      max_speed_ratio = std::max(max_speed_ratio, std::abs(v(j)) / lim->velocity);
+    }
+  }
+  std::printf(
+      "small swing, 10 s at 1 ms: exchanged %.4f J, max |dE| %.3g J (first 2 s %.3g J, last 2 s "
+      "%.3g J), mean dE first 2 s %.3g J, last 2 s %.3g J; closest stop %.3f rad, max speed "
+      "%.3f of the limit; stop rows %d\n",
+      swing, max_dev, first_max, last_max, first_mean, last_mean, margin, max_speed_ratio,
+      stop_rows);
+  std::printf("  hanging pose SH1 %.4f SH2 %.4f rad, |g| there %.2g N m\n", rest(2), rest(3),
+              controller::Gravity(model, data, rest).segment<2>(2).norm());
+  ASSERT_GT(swing, 0.1);  // it really swings
+  // Never near a stop or a velocity limit (the run is the smooth case throughout).
+  ASSERT_GT(margin, 0.05);
+  ASSERT_LT(max_speed_ratio, 0.5);
+  ASSERT_EQ(stop_rows, 0);
+  // Measured at 1 ms: 0.110 J exchanged, max |E - E0| 3.4e-4 J (0.31 %), 2.7e-4 J in the
+  // first 2 s and 3.4e-4 J in the last 2 s (the two modes' beat modulates the envelope), mean
+  // E - E0 -1.1e-6 J over the first 2 s and 9.2e-5 J over the last 2 s. Bounds about 2x those:
+  // 0.6 % of the exchanged energy at any time, the last seconds' envelope at most 2x the first
+  // seconds', their means within 0.2 % of the exchanged energy. For scale, explicit Euler at
+  // the same step gains a factor 1 + (w dt)^2 per step, exp(0.01 w^2) in 10 s: 9 % or more for
+  // any pendulum frequency w >= 3 rad/s (an arm-sized pendulum), so losing the semi-implicit
+  // update (or any energy leak of the stepping) fails by far.
+  EXPECT_LT(max_dev, 0.006 * swing);
+  EXPECT_LT(last_max, 2.0 * first_max);
+  EXPECT_LT(std::abs(last_mean - first_mean), 0.002 * swing);
+}
+
 /// Runs the exoskeleton without gravity, every joint at rest in kRaised, a constant torque
 /// `tau` on joint `j` for `seconds`; returns the joint's travel [rad] and the largest speed of
 /// any joint during the run [rad/s].
@@ -172,22 +294,25 @@ TEST(FrictionTest, HoldsBelowBreakawayAndMovesAbove) {
             ->getJoint(SimWorld(*test::ExoUrdf(), nullptr, p).exo().joint_name(j))
             ->limits->effort);
     const double fs = d.friction.static_nm;
-    const auto [hold, hold_speed] = RunTorque(p, j, 0.9 * fs, 2.0);
-    const auto [move, move_speed] = RunTorque(p, j, 1.5 * fs, 0.5);
+    const auto [hold, hold_speed] = RunTorque(p, j, 0.99 * fs, 2.0);
+    const auto [move, move_speed] = RunTorque(p, j, 1.01 * fs, 1.0);
     std::printf(
-        "joint %d, f_s %.3f N m: 0.9 f_s for 2 s -> travel %.3g rad, max speed %.3g "
-        "rad/s; 1.5 f_s for 0.5 s -> travel %.3g rad, max speed %.3g rad/s\n",
+        "joint %d, f_s %.3f N m: 0.99 f_s for 2 s -> travel %.3g rad, max speed %.3g "
+        "rad/s; 1.01 f_s for 1 s -> travel %.3g rad, max speed %.3g rad/s\n",
         j, fs, hold, hold_speed, move, move_speed);
-    // Held: 10 PGS sweeps leave a residual speed (measured up to 5e-4 rad/s in the first
-    // steps) that the stick anchor pulls back, so the joint must not creep by as much as one
-    // encoder count (2 pi / (16384 x 100) = 3.8e-6 rad; measured 4e-8 .. 2.7e-6 rad over 2 s)
-    // and never reach a speed of 1e-3 rad/s (0.06 deg/s: no chatter, no slip).
-    EXPECT_LT(std::abs(hold), 3.8e-6);
-    EXPECT_LT(hold_speed, 1e-3);
-    // Above breakaway the joint must move in the direction of the torque; the net torque
-    // after breakaway is at least 1.5 f_s - f_s = 0.5 f_s, far more than needed for 10 mrad in
-    // 0.5 s at these inertias.
-    EXPECT_GT(move, 0.01);
+    // Held at 1 % below breakaway: the stick constraint is one row of the joint constraint
+    // solver's exact pivoting solve, so the joint stays put to round-off (measured 0 rad over
+    // 2 s and at most 3.5e-18, 2.8e-17, 5.6e-17 rad/s on SC2, EL2, WR3). 1e-9 rad (1/3800 of
+    // an encoder count, 2 pi / (16384 x 100) = 3.8e-6 rad) and 1e-9 rad/s sit orders of
+    // magnitude above round-off yet fail any slip or creep a looser friction row would let
+    // through.
+    EXPECT_LT(std::abs(hold), 1e-9);
+    EXPECT_LT(hold_speed, 1e-9);
+    // 1 % above breakaway the joint must break away within 1 s in the torque's direction (the
+    // Stribeck drop from f_s to f_c then speeds it up). Measured 7.4 mrad (SC2, the heaviest
+    // unit), 557 mrad (EL2), 311 mrad (WR3); 2 mrad is a quarter of the smallest, over 500
+    // encoder counts, and a bracket that held at 1.01 f_s would give 0.
+    EXPECT_GT(move, 2e-3);
   }
   // Frictionless reference: the same below-breakaway torque moves the joint.
   SceneParams off = p;
@@ -222,7 +347,7 @@ TEST(FrictionTest, SlidingJointFeelsCoulombFrictionAndSticksAgain) {
   EXPECT_NEAR(el2.dry_friction_nm(), -fc, 1e-9 * fc);
   EXPECT_FALSE(el2.motor_active());
   // Command off: friction and viscosity brake the joint to rest, the motor comes back below
-  // 2 v_s and holds it (speed under the friction test's 1e-3 rad/s no-slip bound).
+  // 2 v_s and holds it (speed under 1e-3 rad/s, 0.06 deg/s: no slip).
   el2.SetTorqueCommand(0.0);
   world.Step(2000);
   EXPECT_TRUE(el2.motor_active());
