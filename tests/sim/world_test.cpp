@@ -218,6 +218,7 @@ TEST(SimWorldTest, SmallSwingAboutTheHangingPoseKeepsItsEnergyForTenSeconds) {
   double margin = 1e9;         // smallest distance of any joint to a stop [rad]
   double max_speed_ratio = 0;  // largest |qd| / velocity limit
   int stop_rows = 0;           // most stop rows the joint solver had in any step
+  double held_travel = 0.0;    // largest |q - q(0)| of a held joint [rad]
   const int steps = static_cast<int>(std::lround(kSeconds / kDtS));
   const int window = static_cast<int>(std::lround(2.0 / kDtS));
   for (int k = 1; k <= steps; ++k) {
@@ -240,14 +241,17 @@ TEST(SimWorldTest, SmallSwingAboutTheHangingPoseKeepsItsEnergyForTenSeconds) {
       const auto& lim = test::ExoUrdf()->getJoint(model.joint_name(j))->limits;
       margin = std::min({margin, q(j) - lim->lower, lim->upper - q(j)});
       max_speed_ratio = std::max(max_speed_ratio, std::abs(v(j)) / lim->velocity);
+      if (!kSwinging[static_cast<std::size_t>(j)]) {
+        held_travel = std::max(held_travel, std::abs(q(j) - start[static_cast<std::size_t>(j)]));
+      }
     }
   }
   std::printf(
       "small swing, 10 s at 1 ms: exchanged %.4f J, max |dE| %.3g J (first 2 s %.3g J, last 2 s "
       "%.3g J), mean dE first 2 s %.3g J, last 2 s %.3g J; closest stop %.3f rad, max speed "
-      "%.3f of the limit; stop rows %d\n",
+      "%.3f of the limit; stop rows %d; held joints moved %.2g rad\n",
       swing, max_dev, first_max, last_max, first_mean, last_mean, margin, max_speed_ratio,
-      stop_rows);
+      stop_rows, held_travel);
   std::printf("  hanging pose SH1 %.4f SH2 %.4f rad, |g| there %.2g N m\n", rest(2), rest(3),
               controller::Gravity(model, data, rest).segment<2>(2).norm());
   ASSERT_GT(swing, 0.1);  // it really swings
@@ -255,6 +259,8 @@ TEST(SimWorldTest, SmallSwingAboutTheHangingPoseKeepsItsEnergyForTenSeconds) {
   ASSERT_GT(margin, 0.05);
   ASSERT_LT(max_speed_ratio, 0.5);
   ASSERT_EQ(stop_rows, 0);
+  // The held joints stay put (measured 1.3e-19 rad), so they exchange no work with the swing.
+  ASSERT_LT(held_travel, 1e-12);
   // Measured at 1 ms: 0.110 J exchanged, max |E - E0| 3.4e-4 J (0.31 %), 2.7e-4 J in the
   // first 2 s and 3.4e-4 J in the last 2 s (the two modes' beat modulates the envelope), mean
   // E - E0 -1.1e-6 J over the first 2 s and 9.2e-5 J over the last 2 s. Bounds about 2x those:
