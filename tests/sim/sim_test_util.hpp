@@ -2,13 +2,18 @@
 // Shared fixtures of the simulator suite: the repository's configured exoskeleton, the
 // generated arms, and the independent energy reference (exo::controller's model).
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
 #include <memory>
 #include <string>
 
 #include "exo/controller/model/dynamics.hpp"
 #include "exo/controller/model/exoskeleton_config.hpp"
 #include "exo/controller/model/human_arm.hpp"
+#include "exo/controller/model/kinematics.hpp"
 #include "exo/controller/model/urdf_loader.hpp"
 #include "exo/sim/sim_world.hpp"
 
@@ -33,6 +38,26 @@ inline std::shared_ptr<urdf::ModelInterface> ArmUrdf(int subject) {
   return controller::LoadUrdfString(
       controller::GenerateArmUrdf(controller::FindSubject(file, subject), file.settings),
       "arm " + std::to_string(subject));
+}
+
+/// World pose of URDF frame `name` of `model` at `q` (exo::controller's FK).
+inline Eigen::Isometry3d Fk(const Model9& model, const Vector9& q, const std::string& name) {
+  controller::Data<9> data;
+  controller::ForwardKinematics(model, data, q);
+  Eigen::Isometry3d pose;
+  EXPECT_EQ(controller::FramePlacement(model, data, model.FrameIndex(name), pose),
+            controller::ModelStatus::kOk);
+  return pose;
+}
+
+/// Bullet state of `body` from a vector in `model`'s joint order.
+inline std::array<double, 9> InBulletOrder(const UrdfMultiBody& body, const Model9& model,
+                                           const Vector9& q) {
+  std::array<double, 9> out{};
+  for (int i = 0; i < 9; ++i) {
+    out[static_cast<std::size_t>(body.JointIndex(model.joint_name(i)))] = q(i);
+  }
+  return out;
 }
 
 /// Joint positions and velocities of a Bullet body in the model's joint order.

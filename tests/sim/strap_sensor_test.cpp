@@ -21,6 +21,8 @@
 namespace exo::sim {
 namespace {
 
+using test::Fk;
+using test::InBulletOrder;
 using test::Model9;
 using test::Vector9;
 
@@ -30,26 +32,6 @@ SceneParams StaticScene() {
   SceneParams p;
   p.world.gravity = btVector3(0, 0, 0);
   return p;
-}
-
-/// World pose of URDF frame `name` of `model` at `q` (exo::controller's FK).
-Eigen::Isometry3d Fk(const Model9& model, const Vector9& q, const std::string& name) {
-  controller::Data<9> data;
-  controller::ForwardKinematics(model, data, q);
-  Eigen::Isometry3d pose;
-  EXPECT_EQ(controller::FramePlacement(model, data, model.FrameIndex(name), pose),
-            controller::ModelStatus::kOk);
-  return pose;
-}
-
-/// Bullet state of `body` from a vector in `model`'s joint order.
-std::array<double, 9> InBulletOrder(const UrdfMultiBody& body, const Model9& model,
-                                    const Vector9& q) {
-  std::array<double, 9> out{};
-  for (int i = 0; i < 9; ++i) {
-    out[static_cast<std::size_t>(body.JointIndex(model.joint_name(i)))] = q(i);
-  }
-  return out;
 }
 
 // Donning pose (the common zero pose), one offset component at a time on every strap: the

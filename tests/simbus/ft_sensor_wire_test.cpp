@@ -21,6 +21,7 @@
 
 #include "../controller/runtime_bench.hpp"
 #include "../sim/sim_test_util.hpp"
+#include "capture_sink.hpp"
 #include "exo/controller/model/kinematics.hpp"
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/candump_log.hpp"
@@ -36,19 +37,10 @@ namespace {
 using hil::CanFrame;
 using hil::rft::DecodeStatus;
 using hil::rft::FtReading;
+using test::CaptureSink;
 
 constexpr double kForceQuantumN = 1.0 / 50.0;      // docs/protocol.md section 2: raw / 50
 constexpr double kTorqueQuantumNm = 1.0 / 2000.0;  // raw / 2000
-
-/// A sink that keeps what it gets.
-class CaptureSink final : public hil::canopen::FrameSink {
- public:
-  hil::SendStatus Send(const CanFrame& frame) noexcept override {
-    frames.push_back(frame);
-    return hil::SendStatus::kOk;
-  }
-  std::vector<CanFrame> frames;
-};
 
 /// The host's reading of the last two frames `sink` got (response 1 then 2), decoded with a
 /// decoder built from the protocol's ids, not the device's.
@@ -158,30 +150,12 @@ TEST(SimFtSensorTest, ControllerHardwareSeesTheOverloadFlag) {
 
 // ---- the readings of a static pose ----------------------------------------------------------
 
+using test::Fk;
+using test::InBulletOrder;
 using test::Model9;
 using test::Vector9;
 
 Eigen::Vector3d ToEigen(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
-
-/// World pose of URDF frame `name` of `model` at `q` (exo::controller's FK).
-Eigen::Isometry3d Fk(const Model9& model, const Vector9& q, const std::string& name) {
-  controller::Data<9> data;
-  controller::ForwardKinematics(model, data, q);
-  Eigen::Isometry3d pose;
-  EXPECT_EQ(controller::FramePlacement(model, data, model.FrameIndex(name), pose),
-            controller::ModelStatus::kOk);
-  return pose;
-}
-
-/// Bullet state of `body` from a vector in `model`'s joint order.
-std::array<double, 9> InBulletOrder(const UrdfMultiBody& body, const Model9& model,
-                                    const Vector9& q) {
-  std::array<double, 9> out{};
-  for (int i = 0; i < 9; ++i) {
-    out[static_cast<std::size_t>(body.JointIndex(model.joint_name(i)))] = q(i);
-  }
-  return out;
-}
 
 /// One sensor as docs/protocol.md section 1 lists it (not from the bus map), with its cuff.
 struct SensorOnTheWire {

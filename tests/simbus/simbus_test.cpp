@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "capture_sink.hpp"
 #include "exo/controller/model/exoskeleton_config.hpp"
 #include "exo/hil/candump_log.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
@@ -31,6 +32,7 @@ namespace exo::sim::devices {
 namespace {
 
 using hil::CanFrame;
+using test::CaptureSink;
 using ::testing::HasSubstr;
 
 std::string SourcePath(const std::string& relative) {
@@ -49,16 +51,6 @@ std::string ReadFile(const std::string& path) {
   s << in.rdbuf();
   return s.str();
 }
-
-/// A sink that keeps what it gets.
-class CaptureSink final : public hil::canopen::FrameSink {
- public:
-  hil::SendStatus Send(const CanFrame& frame) noexcept override {
-    frames.push_back(frame);
-    return hil::SendStatus::kOk;
-  }
-  std::vector<CanFrame> frames;
-};
 
 // ---- bus load -------------------------------------------------------------------------------
 
