@@ -60,6 +60,37 @@ inline std::array<double, 9> InBulletOrder(const UrdfMultiBody& body, const Mode
   return out;
 }
 
+inline Eigen::Vector3d ToEigen(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+
+/// The wrench of a strap in a static pose, from its parameters and exo::controller's kinematics
+/// (independent of StrapModel): the cuff's frame at q_exo against the arm-side anchor (the cuff's
+/// zero-pose frame carried by the human link from its zero pose to q_arm, then the donning
+/// offset); spring only (no velocity), world frame.
+struct StaticStrapWrench {
+  Eigen::Isometry3d cuff;  ///< cuff frame in the world at q_exo
+  Eigen::Vector3d force;   ///< on the cuff [N], world frame
+  Eigen::Vector3d torque;  ///< on the cuff about its origin [N m], world frame
+};
+
+inline StaticStrapWrench AnalyticStaticStrapWrench(const StrapParams& s, const Model9& exo_model,
+                                                   const Model9& arm_model, const Vector9& q_exo,
+                                                   const Vector9& q_arm) {
+  const Eigen::Isometry3d offset =
+      Eigen::Translation3d(ToEigen(s.offset_position)) *
+      Eigen::AngleAxisd(ToEigen(s.offset_rotation).norm(), ToEigen(s.offset_rotation).normalized());
+  const Eigen::Isometry3d a = Fk(arm_model, q_arm, s.human_link) *
+                              Fk(arm_model, Vector9::Zero(), s.human_link).inverse() *
+                              Fk(exo_model, Vector9::Zero(), s.cuff_link) * offset;
+  StaticStrapWrench w;
+  w.cuff = Fk(exo_model, q_exo, s.cuff_link);
+  const Eigen::Vector3d d = a.rotation().transpose() * (w.cuff.translation() - a.translation());
+  const Eigen::AngleAxisd log(a.rotation().transpose() * w.cuff.rotation());
+  const Eigen::Vector3d r = log.angle() * log.axis();
+  w.force = -a.rotation() * ToEigen(s.stiffness_linear).cwiseProduct(d);
+  w.torque = -a.rotation() * ToEigen(s.stiffness_angular).cwiseProduct(r);
+  return w;
+}
+
 /// Joint positions and velocities of a Bullet body in the model's joint order.
 inline void ReadState(const UrdfMultiBody& body, const Model9& model, Vector9& q, Vector9& v) {
   for (int i = 0; i < 9; ++i) {

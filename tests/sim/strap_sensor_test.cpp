@@ -26,8 +26,6 @@ using test::InBulletOrder;
 using test::Model9;
 using test::Vector9;
 
-Eigen::Vector3d ToEigen(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
-
 SceneParams StaticScene() {
   SceneParams p;
   p.world.gravity = btVector3(0, 0, 0);
@@ -101,18 +99,11 @@ TEST(StrapTest, WrenchAndSensorReadingMatchIndependentKinematics) {
   for (int i = 0; i < 3; ++i) {
     const StrapParams& s = world.strap(i).params();
     const StrapState& st = world.strap(i).state();
-    const Eigen::Isometry3d offset = Eigen::Translation3d(ToEigen(s.offset_position)) *
-                                     Eigen::AngleAxisd(ToEigen(s.offset_rotation).norm(),
-                                                       ToEigen(s.offset_rotation).normalized());
-    const Eigen::Isometry3d a = Fk(arm_model, q_arm, s.human_link) *
-                                Fk(arm_model, Vector9::Zero(), s.human_link).inverse() *
-                                Fk(exo_model, Vector9::Zero(), s.cuff_link) * offset;
-    const Eigen::Isometry3d c = Fk(exo_model, q_exo, s.cuff_link);
-    const Eigen::Vector3d d = a.rotation().transpose() * (c.translation() - a.translation());
-    const Eigen::AngleAxisd log(a.rotation().transpose() * c.rotation());
-    const Eigen::Vector3d r = log.angle() * log.axis();
-    const Eigen::Vector3d f = -a.rotation() * ToEigen(s.stiffness_linear).cwiseProduct(d);
-    const Eigen::Vector3d t = -a.rotation() * ToEigen(s.stiffness_angular).cwiseProduct(r);
+    const test::StaticStrapWrench w =
+        test::AnalyticStaticStrapWrench(s, exo_model, arm_model, q_exo, q_arm);
+    const Eigen::Isometry3d& c = w.cuff;
+    const Eigen::Vector3d& f = w.force;
+    const Eigen::Vector3d& t = w.torque;
     const double f_tol = 1e-7 * f.norm(), t_tol = 1e-7 * t.norm();
     for (int k = 0; k < 3; ++k) {
       EXPECT_NEAR(st.force[k], f(k), f_tol) << s.name << " F" << k;

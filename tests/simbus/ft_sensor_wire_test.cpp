@@ -155,8 +155,6 @@ using test::InBulletOrder;
 using test::Model9;
 using test::Vector9;
 
-Eigen::Vector3d ToEigen(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
-
 /// One sensor as docs/protocol.md section 1 lists it (not from the bus map), with its cuff.
 struct SensorOnTheWire {
   const char* strap;  // the strap (cuff) it sits behind
@@ -248,18 +246,11 @@ TEST(SimBusSensorTest, StaticPoseReadingsOnTheWireAreTheAnalyticStrapWrenchPerSe
     const int strap = world.StrapIndex(sw.strap);
     ASSERT_GE(strap, 0) << sw.strap;
     const StrapParams& s = world.strap(strap).params();
-    const Eigen::Isometry3d offset = Eigen::Translation3d(ToEigen(s.offset_position)) *
-                                     Eigen::AngleAxisd(ToEigen(s.offset_rotation).norm(),
-                                                       ToEigen(s.offset_rotation).normalized());
-    const Eigen::Isometry3d a = Fk(arm_model, q_arm, s.human_link) *
-                                Fk(arm_model, Vector9::Zero(), s.human_link).inverse() *
-                                Fk(exo_model, Vector9::Zero(), s.cuff_link) * offset;
-    const Eigen::Isometry3d c = Fk(exo_model, q_exo, s.cuff_link);
-    const Eigen::Vector3d d = a.rotation().transpose() * (c.translation() - a.translation());
-    const Eigen::AngleAxisd log(a.rotation().transpose() * c.rotation());
-    const Eigen::Vector3d r = log.angle() * log.axis();
-    const Eigen::Vector3d f = -a.rotation() * ToEigen(s.stiffness_linear).cwiseProduct(d);
-    const Eigen::Vector3d t = -a.rotation() * ToEigen(s.stiffness_angular).cwiseProduct(r);
+    const test::StaticStrapWrench w =
+        test::AnalyticStaticStrapWrench(s, exo_model, arm_model, q_exo, q_arm);
+    const Eigen::Isometry3d& c = w.cuff;
+    const Eigen::Vector3d& f = w.force;
+    const Eigen::Vector3d& t = w.torque;
     const Eigen::Isometry3d sensor = Fk(exo_model, q_exo, sw.frame);
     expected[i].head<3>() = sensor.rotation().transpose() * f;
     expected[i].tail<3>() =
