@@ -86,26 +86,13 @@ void JointDriveModel::SetBrake(double max_torque_nm) noexcept {
 void JointDriveModel::BeforeSubStep(double dt) noexcept {
   const FrictionParams& f = params_.friction;
   const double v = body_->getJointVel(link_);
-  if (brake_nm_ > 0.0) command_nm_ = 0.0;
+  const bool braking = brake_nm_ > 0.0;
+  if (braking) command_nm_ = 0.0;
   double torque = command_nm_ - f.viscous_nm_s * v;
   last_dt_ = dt;
   last_dry_nm_ = f.static_nm > 0.0 ? DryFriction(f, v) : 0.0;
-  if (brake_nm_ > 0.0) {
-    // Braking: one constraint at every speed, the motor and the dry friction together.
-    body_->addJointTorque(link_, torque);
-    explicit_dry_nm_ = 0.0;
-    sliding_ = false;
-    const double q = body_->getJointPos(link_);
-    if (!motor_active_ || impulse_limit_ == 0.0 ||
-        std::abs(applied_impulse_) >= 0.999 * impulse_limit_) {
-      anchor_rad_ = q;
-    }
-    target_velocity_ = kAnchorGain * (anchor_rad_ - q) / dt;
-    impulse_limit_ = (last_dry_nm_ + brake_nm_) * dt;
-    motor_active_ = true;
-    return;
-  }
-  if (f.static_nm <= 0.0) {  // frictionless: no constraint, no dry torque
+  // Braking, the constraint is used at every speed and with friction disabled alike.
+  if (!braking && f.static_nm <= 0.0) {  // frictionless: no constraint, no dry torque
     motor_active_ = false;
     explicit_dry_nm_ = 0.0;
     anchor_rad_ = body_->getJointPos(link_);
@@ -116,9 +103,9 @@ void JointDriveModel::BeforeSubStep(double dt) noexcept {
   }
   const double speed = std::abs(v) / f.stribeck_velocity;
   if (!sliding_ && speed > kSlideEnter) sliding_ = true;
-  if (sliding_ && speed < kSlideExit) sliding_ = false;
+  if (braking || (sliding_ && speed < kSlideExit)) sliding_ = false;
   if (sliding_) {
-    explicit_dry_nm_ = -std::copysign(DryFriction(f, v), v);
+    explicit_dry_nm_ = -std::copysign(last_dry_nm_, v);
     torque += explicit_dry_nm_;
     anchor_rad_ = body_->getJointPos(link_);
     impulse_limit_ = 0.0;
@@ -131,14 +118,14 @@ void JointDriveModel::BeforeSubStep(double dt) noexcept {
   explicit_dry_nm_ = 0.0;
   // Stick anchor: while the constraint held the joint (its impulse stayed inside the bound) the
   // anchor stays where the joint stuck and the target velocity pulls back any creep; once it
-  // saturated (slipping), the anchor follows the joint.
+  // saturated (slipping, or a brake still slowing the joint), the anchor follows the joint.
   const double q = body_->getJointPos(link_);
   if (!motor_active_ || impulse_limit_ == 0.0 ||
       std::abs(applied_impulse_) >= 0.999 * impulse_limit_) {
     anchor_rad_ = q;
   }
   target_velocity_ = kAnchorGain * (anchor_rad_ - q) / dt;
-  impulse_limit_ = DryFriction(f, v) * dt;
+  impulse_limit_ = (last_dry_nm_ + brake_nm_) * dt;  // brake_nm_ = 0 unless braking
   motor_active_ = true;
 }
 
