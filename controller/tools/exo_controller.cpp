@@ -22,7 +22,8 @@ namespace tool = exo::hil::tool;
 
 constexpr std::string_view kUsage =
     R"(usage: exo-controller [--config FILE] [--can IFACE[,IFACE...]] [--method M]
-                      [--duration S | --cycles N] [--log FILE] [--lock-step | --real-time]
+                      [--duration S | --cycles N] [--log FILE] [--log-bus FILE]
+                      [--lock-step | --real-time]
                       [--heartbeat-timeout-ms N] [--frame-timeout-ms N]
                       [--sdo-timeout-ms N] [--allow-fault-reset] [--passive]
 
@@ -44,6 +45,8 @@ options:
   --duration S      stop after S seconds of cycles (cycles x period); default: until a signal
   --cycles N        stop after N cycles
   --log FILE        per-cycle signal log (CSV, docs/controller.md); default: the config's log.path
+  --log-bus FILE    candump -l log of every frame on the buses, the controller's own included,
+                    with the kernel's timestamps (for runs on hardware: no candump process)
   --lock-step       next SYNC as soon as the cycle's frames are in (default of the config)
   --real-time       SYNC every period from the monotonic clock
   --heartbeat-timeout-ms N
@@ -71,6 +74,7 @@ struct Options {
   double duration_s = -1.0;
   std::uint64_t cycles = 0;
   std::filesystem::path log;
+  std::filesystem::path bus_log;
   int pacing = -1;  // -1 config, 0 lock-step, 1 real-time
   int heartbeat_timeout_ms = -1;
   int frame_timeout_ms = -1;
@@ -100,6 +104,8 @@ Options ParseArgs(int argc, char** argv) {
       o.cycles = tool::ParseInteger(value(), a, 1, 1'000'000'000'000ULL);
     } else if (a == "--log") {
       o.log = value();
+    } else if (a == "--log-bus") {
+      o.bus_log = value();
     } else if (a == "--lock-step") {
       o.pacing = 0;
     } else if (a == "--real-time") {
@@ -155,6 +161,7 @@ int main(int argc, char** argv) {
     ctl::RuntimeOptions ro;
     ro.interfaces = opt.ifaces;
     ro.passive = opt.passive;
+    ro.bus_log = opt.bus_log;
     ro.max_cycles = opt.cycles;
     if (opt.duration_s > 0) {
       ro.max_cycles = static_cast<std::uint64_t>(

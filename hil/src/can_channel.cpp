@@ -2,6 +2,23 @@
 
 namespace exo::hil {
 
+std::size_t CanChannel::SendBatch(std::span<const CanFrame> frames,
+                                  std::span<SendStatus> status) noexcept {
+  std::size_t ok = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const SendStatus s = Send(frames[i]);
+    if (status.size() >= frames.size()) status[i] = s;
+    if (s == SendStatus::kOk) ++ok;
+  }
+  return ok;
+}
+
+std::size_t CanChannel::ReceiveBatch(std::span<ReceivedFrame> out) noexcept {
+  std::size_t n = 0;
+  while (n < out.size() && Receive(out[n])) ++n;
+  return n;
+}
+
 std::string_view ToString(SendStatus s) noexcept {
   switch (s) {
     case SendStatus::kOk: return "ok";

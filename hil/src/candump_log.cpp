@@ -1,10 +1,15 @@
 #include "exo/hil/candump_log.hpp"
 
+#include <fcntl.h>
+#include <net/if.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <cctype>
 #include <charconv>
 #include <istream>
+#include <system_error>
 
 namespace exo::hil {
 namespace {
@@ -12,10 +17,6 @@ namespace {
 constexpr std::array<char, 16> kHex{'0', '1', '2', '3', '4', '5', '6', '7',
                                     '8', '9', 'A', 'B', 'C', 'D', 'E', 'F'};
 constexpr std::uint32_t kErrFlag = 0x20000000U;  // CAN_ERR_FLAG of linux/can.h
-
-void AppendHex(std::string& s, std::uint32_t v, int digits) {
-  for (int i = digits - 1; i >= 0; --i) s.push_back(kHex[(v >> (4 * i)) & 0xFU]);
-}
 
 int HexValue(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -48,41 +49,96 @@ std::string ParseData(std::string_view text, std::size_t max_len, CanFrame& out)
 
 }  // namespace
 
-std::string FormatCanFrame(const CanFrame& f) {
-  std::string s;
-  s.reserve(16 + 2 * std::min<std::size_t>(f.len, f.data.size()));
-  if (f.error) {
-    AppendHex(s, (f.id & kCanErrMask) | kErrFlag, 8);
-  } else if (f.extended) {
-    AppendHex(s, f.id & kCanEffMask, 8);
-  } else {
-    AppendHex(s, f.id & kCanSffMask, 3);
+namespace {
+/// Appends to a fixed buffer; stops (and remembers it) when it is full.
+class CharOut {
+ public:
+  explicit CharOut(std::span<char> out) noexcept : out_(out) {}
+  void Put(char c) noexcept {
+    if (n_ < out_.size()) {
+      out_[n_] = c;
+    } else {
+      full_ = true;
+    }
+    ++n_;
   }
-  s.push_back('#');
+  void Hex(std::uint32_t v, int digits) noexcept {
+    for (int i = digits - 1; i >= 0; --i) Put(kHex[(v >> (4 * i)) & 0xFU]);
+  }
+  void Text(std::string_view t) noexcept {
+    for (const char c : t) Put(c);
+  }
+  void Decimal(std::uint64_t v, int min_digits) noexcept {
+    std::array<char, 24> d{};
+    int k = 0;
+    do {
+      d[static_cast<std::size_t>(k++)] = static_cast<char>('0' + v % 10);
+      v /= 10;
+    } while (v != 0 || k < min_digits);
+    while (k > 0) Put(d[static_cast<std::size_t>(--k)]);
+  }
+  [[nodiscard]] std::size_t size() const noexcept { return full_ ? 0 : n_; }
+
+ private:
+  std::span<char> out_;
+  std::size_t n_ = 0;
+  bool full_ = false;
+};
+
+void PutFrame(CharOut& o, const CanFrame& f) noexcept {
+  if (f.error) {
+    o.Hex((f.id & kCanErrMask) | kErrFlag, 8);
+  } else if (f.extended) {
+    o.Hex(f.id & kCanEffMask, 8);
+  } else {
+    o.Hex(f.id & kCanSffMask, 3);
+  }
+  o.Put('#');
   if (f.fd) {
-    s.push_back('#');
-    s.push_back(kHex[f.fd_flags & 0xFU]);
+    o.Put('#');
+    o.Put(kHex[f.fd_flags & 0xFU]);
   } else if (f.remote) {
-    s.push_back('R');
-    if (f.len > 0) s.push_back(kHex[f.len & 0xFU]);
-    return s;
+    o.Put('R');
+    if (f.len > 0) o.Put(kHex[f.len & 0xFU]);
+    return;
   }
   // A len beyond the payload array (an invalid frame, see CanFrame::Valid()) must not read past it.
   const std::size_t n = std::min<std::size_t>(f.len, f.data.size());
   for (std::size_t i = 0; i < n; ++i) {
-    s.push_back(kHex[f.data[i] >> 4U]);
-    s.push_back(kHex[f.data[i] & 0xFU]);
+    o.Put(kHex[f.data[i] >> 4U]);
+    o.Put(kHex[f.data[i] & 0xFU]);
   }
-  return s;
+}
+}  // namespace
+
+std::size_t FormatCandumpLine(std::int64_t stamp_us, std::string_view iface, const CanFrame& frame,
+                              std::span<char> out) noexcept {
+  CharOut o(out);
+  const std::int64_t sec = stamp_us / 1000000;
+  const std::int64_t usec = stamp_us % 1000000;
+  o.Put('(');
+  if (sec < 0) o.Put('-');
+  o.Decimal(static_cast<std::uint64_t>(sec < 0 ? -sec : sec), 1);
+  o.Put('.');
+  o.Decimal(static_cast<std::uint64_t>(usec < 0 ? -usec : usec), 6);
+  o.Text(") ");
+  o.Text(iface);
+  o.Put(' ');
+  PutFrame(o, frame);
+  return o.size();
+}
+
+std::string FormatCanFrame(const CanFrame& f) {
+  std::array<char, kCandumpFrameTextMax> buf{};
+  CharOut o(buf);
+  PutFrame(o, f);
+  return {buf.data(), o.size()};
 }
 
 std::string FormatCandumpLine(const CandumpRecord& r) {
-  const std::int64_t sec = r.stamp_us / 1000000;
-  const std::int64_t usec = r.stamp_us % 1000000;
-  std::string usec_text = std::to_string(usec < 0 ? -usec : usec);
-  usec_text.insert(0, 6 - usec_text.size(), '0');
-  return "(" + std::to_string(sec) + "." + usec_text + ") " + r.iface + " " +
-         FormatCanFrame(r.frame);
+  std::string s(kCandumpFrameTextMax + 32 + r.iface.size(), '\0');
+  s.resize(FormatCandumpLine(r.stamp_us, r.iface, r.frame, s));
+  return s;
 }
 
 std::string ParseCanFrame(std::string_view text, CanFrame& out) {
@@ -251,6 +307,62 @@ void CandumpWriter::Write(std::int64_t stamp_us, std::string_view iface, const C
 void CandumpWriter::Flush() {
   out_.flush();
   if (!out_) throw std::runtime_error(path_.string() + ": write failed");
+}
+
+}  // namespace exo::hil
+
+namespace exo::hil {
+
+CandumpRecorder::CandumpRecorder(const std::filesystem::path& path, std::size_t buffer_bytes)
+    : path_(path), buffer_(std::max<std::size_t>(buffer_bytes, 4096)) {
+  // Room for one more line above the flush mark, so Record() never needs a second write.
+  flush_bytes_ = buffer_.size() - (kCandumpFrameTextMax + 64 + IFNAMSIZ);
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    throw std::runtime_error(path.string() + ": cannot open the bus log for writing (" +
+                             std::generic_category().message(errno) + ")");
+  }
+}
+
+CandumpRecorder::~CandumpRecorder() {
+  (void)Flush();
+  ::close(fd_);
+}
+
+void CandumpRecorder::Record(std::int64_t stamp_ns, std::string_view iface,
+                             const CanFrame& frame) noexcept {
+  const std::size_t n =
+      FormatCandumpLine(stamp_ns / 1000, iface, frame,
+                        std::span<char>(buffer_).subspan(used_, buffer_.size() - used_ - 1));
+  if (n == 0) {  // an interface name longer than IFNAMSIZ: cannot happen on SocketCAN
+    ++lost_;
+    return;
+  }
+  used_ += n;
+  buffer_[used_++] = '\n';
+  ++lines_in_buffer_;
+  ++lines_;
+  if (used_ >= flush_bytes_) (void)Flush();
+}
+
+bool CandumpRecorder::Flush() noexcept {
+  std::size_t off = 0;
+  while (off < used_) {
+    const ssize_t w = ::write(fd_, buffer_.data() + off, used_ - off);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) {
+      // Lines not written are lost; count them (a partly written line counts as lost).
+      failed_ = true;
+      std::size_t kept = 0;
+      for (std::size_t i = 0; i < off; ++i) kept += buffer_[i] == '\n' ? 1 : 0;
+      lost_ += lines_in_buffer_ - kept;
+      break;
+    }
+    off += static_cast<std::size_t>(w);
+  }
+  used_ = 0;
+  lines_in_buffer_ = 0;
+  return !failed_;
 }
 
 }  // namespace exo::hil

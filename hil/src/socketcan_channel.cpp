@@ -282,9 +282,16 @@ void SocketCanChannel::NoteErrno(int err) noexcept {
   last_errno_.store(err, std::memory_order_relaxed);
 }
 
-SendStatus SocketCanChannel::Send(const CanFrame& frame) noexcept {
-  ::canfd_frame k{};
-  const std::size_t size = socketcan::ToKernel(frame, k);
+namespace {
+/// Control buffer of one received message: SO_TIMESTAMPNS and SO_RXQ_OVFL, with room to spare.
+struct alignas(cmsghdr) RxControl {
+  std::array<char, CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t)) + 64> bytes;
+};
+}  // namespace
+
+SendStatus SocketCanChannel::Precheck(const CanFrame& frame, ::canfd_frame& k,
+                                      std::size_t& size) noexcept {
+  size = socketcan::ToKernel(frame, k);
   if (size == 0 || (frame.fd && !options_.fd)) {
     tx_invalid_.fetch_add(1, std::memory_order_relaxed);
     return SendStatus::kInvalidFrame;
@@ -293,15 +300,10 @@ SendStatus SocketCanChannel::Send(const CanFrame& frame) noexcept {
     tx_dropped_busoff_.fetch_add(1, std::memory_order_relaxed);
     return SendStatus::kBusOff;
   }
-  ssize_t n = 0;
-  do {
-    n = ::send(fd_, &k, size, MSG_DONTWAIT);
-  } while (n < 0 && errno == EINTR);
-  if (n == static_cast<ssize_t>(size)) {
-    tx_frames_.fetch_add(1, std::memory_order_relaxed);
-    return SendStatus::kOk;
-  }
-  const int err = n < 0 ? errno : EIO;  // a short write of a CAN frame does not happen
+  return SendStatus::kOk;
+}
+
+SendStatus SocketCanChannel::CountSendError(int err) noexcept {
   NoteErrno(err);
   if (err == ENOBUFS || err == EAGAIN || err == EWOULDBLOCK) {
     tx_dropped_full_.fetch_add(1, std::memory_order_relaxed);
@@ -311,65 +313,174 @@ SendStatus SocketCanChannel::Send(const CanFrame& frame) noexcept {
   return SendStatus::kError;
 }
 
+SendStatus SocketCanChannel::Send(const CanFrame& frame) noexcept {
+  ::canfd_frame k{};
+  std::size_t size = 0;
+  if (const SendStatus pre = Precheck(frame, k, size); pre != SendStatus::kOk) return pre;
+  ssize_t n = 0;
+  do {
+    n = ::send(fd_, &k, size, MSG_DONTWAIT);
+  } while (n < 0 && errno == EINTR);
+  if (n == static_cast<ssize_t>(size)) {
+    tx_frames_.fetch_add(1, std::memory_order_relaxed);
+    return SendStatus::kOk;
+  }
+  return CountSendError(n < 0 ? errno : EIO);  // a short write of a CAN frame does not happen
+}
+
+std::size_t SocketCanChannel::SendBatch(std::span<const CanFrame> frames,
+                                        std::span<SendStatus> status) noexcept {
+  // Up to kBatch frames per sendmmsg(2): the kernel sends message after message and stops at
+  // the first that fails, returning how many went; that one is counted as Send() would count
+  // it and the rest are tried again. So the outcome is frame for frame that of Send() calls,
+  // in one system call while nothing fails. The bus-off check is made for the whole group
+  // before the call (Send() makes it per frame; the state can only change on Receive()).
+  constexpr std::size_t kBatch = 64;
+  std::array<::canfd_frame, kBatch> k{};
+  std::array<iovec, kBatch> iov{};
+  std::array<mmsghdr, kBatch> msg{};
+  std::array<std::size_t, kBatch> index{};  // frames[] index of each message
+  const bool want_status = status.size() >= frames.size();
+  std::size_t ok = 0;
+  std::size_t next = 0;
+  while (next < frames.size()) {
+    std::size_t m = 0;
+    for (; next < frames.size() && m < kBatch; ++next) {
+      std::size_t size = 0;
+      const SendStatus pre = Precheck(frames[next], k[m], size);
+      if (pre != SendStatus::kOk) {
+        if (want_status) status[next] = pre;
+        continue;
+      }
+      iov[m] = iovec{&k[m], size};
+      msg[m] = mmsghdr{};
+      msg[m].msg_hdr.msg_iov = &iov[m];
+      msg[m].msg_hdr.msg_iovlen = 1;
+      index[m] = next;
+      ++m;
+    }
+    std::size_t done = 0;
+    while (done < m) {
+      const int r = ::sendmmsg(fd_, &msg[done], static_cast<unsigned>(m - done), MSG_DONTWAIT);
+      if (r < 0 && errno == EINTR) continue;
+      if (r > 0) {
+        for (std::size_t i = done; i < done + static_cast<std::size_t>(r); ++i) {
+          if (want_status) status[index[i]] = SendStatus::kOk;
+        }
+        tx_frames_.fetch_add(static_cast<std::uint64_t>(r), std::memory_order_relaxed);
+        ok += static_cast<std::size_t>(r);
+        done += static_cast<std::size_t>(r);
+        continue;
+      }
+      // Message `done` failed (r < 0; r == 0 does not happen for m - done > 0).
+      const SendStatus s = CountSendError(r < 0 ? errno : EIO);
+      if (want_status) status[index[done]] = s;
+      ++done;
+    }
+  }
+  return ok;
+}
+
+bool SocketCanChannel::TakeMessage(const msghdr& msg, const ::canfd_frame& k, std::size_t n,
+                                   ReceivedFrame& out) noexcept {
+  bool have_stamp = false;
+  for (const cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr;
+       c = CMSG_NXTHDR(const_cast<msghdr*>(&msg), const_cast<cmsghdr*>(c))) {  // NOLINT
+    if (c->cmsg_level != SOL_SOCKET) continue;
+    if (c->cmsg_type == SO_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+      timespec ts{};
+      std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+      out.stamp_ns = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+      have_stamp = true;
+    } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
+      std::uint32_t drops = 0;
+      std::memcpy(&drops, CMSG_DATA(c), sizeof(drops));
+      const std::uint32_t delta = drops - last_ovfl_;  // modulo 2^32, as the kernel's counter
+      last_ovfl_ = drops;
+      if (delta != 0U) rx_dropped_.fetch_add(delta, std::memory_order_relaxed);
+    }
+  }
+  if ((msg.msg_flags & MSG_TRUNC) != 0 || !socketcan::FromKernel(k, n, out.frame)) {
+    // Not a CAN / CAN FD frame (CAN XL is never enabled, so this does not happen): a counted
+    // drop, and on to the next.
+    rx_dropped_.fetch_add(1, std::memory_order_relaxed);
+    NoteErrno(EPROTO);
+    return false;
+  }
+  if (!have_stamp) out.stamp_ns = RealtimeNowNs();
+  out.own = (msg.msg_flags & MSG_CONFIRM) != 0;
+  if (out.frame.error) {
+    rx_error_frames_.fetch_add(1, std::memory_order_relaxed);
+    state_.store(NextBusState(state_.load(std::memory_order_relaxed), out.frame),
+                 std::memory_order_relaxed);
+  } else {
+    rx_frames_.fetch_add(1, std::memory_order_relaxed);
+    if (out.own) rx_own_frames_.fetch_add(1, std::memory_order_relaxed);
+    // A controller in bus-off takes no part in the bus, so a frame queued after the bus-off
+    // report was received after it recovered. Without this, recovery that no
+    // CAN_ERR_RESTARTED frame announces (the interface set down and up again) would leave
+    // Send() refusing forever. (An own frame proves nothing: it is the echo of a send.)
+    if (!out.own && state_.load(std::memory_order_relaxed) == BusState::kBusOff) {
+      state_.store(BusState::kErrorActive, std::memory_order_relaxed);
+    }
+  }
+  return true;
+}
+
 bool SocketCanChannel::Receive(ReceivedFrame& out) noexcept {
   for (;;) {
     ::canfd_frame k{};
-    alignas(cmsghdr)
-        std::array<char, CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t)) + 64>
-            control{};
+    RxControl control{};
     iovec iov{&k, sizeof(k)};
     msghdr msg{};
     msg.msg_iov = &iov;
     msg.msg_iovlen = 1;
-    msg.msg_control = control.data();
-    msg.msg_controllen = control.size();
+    msg.msg_control = control.bytes.data();
+    msg.msg_controllen = control.bytes.size();
     const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
     if (n < 0) {
       if (errno == EINTR) continue;
       if (errno != EAGAIN && errno != EWOULDBLOCK) NoteErrno(errno);
       return false;
     }
-    bool have_stamp = false;
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level != SOL_SOCKET) continue;
-      if (c->cmsg_type == SO_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
-        timespec ts{};
-        std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-        out.stamp_ns = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-        have_stamp = true;
-      } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
-        std::uint32_t drops = 0;
-        std::memcpy(&drops, CMSG_DATA(c), sizeof(drops));
-        const std::uint32_t delta = drops - last_ovfl_;  // modulo 2^32, as the kernel's counter
-        last_ovfl_ = drops;
-        if (delta != 0U) rx_dropped_.fetch_add(delta, std::memory_order_relaxed);
-      }
-    }
-    if ((msg.msg_flags & MSG_TRUNC) != 0 ||
-        !socketcan::FromKernel(k, static_cast<std::size_t>(n), out.frame)) {
-      // Not a CAN / CAN FD frame (CAN XL is never enabled, so this does not happen): a counted
-      // drop, and on to the next.
-      rx_dropped_.fetch_add(1, std::memory_order_relaxed);
-      NoteErrno(EPROTO);
-      continue;
-    }
-    if (!have_stamp) out.stamp_ns = RealtimeNowNs();
-    if (out.frame.error) {
-      rx_error_frames_.fetch_add(1, std::memory_order_relaxed);
-      state_.store(NextBusState(state_.load(std::memory_order_relaxed), out.frame),
-                   std::memory_order_relaxed);
-    } else {
-      rx_frames_.fetch_add(1, std::memory_order_relaxed);
-      // A controller in bus-off takes no part in the bus, so a frame queued after the bus-off
-      // report was received after it recovered. Without this, recovery that no
-      // CAN_ERR_RESTARTED frame announces (the interface set down and up again) would leave
-      // Send() refusing forever.
-      if (state_.load(std::memory_order_relaxed) == BusState::kBusOff) {
-        state_.store(BusState::kErrorActive, std::memory_order_relaxed);
-      }
-    }
-    return true;
+    if (TakeMessage(msg, k, static_cast<std::size_t>(n), out)) return true;
   }
+}
+
+std::size_t SocketCanChannel::ReceiveBatch(std::span<ReceivedFrame> out) noexcept {
+  // Up to kBatch frames per recvmmsg(2) (MSG_DONTWAIT: it returns what is queued, stopping at
+  // the first empty read), so one call drains the socket unless more than kBatch wait.
+  constexpr std::size_t kBatch = 64;
+  std::array<::canfd_frame, kBatch> k;  // NOLINT(cppcoreguidelines-pro-type-member-init)
+  std::array<RxControl, kBatch> control;  // NOLINT(cppcoreguidelines-pro-type-member-init)
+  std::array<iovec, kBatch> iov{};
+  std::array<mmsghdr, kBatch> msg{};
+  std::size_t taken = 0;
+  while (taken < out.size()) {
+    const std::size_t want = std::min(kBatch, out.size() - taken);
+    for (std::size_t i = 0; i < want; ++i) {
+      iov[i] = iovec{&k[i], sizeof(::canfd_frame)};
+      msg[i] = mmsghdr{};
+      msg[i].msg_hdr.msg_iov = &iov[i];
+      msg[i].msg_hdr.msg_iovlen = 1;
+      msg[i].msg_hdr.msg_control = control[i].bytes.data();
+      msg[i].msg_hdr.msg_controllen = control[i].bytes.size();
+    }
+    const int r = ::recvmmsg(fd_, msg.data(), static_cast<unsigned>(want), MSG_DONTWAIT, nullptr);
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      if (errno != EAGAIN && errno != EWOULDBLOCK) NoteErrno(errno);
+      return taken;
+    }
+    for (int i = 0; i < r; ++i) {
+      if (TakeMessage(msg[static_cast<std::size_t>(i)].msg_hdr, k[static_cast<std::size_t>(i)],
+                      msg[static_cast<std::size_t>(i)].msg_len, out[taken])) {
+        ++taken;
+      }
+    }
+    if (static_cast<std::size_t>(r) < want) return taken;  // drained
+  }
+  return taken;
 }
 
 void SocketCanChannel::TakeSocketError() noexcept {
@@ -425,6 +536,7 @@ ChannelStats SocketCanChannel::Stats() const noexcept {
   ChannelStats s;
   s.tx_frames = tx_frames_.load(std::memory_order_relaxed);
   s.rx_frames = rx_frames_.load(std::memory_order_relaxed);
+  s.rx_own_frames = rx_own_frames_.load(std::memory_order_relaxed);
   s.rx_error_frames = rx_error_frames_.load(std::memory_order_relaxed);
   s.tx_dropped_full = tx_dropped_full_.load(std::memory_order_relaxed);
   s.tx_dropped_busoff = tx_dropped_busoff_.load(std::memory_order_relaxed);

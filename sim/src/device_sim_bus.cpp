@@ -1,4 +1,6 @@
 #include <algorithm>
+#include <array>
+#include <span>
 #include <cctype>
 #include <cmath>
 #include <stdexcept>
@@ -10,10 +12,10 @@
 
 namespace exo::sim::devices {
 
-/// One bus: its channel, the sink its devices send through (counting the load), the SYNC
-/// barrier state.
-struct SimBus::Bus {
-  /// Sends to the channel and counts what went out on the bus.
+/// One bus: its channel, the sink its devices send through (batched per cycle, counting the
+/// load), the frames taken from the channel and not yet acted on, the SYNC barrier state.
+struct SimBus::Bus final : hil::canopen::FlushListener {
+  /// Queues for the channel; what goes out is counted at the flush (OnFlushed).
   class Sink final : public hil::canopen::FrameSink {
    public:
     explicit Sink(Bus& bus) noexcept : bus_(bus) {}
@@ -22,25 +24,34 @@ struct SimBus::Bus {
         ++bus_.frames_muted;
         return hil::SendStatus::kOk;  // the device cannot tell: its frame is lost on the wire
       }
-      const hil::SendStatus s = bus_.channel->Send(frame);
-      if (s == hil::SendStatus::kOk) {
-        bus_.meter.Add(frame);
-      } else {
-        ++bus_.tx_failed;
-      }
-      return s;
+      return bus_.batch.Send(frame);
     }
 
    private:
     Bus& bus_;
   };
 
+  /// Most frames taken from the channel in one ReceiveBatch().
+  static constexpr std::size_t kRxBatch = 64;
+
   Bus(hil::BusEntry e, std::unique_ptr<hil::CanChannel> ch)
-      : entry(std::move(e)), channel(std::move(ch)), sink(*this) {}
+      : entry(std::move(e)), channel(std::move(ch)), sink(*this), batch(*channel, this) {}
+
+  void OnFlushed(std::span<const hil::CanFrame> frames,
+                 std::span<const hil::SendStatus> status) noexcept override {
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      if (status[i] == hil::SendStatus::kOk) {
+        meter.Add(frames[i]);
+      } else {
+        ++tx_failed;
+      }
+    }
+  }
 
   hil::BusEntry entry;
   std::unique_ptr<hil::CanChannel> channel;
   Sink sink;
+  hil::canopen::BatchingSink batch;
   BusLoadMeter meter;
   std::vector<std::size_t> drives;   // indices into drives_
   std::vector<std::size_t> sensors;  // indices into sensors_
@@ -50,6 +61,10 @@ struct SimBus::Bus {
   bool muted = false;  // bus_off injected: no device frame reaches the bus
   bool held = false;
   hil::CanFrame held_frame;
+  // Taken from the channel (and logged), not yet acted on: rx[rx_next .. rx_count).
+  std::array<hil::ReceivedFrame, kRxBatch> rx{};
+  std::size_t rx_next = 0;
+  std::size_t rx_count = 0;
   [[nodiscard]] bool member() const noexcept { return !drives.empty() || !sensors.empty(); }
 };
 
@@ -181,23 +196,42 @@ void SimBus::Start(std::int64_t now_ns) noexcept {
   for (SensorSlot& s : sensors_) s.sensor->Reset();
   UpdateSensors();
   UpdatePowerStages();
+  FlushTx();
 }
 
 void SimBus::Service(std::int64_t now_ns) noexcept {
-  hil::ReceivedFrame rf;
+  // Frames are taken from a channel a batch at a time (one recvmmsg on SocketCAN drains it) and
+  // acted on in bus order; a bus held at the SYNC barrier keeps the rest of its batch for later.
   bool progress = true;
   while (progress) {
     progress = false;
     for (std::size_t b = 0; b < buses_.size(); ++b) {
       Bus& bus = *buses_[b];
-      if (bus.held || !bus.channel->Receive(rf)) continue;
-      progress = true;
-      ++stats_.frames_received;
-      bus.meter.Add(rf.frame);
-      Dispatch(b, rf.frame, now_ns);
+      while (!bus.held) {
+        if (bus.rx_next == bus.rx_count) {
+          bus.rx_next = 0;
+          bus.rx_count = bus.channel->ReceiveBatch(bus.rx);
+          if (bus.rx_count == 0) break;
+          if (bus_log_ != nullptr) {
+            for (std::size_t i = 0; i < bus.rx_count; ++i) {
+              bus_log_->Record(bus.rx[i].stamp_ns, bus.channel->Name(), bus.rx[i].frame);
+            }
+          }
+        }
+        const hil::ReceivedFrame& rf = bus.rx[bus.rx_next++];
+        if (rf.own) continue;  // our own frame back (for the bus log): not for the devices
+        progress = true;
+        ++stats_.frames_received;
+        bus.meter.Add(rf.frame);
+        Dispatch(b, rf.frame, now_ns);
+      }
     }
   }
   Poll(now_ns);
+}
+
+void SimBus::FlushTx() noexcept {
+  for (auto& b : buses_) (void)b->batch.Flush();
 }
 
 void SimBus::Poll(std::int64_t now_ns) noexcept {
@@ -214,11 +248,10 @@ void SimBus::Poll(std::int64_t now_ns) noexcept {
   UpdatePowerStages();
   std::uint64_t failed = 0;
   std::uint64_t muted = 0;
-  for (const auto& b : buses_) {
-    failed += b->tx_failed;
-    muted += b->frames_muted;
-  }
+  for (const auto& b : buses_) muted += b->frames_muted;
   for (const DriveSlot& d : drives_) muted += d.gate->muted;
+  FlushTx();
+  for (const auto& b : buses_) failed += b->tx_failed;
   stats_.tx_failed = failed;
   stats_.frames_muted = muted;
 }
@@ -398,6 +431,9 @@ void SimBus::TryAdvance(std::int64_t now_ns) noexcept {
     observer_->OnCycle({stats_.cycles + 1, world_->time_s()});
   }
   UpdatePowerStages();
+  // The answers to this SYNC go out before the physics runs, so the master computes while the
+  // simulator steps (the one-cycle delay of synchronous PDOs).
+  FlushTx();
   StepPhysics();
   ++stats_.cycles;
   // Release the buses that are a cycle ahead; each holds one SYNC at most.

@@ -35,7 +35,8 @@ namespace dev = exo::sim::devices;
 
 constexpr std::string_view kUsage =
     R"(usage: exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
-               [--log-truth FILE] [--seed N] [--duration S] [--fault SPEC]...
+               [--log-truth FILE] [--log-bus FILE] [--seed N] [--duration S]
+               [--fault SPEC]...
 
 Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
 precision), and emulates every device of the bus map on SocketCAN: the CiA 402 drives (object
@@ -57,6 +58,9 @@ options:
   --can LIST          interfaces of the bus map's buses, in the map's order, comma separated;
                       default: the buses' names (vcan0, ...)
   --log-truth FILE    write the ground truth, one row per SYNC (docs/simulator.md)
+  --log-bus FILE      write the candump -l log of every frame on the buses, the simulator's own
+                      included, with the kernel's timestamps: the lines candump would write
+                      (no candump process needed)
   --seed N            sensor noise seed; default: the configuration's sensors.seed
   --duration S        exit after S seconds; default: run until SIGINT / SIGTERM
   --fault SPEC        inject a fault (repeatable; added to the configuration's `faults`):
@@ -117,6 +121,7 @@ class ErrorFrameSocket {
 
 struct Options {
   std::filesystem::path config;
+  std::filesystem::path bus_log;
   dev::SessionOptions session;
   std::vector<std::string> ifaces;
   double duration_s = -1.0;
@@ -156,6 +161,8 @@ Options ParseArgs(int argc, char** argv) {
       o.ifaces = exo::hil::tool::ParseInterfaceList(value(), "--can");
     } else if (a == "--log-truth") {
       o.session.truth_path = value();
+    } else if (a == "--log-bus") {
+      o.bus_log = value();
     } else if (a == "--seed") {
       o.session.seed = static_cast<std::uint64_t>(ParseInteger(value(), "--seed", 0));
     } else if (a == "--fault") {
@@ -236,6 +243,11 @@ int Run(int argc, char** argv) {
 
   boost::asio::io_context io;
   exo::hil::SocketCanPoller poller;
+  std::unique_ptr<exo::hil::CandumpRecorder> bus_log;
+  exo::hil::SocketCanOptions channel_options;
+  // The bus log holds our own frames too: the kernel hands them back (in the interface's order,
+  // with its timestamp) to a socket that asks for them.
+  channel_options.receive_own = !opt.bus_log.empty();
   std::unique_ptr<dev::SimSession> session;
   std::vector<std::unique_ptr<ErrorFrameSocket>> error_sockets;
   bool bus_faults = false;
@@ -263,11 +275,12 @@ int Run(int argc, char** argv) {
                                     "' of the bus map (" + std::to_string(opt.ifaces.size()) +
                                     " given)");
       }
-      auto ch = std::make_unique<exo::hil::SocketCanChannel>(io, iface);
+      auto ch = std::make_unique<exo::hil::SocketCanChannel>(io, iface, channel_options);
       poller.Add(*ch);
       if (bus_faults) error_sockets.push_back(std::make_unique<ErrorFrameSocket>(iface));
       return ch;
     };
+    if (!opt.bus_log.empty()) bus_log = std::make_unique<exo::hil::CandumpRecorder>(opt.bus_log);
     session = std::make_unique<dev::SimSession>(config, opt.session, open);
     if (!opt.ifaces.empty() && opt.ifaces.size() != bus_count) {
       throw std::invalid_argument("--can: " + std::to_string(opt.ifaces.size()) +
@@ -281,6 +294,7 @@ int Run(int argc, char** argv) {
 
   exo::hil::tool::InstallStopHandlers();
   dev::SimBus& bus = session->bus();
+  bus.SetBusLog(bus_log.get());
   std::fprintf(stderr,
                "exo-sim: scenario %s, subject %d, seed %" PRIu64
                ", %zu drive(s), %zu sensor(s) on %zu bus(es); cycle %.3f ms = %d sub-steps of "
@@ -329,10 +343,11 @@ int Run(int argc, char** argv) {
   int exit_code = 0;
 
   while (!exo::hil::tool::StopRequested()) {
+    // One clock read per wake-up (docs/simulator.md "Closed-loop throughput").
+    poller.Wait(std::chrono::milliseconds(1));
     const std::int64_t now = MonotonicNs();
     if (opt.duration_s > 0 && now - start > static_cast<std::int64_t>(opt.duration_s * 1e9)) break;
-    poller.Wait(std::chrono::milliseconds(1));
-    bus.Service(MonotonicNs());
+    bus.Service(now);
     for (std::size_t i = 0; i < fault_told.size(); ++i) {
       const dev::ScheduledFault& f = bus.faults()[i];
       const std::uint8_t phase = f.done ? 2 : f.active ? 1 : 0;
@@ -376,6 +391,7 @@ int Run(int argc, char** argv) {
                      session->scenario().name.c_str(), session->world().time_s());
       }
       session->Flush();
+      if (bus_log) (void)bus_log->Flush();
     }
   }
 
@@ -419,6 +435,12 @@ int Run(int argc, char** argv) {
                  "  sensor %s: output %s, readings sent %" PRIu64 ", malformed %" PRIu64 "\n",
                  s.entry().name.c_str(), s.streaming() ? "on" : "off", s.stats().readings_sent,
                  s.stats().malformed);
+  }
+  if (bus_log) {
+    const bool ok = bus_log->Flush();
+    std::fprintf(stderr, "  bus log %s: %" PRIu64 " frames, %" PRIu64 " lost to write errors\n",
+                 bus_log->path().c_str(), bus_log->LinesRecorded(), bus_log->LinesLost());
+    if (!ok) exit_code = 1;
   }
   if (session->truth() != nullptr) {
     std::fprintf(stderr, "  ground truth: %" PRIu64 " rows written, %" PRIu64 " write errors\n",

@@ -82,6 +82,7 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
   ho.disable_cycles = config_.disable_cycles;
   ho.lock_step = config_.pacing == Pacing::kLockStep;
   ho.frame_timeout_ns = std::int64_t{config_.frame_timeout_ms} * 1'000'000;
+  ho.bus_log = options_.bus_log;
   hardware_ = std::make_unique<ExoskeletonHardware>(ho, std::move(factory));
   hardware_->Configure();
 
@@ -144,7 +145,10 @@ void ControllerRuntime::DrainFaults() noexcept {
 }
 
 void ControllerRuntime::Cycle() noexcept {
-  const std::int64_t t0 = SteadyNs();
+  // Timed cycles: every one in real time; in lock-step one in kLockStepTimingStride, since under
+  // User-Mode Linux each clock read is a system call (docs/simulator.md).
+  const bool timed = config_.pacing != Pacing::kLockStep || summary_.cycles % kLockStepTimingStride == 0;
+  const std::int64_t t0 = timed ? SteadyNs() : 0;
   hardware_->Read(state_);
   ++summary_.cycles;
   if (!state_.complete) ++summary_.incomplete_cycles;
@@ -232,12 +236,15 @@ void ControllerRuntime::Cycle() noexcept {
   // Passive: the unpowered baseline sends zero torque whatever the supervisor's state (walls and
   // hold damping included); the supervisor still detects and logs.
   command_.torque_nm = options_.passive ? JointVector::Zero() : safety_out_.tau;
-  const std::int64_t t1 = SteadyNs();
+  const std::int64_t t1 = timed ? SteadyNs() : 0;
   hardware_->Write(command_);
-  const double us = static_cast<double>(t1 - t0) * 1e-3;
-  summary_.compute_max_us = std::max(summary_.compute_max_us, us);
-  summary_.compute_sum_us += us;
-  summary_.write_sum_us += static_cast<double>(SteadyNs() - t1) * 1e-3;
+  if (timed) {
+    const double us = static_cast<double>(t1 - t0) * 1e-3;
+    summary_.compute_max_us = std::max(summary_.compute_max_us, us);
+    summary_.compute_sum_us += us;
+    summary_.write_sum_us += static_cast<double>(SteadyNs() - t1) * 1e-3;
+    ++summary_.timed_cycles;
+  }
 
   // Interaction figures, once the wrenches are tared.
   if (status == SignalStatus::kReady) {
@@ -303,16 +310,22 @@ void ControllerRuntime::Run(RuntimeClock& clock) noexcept {
     const std::int64_t sync_at = clock.Now();
     hardware_->StartCycle(sync_at);
     const std::int64_t deadline = lock_step ? sync_at + frame_timeout : next_sync + period;
-    hardware_->Spin(clock.Now());
-    for (std::int64_t now = clock.Now(); !hardware_->CycleComplete() && now < deadline;
-         now = clock.Now()) {
+    // Until the cycle's frames are in: wait, take what came, again. One clock read per cycle
+    // on the steady path (docs/simulator.md "Closed-loop throughput": under User-Mode Linux a
+    // clock read is a system call): the first wake-up uses the SYNC's time, which is at most
+    // one wait old (the frames' receive times are then early, never late, so a heartbeat
+    // timeout can only come sooner); every later wake-up reads the clock, so the deadline
+    // holds however the frames trickle in.
+    std::int64_t now = sync_at;
+    for (int wakes = 0; !hardware_->CycleComplete() && now < deadline;) {
       clock.Wait(*hardware_, std::min<std::int64_t>(deadline - now, 1'000'000));
-      hardware_->Spin(clock.Now());
+      if (wakes++ > 0 || !lock_step) now = clock.Now();
+      hardware_->Spin(now);
     }
     Cycle();
     next_sync += period;
     if (!lock_step) {
-      const std::int64_t now = clock.Now();
+      now = clock.Now();
       if (next_sync <= now) {
         // Late (not scheduled in time): skip the missed ticks instead of bursting SYNCs.
         summary_.realtime_overruns += static_cast<std::uint64_t>((now - next_sync) / period) + 1;
@@ -380,11 +393,14 @@ void ControllerRuntime::PrintSummary(std::FILE* out) const {
   for (const auto v : hardware_->Stats().clamped) clamped += v;
   std::fprintf(out,
                "exo-controller: summary: compute per cycle (read, signals, law, supervisor) mean "
-               "%.1f us, max %.1f us; write (RPDOs to the kernel) mean %.1f us; torque commands "
-               "clamped to 0x6072 %" PRIu64 "; log rows %" PRIu64 " (dropped %" PRIu64 ")\n",
-               s.cycles ? s.compute_sum_us / static_cast<double>(s.cycles) : 0.0, s.compute_max_us,
-               s.cycles ? s.write_sum_us / static_cast<double>(s.cycles) : 0.0, clamped,
-               s.log_written, s.log_dropped);
+               "%.1f us, max %.1f us; write (RPDOs, %s) mean %.1f us (%" PRIu64
+               " cycles timed); torque commands clamped to 0x6072 %" PRIu64 "; log rows %" PRIu64
+               " (dropped %" PRIu64 ")\n",
+               s.timed_cycles ? s.compute_sum_us / static_cast<double>(s.timed_cycles) : 0.0,
+               s.compute_max_us,
+               config_.pacing == Pacing::kLockStep ? "queued for the next SYNC" : "to the kernel",
+               s.timed_cycles ? s.write_sum_us / static_cast<double>(s.timed_cycles) : 0.0,
+               s.timed_cycles, clamped, s.log_written, s.log_dropped);
 }
 
 }  // namespace exo::controller

@@ -49,7 +49,8 @@ struct ExoskeletonHardware::Bus {
   std::string name;   // bus-map name
   std::string iface;  // interface opened
   std::unique_ptr<hil::CanChannel> channel;
-  std::unique_ptr<hil::canopen::ChannelSink> sink;
+  // Everything the master sends, batched: one SendBatch() per flush (FlushAll()).
+  std::unique_ptr<hil::canopen::BatchingSink> sink;
   std::unique_ptr<hil::canopen::Master> master;
   std::unique_ptr<hil::DriveBringup> bringup;
   std::vector<int> sensors;  // cuff indices on this bus
@@ -163,10 +164,12 @@ void ExoskeletonHardware::Configure() {
     auto bus = std::make_unique<Bus>();
     bus->name = entry.name;
     bus->iface = options_.interfaces.empty() ? entry.name : options_.interfaces[b];
+    hil::SocketCanOptions so;
+    so.receive_own = !options_.bus_log.empty();  // the bus log holds our own frames too
     bus->channel = factory_ ? factory_(entry, bus->iface)
-                            : std::make_unique<hil::SocketCanChannel>(bus->iface);
+                            : std::make_unique<hil::SocketCanChannel>(bus->iface, so);
     if (dynamic_cast<hil::SocketCanChannel*>(bus->channel.get()) == nullptr) all_socketcan = false;
-    bus->sink = std::make_unique<hil::canopen::ChannelSink>(*bus->channel);
+    bus->sink = std::make_unique<hil::canopen::BatchingSink>(*bus->channel);
     bus->master = std::make_unique<hil::canopen::Master>(*bus->sink, mo);
     const bool has_drive =
         std::any_of(map_.drives.begin(), map_.drives.end(),
@@ -198,6 +201,9 @@ void ExoskeletonHardware::Configure() {
         buses_[b]->sensors.push_back(static_cast<int>(c));
       }
     }
+  }
+  if (!options_.bus_log.empty()) {
+    bus_log_ = std::make_unique<hil::CandumpRecorder>(options_.bus_log);
   }
   if (all_socketcan && buses_.size() > 1) {
     poller_ = std::make_unique<hil::SocketCanPoller>();
@@ -257,7 +263,8 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
   // should come with the SYNCs of the walk, not after it.
   for (auto& s : sensors_) {
     Bus& bus = *buses_[static_cast<std::size_t>(s->bus)];
-    if (bus.channel->Send(s->profile->StartCommand()) != hil::SendStatus::kOk) {
+    (void)bus.sink->Send(s->profile->StartCommand());
+    if (bus.sink->Flush() != 0) {
       Fail(0, "sensor " + s->entry->name + ": start command 0x0B on " +
                   hil::HexText(s->profile->CommandId(), 3) + " could not be sent on " + bus.iface);
     }
@@ -322,6 +329,7 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
       }
       if (p != hil::BringupPhase::kDone) all_done = false;
     }
+    FlushAll();  // the bring-up's SDO requests, NMT commands and cycles go out before the wait
     if (failed) break;
   }
   if (!failure_.empty()) {
@@ -406,26 +414,42 @@ void ExoskeletonHardware::StartCycle(std::int64_t now_ns) noexcept {
   }
   for (auto& s : sensors_) s->readings_seen = s->decode.readings;
   for (auto& b : buses_) b->master->SendSync(now_ns);
+  // In lock-step the previous cycle's RPDOs are still queued (Write()): they go out with this
+  // SYNC in one batch, RPDOs first.
+  FlushAll();
   sync_ns_ = now_ns;
   ++cycle_;
 }
 
+void ExoskeletonHardware::FlushAll() noexcept {
+  for (auto& b : buses_) (void)b->sink->Flush();
+}
+
 void ExoskeletonHardware::Spin(std::int64_t now_ns) noexcept {
-  hil::ReceivedFrame rf;
   for (auto& b : buses_) {
-    while (b->channel->Receive(rf)) {
-      b->worst_state = std::max(b->worst_state, b->channel->State());
-      b->master->HandleFrame(rf.frame, now_ns);
-      for (const int c : b->sensors) {
-        Sensor& s = *sensors_[static_cast<std::size_t>(c)];
-        hil::rft::FtReading r;
-        if (s.profile->Decode(rf.frame, s.decode, r) == hil::rft::DecodeStatus::kReading) {
-          s.reading = r;
+    // One ReceiveBatch() (recvmmsg on SocketCAN) takes what is queued; a full batch means more
+    // may wait.
+    std::size_t n = 0;
+    do {
+      n = b->channel->ReceiveBatch(rx_);
+      for (std::size_t i = 0; i < n; ++i) {
+        const hil::ReceivedFrame& rf = rx_[i];
+        if (bus_log_) bus_log_->Record(rf.stamp_ns, b->channel->Name(), rf.frame);
+        if (rf.own) continue;  // our own frame back, for the bus log only
+        b->worst_state = std::max(b->worst_state, b->channel->State());
+        b->master->HandleFrame(rf.frame, now_ns);
+        for (const int c : b->sensors) {
+          Sensor& s = *sensors_[static_cast<std::size_t>(c)];
+          hil::rft::FtReading r;
+          if (s.profile->Decode(rf.frame, s.decode, r) == hil::rft::DecodeStatus::kReading) {
+            s.reading = r;
+          }
         }
       }
-    }
+    } while (n == rx_.size());
     b->master->Poll(now_ns);
   }
+  FlushAll();  // what the masters' timers sent (heartbeat, SDO)
 }
 
 bool ExoskeletonHardware::CycleComplete() const noexcept {
@@ -538,6 +562,9 @@ void ExoskeletonHardware::Write(const HardwareCommand& command) noexcept {
     last_torque_(static_cast<int>(i)) = pm / j.per_mille_per_nm;
   }
   for (auto& b : buses_) b->master->SendRpdos();
+  // Real time: the RPDOs go out now, as early as the cycle allows. Lock-step: with the next
+  // SYNC, in one batch (StartCycle()), which is the same moment.
+  if (!options_.lock_step) FlushAll();
 }
 
 void ExoskeletonHardware::WaitForFrames(std::int64_t timeout_ns) noexcept {
@@ -609,12 +636,14 @@ DeactivateResult ExoskeletonHardware::Deactivate(RuntimeClock& clock) noexcept {
                           [](const auto& j) { return PowerStageOn(j->state.statusword); });
     });
     for (auto& s : sensors_) {
-      (void)buses_[static_cast<std::size_t>(s->bus)]->channel->Send(s->profile->StopCommand());
+      (void)buses_[static_cast<std::size_t>(s->bus)]->sink->Send(s->profile->StopCommand());
     }
     for (auto& j : joints_) {
       (void)buses_[static_cast<std::size_t>(j->bus)]->master->SendNmt(
           hil::canopen::NmtCommand::kEnterPreOperational, j->entry->node);
     }
+    FlushAll();
+    if (bus_log_) (void)bus_log_->Flush();
     r.cycles = static_cast<int>(cycle_ - start_cycle);
     r.confirmed = true;
     for (std::size_t i = 0; i < joints_.size(); ++i) {

@@ -9,8 +9,13 @@
 ///
 /// Lifecycle (as ros2_control's hardware interfaces): construct = open (may throw, naming the
 /// interface and the reason); then SetFilters() (configuration, may throw); then the real-time
-/// calls Send(), Receive(), Wait() (noexcept, never allocate, return status and count drops);
-/// destroy = close. Channels cannot be copied or moved: two owners of one hardware handle is a
+/// calls Send(), SendBatch(), Receive(), ReceiveBatch(), Wait() (noexcept, never allocate,
+/// return status and count drops); destroy = close.
+///
+/// Batches (docs/simulator.md "Closed-loop throughput"): SendBatch() and ReceiveBatch() move
+/// many frames per call. Their outcome is frame for frame what the same sequence of Send() or
+/// Receive() calls would give (order, status, counters); a channel whose transport has a cheaper
+/// way (sendmmsg / recvmmsg on SocketCAN) overrides them, the others inherit the loops. Channels cannot be copied or moved: two owners of one hardware handle is a
 /// bug.
 
 #include <chrono>
@@ -50,6 +55,10 @@ struct ReceivedFrame {
   /// Receive time on the system clock [ns since the Unix epoch]: the kernel's SO_TIMESTAMPNS
   /// on SocketCAN, the send time on the virtual bus.
   std::int64_t stamp_ns = 0;
+  /// The frame is one this channel sent, handed back because the channel was opened to
+  /// receive its own frames (SocketCanOptions::receive_own; MSG_CONFIRM from the kernel): for
+  /// bus logs, never for the protocol.
+  bool own = false;
 };
 
 /// Outcome of Send().
@@ -68,6 +77,7 @@ enum class BusState : std::uint8_t { kErrorActive, kErrorWarning, kErrorPassive,
 struct ChannelStats {
   std::uint64_t tx_frames = 0;          ///< frames accepted for transmission
   std::uint64_t rx_frames = 0;          ///< data and remote frames delivered to Receive()
+  std::uint64_t rx_own_frames = 0;      ///< of those, this channel's own (ReceivedFrame::own)
   std::uint64_t rx_error_frames = 0;    ///< error frames delivered to Receive()
   std::uint64_t tx_dropped_full = 0;    ///< Send() refused: transmit buffer full
   std::uint64_t tx_dropped_busoff = 0;  ///< Send() refused: bus-off
@@ -101,6 +111,18 @@ class CanChannel {
   /// Takes the next received frame if there is one, without blocking. Real-time safe.
   /// @returns true and fills `out` when a frame was taken; false when none is waiting.
   virtual bool Receive(ReceivedFrame& out) noexcept = 0;
+
+  /// Queues `frames` for transmission in their order, without blocking. Real-time safe.
+  /// `status`, when not empty, must be as long as `frames` and receives each frame's outcome
+  /// (what Send() would have returned for it). A refused frame is counted as Send() counts it
+  /// and the frames after it are still tried.
+  /// @returns the number of frames queued (SendStatus::kOk).
+  virtual std::size_t SendBatch(std::span<const CanFrame> frames,
+                                std::span<SendStatus> status = {}) noexcept;
+
+  /// Takes up to `out.size()` waiting frames, oldest first, without blocking. Real-time safe.
+  /// @returns how many were taken; fewer than `out.size()` means none is left waiting.
+  virtual std::size_t ReceiveBatch(std::span<ReceivedFrame> out) noexcept;
 
   /// Blocks until a frame can be received or `timeout` has passed.
   /// @returns true when Receive() will now return a frame.

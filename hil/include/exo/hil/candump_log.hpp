@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iosfwd>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -40,6 +41,15 @@ struct CandumpRecord {
   CanFrame frame;
   friend bool operator==(const CandumpRecord&, const CandumpRecord&) = default;
 };
+
+/// Longest `ID#DATA` text of one frame [characters]: 8 id digits, "##", the flags nibble and 64
+/// data bytes.
+inline constexpr std::size_t kCandumpFrameTextMax = 8 + 2 + 1 + 2 * kCanFdMaxDlen;
+
+/// Formats a whole line `(sec.usec) iface ID#DATA` (no newline) into `out` without allocating.
+/// @returns the characters written, or 0 when `out` is too short for the line.
+std::size_t FormatCandumpLine(std::int64_t stamp_us, std::string_view iface, const CanFrame& frame,
+                              std::span<char> out) noexcept;
 
 /// Formats the `ID#DATA` part of a line (can-utils' "compact frame" text), no newline. Of a
 /// frame that is not Valid() with a len above 64, the 64 bytes it holds are printed.
@@ -114,6 +124,47 @@ class CandumpWriter {
   std::filesystem::path path_;
   std::ofstream out_;
   std::uint64_t lines_ = 0;
+};
+
+/// Writes the `candump -l` log of a channel's frames from the real-time loop: each Record()
+/// formats one line into a buffer allocated at open (no allocation, no system call); the buffer
+/// goes to the file with one write(2) once it holds `flush_bytes` or more, and at Flush(). So a
+/// bus log costs a system call per some thousand frames, not one per frame, and no process of
+/// its own (candump). The lines are those of can-utils' `candump -l` for the same frames.
+///
+/// Lifecycle: construct = open (throws std::runtime_error naming the file); Record(), Flush()
+/// (noexcept; a failed write loses the lines it held and is counted, LinesLost()); destroy =
+/// Flush() + close. Single-threaded. Not copyable or movable.
+class CandumpRecorder {
+ public:
+  /// Opens (truncates) `path`. `buffer_bytes` >= 4096.
+  explicit CandumpRecorder(const std::filesystem::path& path, std::size_t buffer_bytes = 1 << 20);
+  CandumpRecorder(const CandumpRecorder&) = delete;
+  CandumpRecorder& operator=(const CandumpRecorder&) = delete;
+  CandumpRecorder(CandumpRecorder&&) = delete;
+  CandumpRecorder& operator=(CandumpRecorder&&) = delete;
+  ~CandumpRecorder();
+
+  /// One line for `frame` on `iface` at `stamp_ns` [ns since the Unix epoch] (truncated to us
+  /// as candump does). Real-time safe.
+  void Record(std::int64_t stamp_ns, std::string_view iface, const CanFrame& frame) noexcept;
+  /// Writes out what is buffered. @returns false when a write failed (since open).
+  bool Flush() noexcept;
+  [[nodiscard]] std::uint64_t LinesRecorded() const noexcept { return lines_; }
+  /// Lines lost to failed writes (disk full, I/O error).
+  [[nodiscard]] std::uint64_t LinesLost() const noexcept { return lost_; }
+  [[nodiscard]] const std::filesystem::path& path() const noexcept { return path_; }
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+  std::vector<char> buffer_;
+  std::size_t used_ = 0;
+  std::size_t lines_in_buffer_ = 0;
+  std::size_t flush_bytes_ = 0;
+  std::uint64_t lines_ = 0;
+  std::uint64_t lost_ = 0;
+  bool failed_ = false;
 };
 
 }  // namespace exo::hil

@@ -9,6 +9,12 @@
 /// loop for asynchronous users, see Socket()). Opening, options and binding go through Asio; the
 /// real-time calls use the descriptor directly, because Asio exposes neither recvmsg's ancillary
 /// data (the kernel receive timestamp, the drop counter) nor a wait that is allocation-free:
+///  - SendBatch() / ReceiveBatch(): sendmmsg / recvmmsg of up to 64 frames a call, with the
+///    same per-frame outcome and counters as Send() / Receive() (CanChannel's contract); they
+///    are socket calls, not driver calls, so they work on every SocketCAN driver (vcan, gs_usb,
+///    PEAK, Kvaser). With receive_own the frames this socket sent come back marked
+///    ReceivedFrame::own (MSG_CONFIRM), in the interface's order and with the kernel's
+///    timestamp: what a bus log needs to hold the same lines as candump.
 ///  - Receive(): recvmsg(MSG_DONTWAIT) of one struct can_frame / canfd_frame with the cmsgs
 ///    SO_TIMESTAMPNS (-> ReceivedFrame::stamp_ns, CLOCK_REALTIME, ns) and SO_RXQ_OVFL (the
 ///    kernel's count of frames dropped because the socket's receive buffer was full ->
@@ -40,6 +46,7 @@
 /// run under scripts/vcan-run.
 
 #include <linux/can.h>
+#include <sys/socket.h>
 
 #include <array>
 #include <atomic>
@@ -118,6 +125,11 @@ class SocketCanChannel final : public CanChannel {
   void SetFilters(std::span<const CanFilter> filters) override;
   SendStatus Send(const CanFrame& frame) noexcept override;
   bool Receive(ReceivedFrame& out) noexcept override;
+  /// sendmmsg(2) of up to 64 frames per call; see CanChannel::SendBatch.
+  std::size_t SendBatch(std::span<const CanFrame> frames,
+                        std::span<SendStatus> status = {}) noexcept override;
+  /// recvmmsg(2) of up to 64 frames per call; see CanChannel::ReceiveBatch.
+  std::size_t ReceiveBatch(std::span<ReceivedFrame> out) noexcept override;
   /// poll(2) for readability. A pending socket error (e.g. ENETDOWN after the interface went
   /// down) is taken into ChannelStats::last_errno and the wait goes on.
   bool Wait(std::chrono::nanoseconds timeout) noexcept override;
@@ -146,6 +158,14 @@ class SocketCanChannel final : public CanChannel {
   /// Takes the socket's pending error (SO_ERROR) into the stats.
   void TakeSocketError() noexcept;
   void NoteErrno(int err) noexcept;
+  /// Converts `frame` into `k` (`size` bytes); kOk, or the refusal (counted) Send() returns.
+  SendStatus Precheck(const CanFrame& frame, ::canfd_frame& k, std::size_t& size) noexcept;
+  /// Counts a failed send with errno `err`; returns its status.
+  SendStatus CountSendError(int err) noexcept;
+  /// Fills `out` from one received message (`n` bytes of `k`, ancillary data in `msg`) and
+  /// counts it; false (counted as a drop) when it is not a CAN frame.
+  bool TakeMessage(const msghdr& msg, const ::canfd_frame& k, std::size_t n,
+                   ReceivedFrame& out) noexcept;
 
   std::unique_ptr<boost::asio::io_context> own_io_;  // only for the io-less constructor
   Socket socket_;
@@ -159,6 +179,7 @@ class SocketCanChannel final : public CanChannel {
   std::atomic<BusState> state_{BusState::kErrorActive};
   std::atomic<std::uint64_t> tx_frames_{0};
   std::atomic<std::uint64_t> rx_frames_{0};
+  std::atomic<std::uint64_t> rx_own_frames_{0};
   std::atomic<std::uint64_t> rx_error_frames_{0};
   std::atomic<std::uint64_t> tx_dropped_full_{0};
   std::atomic<std::uint64_t> tx_dropped_busoff_{0};

@@ -18,6 +18,7 @@
 
 #include <array>
 #include <cstdint>
+#include <filesystem>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -33,6 +34,9 @@
 
 namespace exo::controller {
 
+/// Lock-step: one cycle in this many is timed (RunSummary::timed_cycles).
+inline constexpr std::uint64_t kLockStepTimingStride = 16;
+
 /// What the command line may change on top of the configuration file.
 struct RuntimeOptions {
   std::vector<std::string> interfaces;  ///< per bus; empty = the bus map's names
@@ -41,6 +45,9 @@ struct RuntimeOptions {
   /// supervisor's walls and hold damping are not sent either): the unpowered baseline the
   /// closed-loop test compares against.
   bool passive = false;
+  /// candump -l log of every frame on the buses, ours included (HardwareOptions::bus_log);
+  /// empty = none.
+  std::filesystem::path bus_log;
 };
 
 /// Interaction figures of one cuff over the cycles after the tare.
@@ -73,7 +80,10 @@ struct RunSummary {
   std::uint64_t realtime_overruns = 0;  ///< real-time pacing: ticks missed
   double compute_max_us = 0.0;          ///< longest read+signals+law+supervisor [us]
   double compute_sum_us = 0.0;
-  double write_sum_us = 0.0;  ///< Write(): mirrors, RPDO packing and the send system calls
+  double write_sum_us = 0.0;  ///< Write(): mirrors, RPDO packing and (real time) the send call
+  /// Cycles whose compute and write were timed: all in real-time pacing, one in
+  /// kLockStepTimingStride in lock-step (each clock read is a system call under UML).
+  std::uint64_t timed_cycles = 0;
   double wall_s = 0.0;        ///< run time [s]
   std::uint64_t log_written = 0, log_dropped = 0;
 };

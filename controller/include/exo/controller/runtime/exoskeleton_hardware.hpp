@@ -22,6 +22,11 @@
 ///  - run: per cycle StartCycle() (SYNC on every bus), Spin() until CycleComplete() or a
 ///    deadline, Read(), the caller's computation, Write() (controlwords and target torques into
 ///    the mirrors, then every RPDO). All noexcept and allocation-free; drops are counted.
+///    Frames go out in batches (canopen::BatchingSink, one sendmmsg per bus): StartCycle() and
+///    Spin() send what is queued; Write() sends its RPDOs at once in real-time pacing and, in
+///    lock-step, leaves them for the next StartCycle() to send with its SYNC in one call (RPDOs
+///    first, so the order on the bus is that of unbatched sends). Spin() takes the frames a
+///    batch at a time (ReceiveBatch, one recvmmsg drains a socket).
 ///  - Deactivate(): the safe state, sent on the bus: target torque 0 with quick stop (0x0002)
 ///    until every drive left Operation enabled or `quick_stop_cycles` passed, then disable
 ///    voltage (0x0000) until every statusword confirms it or `disable_cycles` passed; stop
@@ -41,6 +46,7 @@
 #include "exo/controller/law/control_law.hpp"
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/can_channel.hpp"
+#include "exo/hil/candump_log.hpp"
 #include "exo/hil/canopen/emcy.hpp"
 #include "exo/hil/canopen/master.hpp"
 #include "exo/hil/drive_bringup.hpp"
@@ -134,6 +140,10 @@ struct HardwareOptions {
   bool lock_step = true;       ///< bring-up and shutdown cycles paced by the frames
   /// Lock-step: longest wait for a cycle's frames before the next cycle [ns].
   std::int64_t frame_timeout_ns = 100'000'000;
+  /// Bus log (candump -l) of every frame on every bus, our own included, with the kernel's
+  /// timestamps; empty = none. The default channels are then opened to receive their own
+  /// frames (a test's ChannelFactory decides for itself).
+  std::filesystem::path bus_log;
 };
 
 class ExoskeletonHardware;
@@ -208,7 +218,8 @@ class ExoskeletonHardware {
 
   // ---- run time (noexcept, no allocation) ----
 
-  /// Sends SYNC on every bus and starts collecting this cycle's frames.
+  /// Sends SYNC on every bus (after whatever is queued: the RPDOs of a lock-step Write()) and
+  /// starts collecting this cycle's frames.
   void StartCycle(std::int64_t now_ns) noexcept;
   /// Receives every waiting frame on every bus and hands it to the master or sensor decoder;
   /// runs the masters' timers (heartbeats, SDO).
@@ -219,7 +230,8 @@ class ExoskeletonHardware {
   /// This cycle's state; counts the missing frames (call once per cycle, after collecting).
   void Read(HardwareState& out) noexcept;
   /// Controlword and target torque (N m -> per mille, rounded, clamped to the drive's 0x6072 and
-  /// to int16) into every mirror, then every RPDO on every bus.
+  /// to int16) into every mirror, then every RPDO on every bus (sent now in real-time pacing,
+  /// with the next StartCycle()'s SYNC in lock-step).
   void Write(const HardwareCommand& command) noexcept;
   /// Waits for frames on the channels (poll(2) for SocketCAN, the first channel otherwise).
   void WaitForFrames(std::int64_t timeout_ns) noexcept;
@@ -247,6 +259,8 @@ class ExoskeletonHardware {
   void CollectCycle(RuntimeClock& clock, std::int64_t start) noexcept;
   [[nodiscard]] bool BusFramesIn(const Bus& bus) const noexcept;
   void NoteBusCycle(Bus& bus);
+  /// Sends every frame the masters queued (one SendBatch() per bus).
+  void FlushAll() noexcept;
 
   HardwareOptions options_;
   ChannelFactory factory_;
@@ -255,6 +269,8 @@ class ExoskeletonHardware {
   std::array<std::unique_ptr<Joint>, kJoints> joints_;
   std::array<std::unique_ptr<Sensor>, kCuffs> sensors_;
   std::unique_ptr<hil::SocketCanPoller> poller_;  // when every channel is a SocketCanChannel
+  std::unique_ptr<hil::CandumpRecorder> bus_log_;  // HardwareOptions::bus_log
+  std::array<hil::ReceivedFrame, 64> rx_{};        // one ReceiveBatch() of Spin()
   WriteStats write_stats_;
   JointVector last_torque_ = JointVector::Zero();
   std::uint64_t cycle_ = 0;

@@ -40,6 +40,11 @@
 /// 0x6077 and 0x6072 feed its I²t monitor; a trip calls Cia402Drive::Fault(0x2310) (EMCY after
 /// the TPDOs of SYNC k, Fault in the TPDO of SYNC k + 1) unless the drive is already faulted.
 ///
+/// I/O (docs/simulator.md "Closed-loop throughput"): frames are taken from each channel a batch
+/// at a time (ReceiveBatch) and what the devices emit is sent a batch at a time (FlushTx): on
+/// SocketCAN a lock-step cycle costs one recvmmsg and one sendmmsg per bus, not a system call
+/// per frame. The order of frames on each bus is the order the devices emitted them.
+///
 /// Configuration (the constructor) throws std::runtime_error naming the bus map entry and what
 /// is wrong. Service(), Poll() and the accessors are noexcept and allocate nothing. Single
 /// threaded: one thread calls Start(), Service() and Poll() with one monotonic clock [ns].
@@ -53,6 +58,7 @@
 
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/can_channel.hpp"
+#include "exo/hil/candump_log.hpp"
 #include "exo/hil/cia402/drive.hpp"
 #include "exo/sim/devices/bus_load.hpp"
 #include "exo/sim/devices/fault_injection.hpp"
@@ -146,6 +152,10 @@ class SimBus {
   /// Sets the cycle observer (null: none); it must outlive its use.
   void SetObserver(CycleObserver* observer) noexcept { observer_ = observer; }
 
+  /// Records every frame taken from the channels (the devices' own too, when the channels were
+  /// opened to receive their own frames) into `log` (null: none); it must outlive its use.
+  void SetBusLog(hil::CandumpRecorder* log) noexcept { bus_log_ = log; }
+
   /// Sets the emitter of bus faults' error frames (see the file comment).
   void SetErrorFrameEmitter(ErrorFrameEmitter emitter) { emitter_ = std::move(emitter); }
   /// Schedules `faults` (replacing any before). Targets: a drive by joint name or node id, a
@@ -162,8 +172,11 @@ class SimBus {
   /// Takes every frame waiting on every channel (except buses held at the SYNC barrier) and
   /// acts on it; steps the physics when a cycle completes (see the file comment); then Poll().
   void Service(std::int64_t now_ns) noexcept;
-  /// Device timers (heartbeats, SDO and RPDO timeouts, fault reactions).
+  /// Device timers (heartbeats, SDO and RPDO timeouts, fault reactions); then FlushTx().
   void Poll(std::int64_t now_ns) noexcept;
+  /// Sends what the devices emitted, one batch per bus (CanChannel::SendBatch). Start(),
+  /// Poll() (so Service()) and every cycle, before its physics, call it.
+  void FlushTx() noexcept;
   [[nodiscard]] std::size_t num_buses() const noexcept { return buses_.size(); }
   [[nodiscard]] const std::string& bus_name(std::size_t bus) const noexcept;
   [[nodiscard]] std::uint32_t bitrate(std::size_t bus) const noexcept;
@@ -238,6 +251,7 @@ class SimBus {
   std::vector<DriveSlot> drives_;
   std::vector<SensorSlot> sensors_;
   CycleObserver* observer_ = nullptr;
+  hil::CandumpRecorder* bus_log_ = nullptr;
   ErrorFrameEmitter emitter_;
   std::vector<ScheduledFault> faults_;
   int sub_steps_per_cycle_ = 1;

@@ -1,0 +1,16 @@
+# The closed loop's I/O over real SocketCAN (label `vcan`, through scripts/vcan-run):
+# - the bus logs exo-sim and exo-controller write themselves equal candump's capture of the same
+#   run (issue 11: a bus log without a third process);
+# - two loops side by side on vcan0 and vcan1, each seeing only its own frames (parallel runs).
+include(${PROJECT_SOURCE_DIR}/tests/vcan/VcanTest.cmake)
+
+exo_add_vcan_test(NAME exo_loop_buslog_matches_candump
+                  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/buslog_matches_candump.sh
+                          $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>
+                          ${PROJECT_SOURCE_DIR}
+                  COUNT 1 TIMEOUT 300)
+exo_add_vcan_test(NAME exo_loop_parallel_loops
+                  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/parallel_loops.sh
+                          $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>
+                          ${PROJECT_SOURCE_DIR}
+                  COUNT 2 TIMEOUT 420)
