@@ -47,7 +47,8 @@ options:
   --log FILE        per-cycle signal log (CSV, docs/controller.md); default: the config's log.path
   --log-bus FILE    candump -l log of every frame on the buses, the controller's own included,
                     with the kernel's timestamps (for runs on hardware: no candump process)
-  --lock-step       next SYNC as soon as the cycle's frames are in (default of the config)
+  --lock-step       next SYNC as soon as the cycle's frames are in (default of the config);
+                    the process then runs under SCHED_BATCH (one wake-up per cycle)
   --real-time       SYNC every period from the monotonic clock
   --heartbeat-timeout-ms N
                     heartbeat loss time, both ways [ms] (config bringup.heartbeat_timeout_ms)
@@ -174,6 +175,13 @@ int main(int argc, char** argv) {
     return 2;
   }
   tool::InstallStopHandlers();
+  // Lock-step: SCHED_BATCH, so that exo-sim's answers to a SYNC are taken in one wake-up
+  // (docs/simulator.md "Closed-loop throughput"). Real time keeps the policy it was started
+  // with (chrt -f for a real-time priority on hardware).
+  if (config.pacing == ctl::Pacing::kLockStep) {
+    const std::string why = tool::UseBatchScheduling();
+    if (!why.empty()) std::fprintf(stderr, "exo-controller: note: SCHED_BATCH refused (%s)\n", why.c_str());
+  }
 
   const ctl::ExoskeletonHardware& hw = runtime->hardware();
   std::printf(

@@ -451,7 +451,7 @@ std::size_t SocketCanChannel::ReceiveBatch(std::span<ReceivedFrame> out) noexcep
   // Up to kBatch frames per recvmmsg(2) (MSG_DONTWAIT: it returns what is queued, stopping at
   // the first empty read), so one call drains the socket unless more than kBatch wait.
   constexpr std::size_t kBatch = 64;
-  std::array<::canfd_frame, kBatch> k;  // NOLINT(cppcoreguidelines-pro-type-member-init)
+  std::array<::canfd_frame, kBatch> k;    // NOLINT(cppcoreguidelines-pro-type-member-init)
   std::array<RxControl, kBatch> control;  // NOLINT(cppcoreguidelines-pro-type-member-init)
   std::array<iovec, kBatch> iov{};
   std::array<mmsghdr, kBatch> msg{};
@@ -490,32 +490,33 @@ void SocketCanChannel::TakeSocketError() noexcept {
 }
 
 namespace {
-/// poll(2) with a nanosecond timeout (ppoll), restarted on EINTR with the remaining time.
-int PollFor(pollfd* fds, nfds_t n, std::chrono::steady_clock::time_point deadline) noexcept {
+/// A wait's timeout as ppoll(2) takes it, clamped to [0, one year].
+timespec TimeoutSpec(std::chrono::nanoseconds timeout) noexcept {
+  const auto max_wait = std::chrono::hours(24 * 365);
+  const auto ns = std::clamp<std::chrono::nanoseconds>(timeout, std::chrono::nanoseconds::zero(),
+                                                       max_wait)
+                      .count();
+  return timespec{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
+}
+
+/// ppoll(2), restarted on EINTR. Linux writes the time not slept back into `left`, so a wait
+/// that goes on (after EINTR or a socket error) goes on with what is left without reading the
+/// clock: a wait costs one system call (a clock read is one more under User-Mode Linux).
+int PollFor(pollfd* fds, nfds_t n, timespec& left) noexcept {
   for (;;) {
-    const auto left = std::max(deadline - std::chrono::steady_clock::now(),
-                               std::chrono::steady_clock::duration::zero());
-    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left).count();
-    const timespec ts{static_cast<time_t>(ns / 1'000'000'000),
-                      static_cast<long>(ns % 1'000'000'000)};
-    const int r = ::ppoll(fds, n, &ts, nullptr);
+    const int r = ::ppoll(fds, n, &left, nullptr);
     if (r >= 0 || errno != EINTR) return r;
   }
 }
 
-std::chrono::steady_clock::time_point DeadlineAfter(std::chrono::nanoseconds timeout) noexcept {
-  const auto now = std::chrono::steady_clock::now();
-  const auto max_wait = std::chrono::hours(24 * 365);  // keeps the sum from overflowing
-  return now +
-         std::clamp<std::chrono::nanoseconds>(timeout, std::chrono::nanoseconds::zero(), max_wait);
-}
+bool TimeLeft(const timespec& left) noexcept { return left.tv_sec > 0 || left.tv_nsec > 0; }
 }  // namespace
 
 bool SocketCanChannel::Wait(std::chrono::nanoseconds timeout) noexcept {
-  const auto deadline = DeadlineAfter(timeout);
+  timespec left = TimeoutSpec(timeout);
   for (;;) {
     pollfd p{fd_, POLLIN, 0};
-    const int r = PollFor(&p, 1, deadline);
+    const int r = PollFor(&p, 1, left);
     if (r < 0) {
       NoteErrno(errno);
       return false;
@@ -524,7 +525,7 @@ bool SocketCanChannel::Wait(std::chrono::nanoseconds timeout) noexcept {
     if ((p.revents & POLLIN) != 0) return true;
     if ((p.revents & POLLERR) != 0) {
       TakeSocketError();
-      if (std::chrono::steady_clock::now() < deadline) continue;
+      if (TimeLeft(left)) continue;
     }
     return false;
   }
@@ -570,11 +571,11 @@ std::size_t SocketCanPoller::Add(SocketCanChannel& channel) {
 }
 
 std::size_t SocketCanPoller::Wait(std::chrono::nanoseconds timeout) noexcept {
-  const auto deadline = DeadlineAfter(timeout);
+  timespec left = TimeoutSpec(timeout);
   std::array<pollfd, kMaxChannels> fds{};
   for (;;) {
     for (std::size_t i = 0; i < count_; ++i) fds[i] = pollfd{channels_[i]->fd_, POLLIN, 0};
-    const int r = PollFor(fds.data(), static_cast<nfds_t>(count_), deadline);
+    const int r = PollFor(fds.data(), static_cast<nfds_t>(count_), left);
     ready_ = 0;
     if (r <= 0) return 0;
     std::size_t n = 0;
@@ -588,7 +589,7 @@ std::size_t SocketCanPoller::Wait(std::chrono::nanoseconds timeout) noexcept {
         had_error = true;
       }
     }
-    if (n > 0 || !had_error || std::chrono::steady_clock::now() >= deadline) return n;
+    if (n > 0 || !had_error || !TimeLeft(left)) return n;
   }
 }
 

@@ -1,5 +1,7 @@
 #include "exo/hil/tool_support.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -9,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 #ifndef EXO_SOURCE_CONFIG_DIR
 #define EXO_SOURCE_CONFIG_DIR "config"
@@ -28,6 +31,13 @@ std::int64_t ClockNs(clockid_t id) noexcept {
 
 std::int64_t MonotonicNs() noexcept { return ClockNs(CLOCK_MONOTONIC); }
 std::int64_t WallNs() noexcept { return ClockNs(CLOCK_REALTIME); }
+
+std::string UseBatchScheduling() {
+  sched_param p{};
+  p.sched_priority = 0;
+  if (::sched_setscheduler(0, SCHED_BATCH, &p) != 0) return std::generic_category().message(errno);
+  return {};
+}
 
 void InstallStopHandlers() {
   struct sigaction sa {};

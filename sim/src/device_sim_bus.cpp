@@ -1,8 +1,8 @@
 #include <algorithm>
 #include <array>
-#include <span>
 #include <cctype>
 #include <cmath>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -65,6 +65,7 @@ struct SimBus::Bus final : hil::canopen::FlushListener {
   std::array<hil::ReceivedFrame, kRxBatch> rx{};
   std::size_t rx_next = 0;
   std::size_t rx_count = 0;
+  bool drained = false;  // this Service() found the channel empty
   [[nodiscard]] bool member() const noexcept { return !drives.empty() || !sensors.empty(); }
 };
 
@@ -202,6 +203,9 @@ void SimBus::Start(std::int64_t now_ns) noexcept {
 void SimBus::Service(std::int64_t now_ns) noexcept {
   // Frames are taken from a channel a batch at a time (one recvmmsg on SocketCAN drains it) and
   // acted on in bus order; a bus held at the SYNC barrier keeps the rest of its batch for later.
+  // A batch shorter than kRxBatch drained the channel: no second call in this Service() (what
+  // arrives meanwhile wakes the next wait).
+  for (auto& b : buses_) b->drained = false;
   bool progress = true;
   while (progress) {
     progress = false;
@@ -209,8 +213,10 @@ void SimBus::Service(std::int64_t now_ns) noexcept {
       Bus& bus = *buses_[b];
       while (!bus.held) {
         if (bus.rx_next == bus.rx_count) {
+          if (bus.drained) break;
           bus.rx_next = 0;
           bus.rx_count = bus.channel->ReceiveBatch(bus.rx);
+          bus.drained = bus.rx_count < bus.rx.size();
           if (bus.rx_count == 0) break;
           if (bus_log_ != nullptr) {
             for (std::size_t i = 0; i < bus.rx_count; ++i) {

@@ -36,7 +36,7 @@ namespace dev = exo::sim::devices;
 constexpr std::string_view kUsage =
     R"(usage: exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
                [--log-truth FILE] [--log-bus FILE] [--seed N] [--duration S]
-               [--fault SPEC]...
+               [--fault SPEC]... [--scheduling batch|normal]
 
 Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
 precision), and emulates every device of the bus map on SocketCAN: the CiA 402 drives (object
@@ -63,6 +63,9 @@ options:
                       (no candump process needed)
   --seed N            sensor noise seed; default: the configuration's sensors.seed
   --duration S        exit after S seconds; default: run until SIGINT / SIGTERM
+  --scheduling P      batch (default): SCHED_BATCH, so the master's frames of a cycle are taken
+                      in one wake-up instead of preempting it after the first (lock-step speed);
+                      normal: the default policy (real-time pacing on a loaded machine)
   --fault SPEC        inject a fault (repeatable; added to the configuration's `faults`):
                       KIND[=CODE]:TARGET@START[+DURATION], START and DURATION in simulated
                       seconds (SYNC count x cycle period; no DURATION: to the end). KIND:
@@ -125,6 +128,7 @@ struct Options {
   dev::SessionOptions session;
   std::vector<std::string> ifaces;
   double duration_s = -1.0;
+  bool batch_scheduling = true;
 };
 
 std::int64_t ParseInteger(const std::string& text, const std::string& option, std::int64_t lo) {
@@ -163,6 +167,12 @@ Options ParseArgs(int argc, char** argv) {
       o.session.truth_path = value();
     } else if (a == "--log-bus") {
       o.bus_log = value();
+    } else if (a == "--scheduling") {
+      const std::string v = value();
+      if (v != "batch" && v != "normal") {
+        throw std::invalid_argument("--scheduling: expected batch or normal, got '" + v + "'");
+      }
+      o.batch_scheduling = v == "batch";
     } else if (a == "--seed") {
       o.session.seed = static_cast<std::uint64_t>(ParseInteger(value(), "--seed", 0));
     } else if (a == "--fault") {
@@ -293,6 +303,10 @@ int Run(int argc, char** argv) {
   }
 
   exo::hil::tool::InstallStopHandlers();
+  if (opt.batch_scheduling) {
+    const std::string why = exo::hil::tool::UseBatchScheduling();
+    if (!why.empty()) std::fprintf(stderr, "exo-sim: note: SCHED_BATCH refused (%s)\n", why.c_str());
+  }
   dev::SimBus& bus = session->bus();
   bus.SetBusLog(bus_log.get());
   std::fprintf(stderr,

@@ -20,8 +20,8 @@ namespace exo::hil {
 namespace {
 
 CanFrame Numbered(std::uint32_t i) {
-  return CanFrame::Classic(0x100 + (i % 0x80), {static_cast<std::uint8_t>(i & 0xFF),
-                                                 static_cast<std::uint8_t>(i >> 8)});
+  return CanFrame::Classic(
+      0x100 + (i % 0x80), {static_cast<std::uint8_t>(i & 0xFF), static_cast<std::uint8_t>(i >> 8)});
 }
 
 TEST(CanChannelBatchTest, DefaultSendBatchIsFrameForFrameSend) {

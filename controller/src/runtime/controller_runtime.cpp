@@ -147,7 +147,8 @@ void ControllerRuntime::DrainFaults() noexcept {
 void ControllerRuntime::Cycle() noexcept {
   // Timed cycles: every one in real time; in lock-step one in kLockStepTimingStride, since under
   // User-Mode Linux each clock read is a system call (docs/simulator.md).
-  const bool timed = config_.pacing != Pacing::kLockStep || summary_.cycles % kLockStepTimingStride == 0;
+  const bool timed =
+      config_.pacing != Pacing::kLockStep || summary_.cycles % kLockStepTimingStride == 0;
   const std::int64_t t0 = timed ? SteadyNs() : 0;
   hardware_->Read(state_);
   ++summary_.cycles;

@@ -15,8 +15,8 @@
 /// Batches (docs/simulator.md "Closed-loop throughput"): SendBatch() and ReceiveBatch() move
 /// many frames per call. Their outcome is frame for frame what the same sequence of Send() or
 /// Receive() calls would give (order, status, counters); a channel whose transport has a cheaper
-/// way (sendmmsg / recvmmsg on SocketCAN) overrides them, the others inherit the loops. Channels cannot be copied or moved: two owners of one hardware handle is a
-/// bug.
+/// way (sendmmsg / recvmmsg on SocketCAN) overrides them, the others inherit the loops. Channels
+/// cannot be copied or moved: two owners of one hardware handle is a bug.
 
 #include <chrono>
 #include <cstdint>

@@ -22,7 +22,8 @@
 ///  - Send(): send(MSG_DONTWAIT); ENOBUFS/EAGAIN -> kBufferFull, other errors (ENETDOWN when the
 ///    interface went down) -> kError with ChannelStats::last_errno; while error frames report
 ///    bus-off, Send() refuses with kBusOff without calling the kernel.
-///  - Wait() and SocketCanPoller::Wait(): poll(2). Asio's socket.async_wait(wait_read) +
+///  - Wait() and SocketCanPoller::Wait(): ppoll(2), one system call and no clock read (the
+///    kernel hands back the time left for a wait that must go on). Asio's socket.async_wait(wait_read) +
 ///    io_context.run_for() was the alternative and is not used: Asio's epoll reactor is
 ///    edge-triggered and async_wait does no readiness check of its own, so a frame already queued
 ///    before the wait (e.g. left over after a Receive() loop stopped early) would not wake it;

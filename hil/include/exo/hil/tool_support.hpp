@@ -20,6 +20,15 @@ std::int64_t MonotonicNs() noexcept;
 /// Wall-clock time [ns since the Unix epoch].
 std::int64_t WallNs() noexcept;
 
+/// Puts the calling process under SCHED_BATCH (sched(7)): it keeps its fair share of the
+/// processors, but waking it never preempts the task that is running. In a lock-step loop the
+/// sender of a batch of frames is then not preempted by their reader after the first frame, so
+/// each side wakes once per cycle with the whole batch queued (docs/simulator.md "Closed-loop
+/// throughput": 8 to 1 wake-ups per cycle inside User-Mode Linux). Needs no privilege.
+/// Not for real-time pacing of real hardware, where a late wake-up is a late cycle.
+/// @returns an empty string, or why the kernel refused (errno text).
+std::string UseBatchScheduling();
+
 /// Installs handlers so that SIGINT and SIGTERM set StopRequested() instead of killing.
 void InstallStopHandlers();
 /// True after SIGINT or SIGTERM.

@@ -18,8 +18,8 @@
 
 #include <array>
 #include <cstdint>
-#include <filesystem>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -84,7 +84,7 @@ struct RunSummary {
   /// Cycles whose compute and write were timed: all in real-time pacing, one in
   /// kLockStepTimingStride in lock-step (each clock read is a system call under UML).
   std::uint64_t timed_cycles = 0;
-  double wall_s = 0.0;        ///< run time [s]
+  double wall_s = 0.0;  ///< run time [s]
   std::uint64_t log_written = 0, log_dropped = 0;
 };
 

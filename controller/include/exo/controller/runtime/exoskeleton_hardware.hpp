@@ -268,7 +268,7 @@ class ExoskeletonHardware {
   std::vector<std::unique_ptr<Bus>> buses_;
   std::array<std::unique_ptr<Joint>, kJoints> joints_;
   std::array<std::unique_ptr<Sensor>, kCuffs> sensors_;
-  std::unique_ptr<hil::SocketCanPoller> poller_;  // when every channel is a SocketCanChannel
+  std::unique_ptr<hil::SocketCanPoller> poller_;   // when every channel is a SocketCanChannel
   std::unique_ptr<hil::CandumpRecorder> bus_log_;  // HardwareOptions::bus_log
   std::array<hil::ReceivedFrame, 64> rx_{};        // one ReceiveBatch() of Spin()
   WriteStats write_stats_;
