@@ -2,14 +2,17 @@
 // (scripts/bench-sim-rtf, docs/simulator.md "Real-time factor"). It is no CANopen master: it
 // resets and starts the nodes by NMT, starts the F/T sensors, then sends SYNC, waits for the
 // cycle's answers (a count of frames) and sends the next SYNC at once, N times, and prints
-// simulated time / wall time. Raw SocketCAN, blocking; nothing else runs.
+// simulated time / wall time. Raw SocketCAN, blocking (poll + recvmmsg), SCHED_BATCH; nothing
+// else runs.
 #include <linux/can.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/uio.h>
 #include <unistd.h>
 
+#include <array>
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -22,6 +25,8 @@
 #include <string_view>
 #include <system_error>
 #include <vector>
+
+#include "exo/hil/tool_support.hpp"
 
 namespace {
 
@@ -93,6 +98,22 @@ class RawCan {
       }
       ::usleep(100);
     }
+  }
+  /// Waits up to `timeout_ms` for frames and takes what is queued, up to out.size(), with one
+  /// recvmmsg. @returns the frames taken, 0 on timeout.
+  template <std::size_t N>
+  std::size_t ReceiveSome(std::array<can_frame, N>& out, int timeout_ms) const {
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, timeout_ms) <= 0) return 0;
+    std::array<iovec, N> iov{};
+    std::array<mmsghdr, N> msg{};
+    for (std::size_t i = 0; i < N; ++i) {
+      iov[i] = iovec{&out[i], sizeof(can_frame)};
+      msg[i].msg_hdr.msg_iov = &iov[i];
+      msg[i].msg_hdr.msg_iovlen = 1;
+    }
+    const int n = ::recvmmsg(fd_, msg.data(), N, MSG_DONTWAIT, nullptr);
+    return n > 0 ? static_cast<std::size_t>(n) : 0;
   }
   /// Waits up to `timeout_ms` for a frame. @returns false on timeout.
   bool Receive(can_frame& f, int timeout_ms) const {
@@ -192,23 +213,39 @@ int main(int argc, char** argv) {
     while (can.Receive(f, 0)) {
     }
 
+    // As exo-controller in lock-step: SCHED_BATCH, one wake-up per cycle (docs/simulator.md).
+    const std::string why = exo::hil::tool::UseBatchScheduling();
+    if (!why.empty()) std::fprintf(stderr, "exo-lockstep-sync: note: SCHED_BATCH refused (%s)\n", why.c_str());
     long timeouts = 0;
     std::uint64_t frames = 0;
     std::chrono::steady_clock::time_point t0;
+    std::array<can_frame, 64> batch{};
     for (long c = 0; c < warmup + cycles; ++c) {
       if (c == warmup) t0 = std::chrono::steady_clock::now();
       can.Send(0x080, {});
       long got = 0;
-      const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-      while (got < answers) {
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-                              until - std::chrono::steady_clock::now())
-                              .count();
-        if (left < 0 || !can.Receive(f, static_cast<int>(std::max<long>(left, 1)))) {
+      // The first wait takes the whole timeout; a cycle whose frames come in parts reads the
+      // clock for the rest.
+      std::chrono::steady_clock::time_point until{};
+      for (bool first = true; got < answers; first = false) {
+        long left = timeout_ms;
+        if (!first) {
+          if (until == std::chrono::steady_clock::time_point{}) {
+            until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+          }
+          left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                     until - std::chrono::steady_clock::now())
+                     .count();
+        }
+        const std::size_t n =
+            left < 0 ? 0 : can.ReceiveSome(batch, static_cast<int>(std::max<long>(left, 1)));
+        if (n == 0) {
           ++timeouts;
           break;
         }
-        if ((f.can_id & CAN_ERR_FLAG) == 0) ++got;
+        for (std::size_t i = 0; i < n; ++i) {
+          if ((batch[i].can_id & CAN_ERR_FLAG) == 0) ++got;
+        }
       }
       if (c >= warmup) frames += static_cast<std::uint64_t>(got);
     }
