@@ -54,7 +54,9 @@ run() {
   mkdir -p "$d"
   local fault_args=()
   for f in "$@"; do fault_args+=(--fault "$f"); done
-  candump -L -r 8388608 "vcan0,0:0,#FFFFFFFF" > "$d/candump.log" &
+  # 64 MiB of socket buffer: candump writes a line per frame and falls behind the lock-step
+  # loop; what it has not written yet waits in its socket (and is written before it stops).
+  candump -L -r 67108864 "vcan0,0:0,#FFFFFFFF" > "$d/candump.log" &
   local cap=$!
   pids+=($cap)
   sleep 0.2
@@ -85,7 +87,9 @@ run() {
   if [ "$sigint_at" -gt 0 ]; then
     for ((i = 0; i < 3000; i++)); do
       kill -0 "$ctl" 2>/dev/null || break
-      [ "$(grep -c ' 080#$' "$d/candump.log")" -ge "$sigint_at" ] && break
+      # The controller's own row count (its signal log's writer flushes every 10 ms): the
+      # capture would be the wrong clock, candump lags behind a loop this fast.
+      [ -f "$d/signals.csv" ] && [ "$(wc -l < "$d/signals.csv")" -gt "$sigint_at" ] && break
       sleep 0.1
     done
     kill -INT "$ctl" 2>/dev/null
@@ -94,6 +98,12 @@ run() {
   echo "$rc" > "$d/controller.rc"
   sleep 0.3
   kill -INT "$sim" 2>/dev/null; wait "$sim" 2>/dev/null
+  # candump writes line by line and lags behind the lock-step loop (one wake-up per cycle, about
+  # 1 ms under User-Mode Linux): let it write out what its socket holds before it is stopped.
+  local prev=-1 cur k
+  for ((k = 0; k < 150; k++)); do
+    cur=$(stat -c %s "$d/candump.log"); [ "$cur" = "$prev" ] && break; prev=$cur; sleep 0.2
+  done
   kill -INT "$cap" 2>/dev/null; wait "$cap" 2>/dev/null
   pids=()
   echo "faults: $name: exo-controller exit $rc after $(/usr/bin/python3 -c \

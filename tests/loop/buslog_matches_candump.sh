@@ -27,12 +27,17 @@ done
 ctl_rc=$?
 sleep 0.3
 kill -INT "$simpid"; wait "$simpid"; sim_rc=$?
-sleep 0.3
+# candump writes line by line and lags behind a fast loop: let it write out what its socket
+# holds (its output stops growing) before it is stopped.
+prev=-1
+for ((k = 0; k < 150; k++)); do
+  cur=$(stat -c %s "$work/candump.log"); [ "$cur" = "$prev" ] && break; prev=$cur; sleep 0.2
+done
 kill -INT "$cap"; wait "$cap" 2>/dev/null
 pids=()
 if [ "$ctl_rc" -ne 0 ] || [ "$sim_rc" -ne 0 ]; then
   echo "FAIL: exo-controller exit $ctl_rc, exo-sim exit $sim_rc"
-  tail -5 "$work/ctl.out" "$work/ctl.err" "$work/sim.err"
+  tail -n 5 "$work/ctl.out" "$work/ctl.err" "$work/sim.err"
   exit 1
 fi
 grep 'bus log' "$work/sim.err"

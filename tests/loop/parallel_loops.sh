@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Two closed loops side by side, each exo-sim + exo-controller on its own vcan interface (vcan0:
-# bas+fcm on elbow_flexion@1.5, vcan1: ff on shoulder_flexion@1.0), running at the same time.
+# bas+fcm on elbow_flexion@1.5, vcan1: ff on shoulder_flexion@1.5), running at the same time.
 # Each must complete as it would alone (exit 0, every drive enabled, no missed frame), and each
 # bus log must show its own loop only: every steady cycle on it carries exactly one SYNC, one
 # TPDO1 and one TPDO2 of each of the nine drives, one RPDO1 of each and two frames of each of the
@@ -20,7 +20,7 @@ start_loop() {  # name iface scenario method
   eval "${n}_sim=$!"; pids+=($!)
 }
 start_loop a vcan0 elbow_flexion@1.5 bas+fcm
-start_loop b vcan1 shoulder_flexion@1.0 ff
+start_loop b vcan1 shoulder_flexion@1.5 ff
 for ((i = 0; i < 900; i++)); do
   grep -q 'exo-sim: scenario' "$work/a.sim.err" && grep -q 'exo-sim: scenario' "$work/b.sim.err" && break
   sleep 0.1
@@ -40,7 +40,7 @@ pids=()
 echo "exit status: controller A $rca, B $rcb; exo-sim A $rsa, B $rsb"
 for n in a b; do grep -h 'summary: method\|summary: missed' "$work/$n.ctl.out"; done
 if [ "$rca" -ne 0 ] || [ "$rcb" -ne 0 ] || [ "$rsa" -ne 0 ] || [ "$rsb" -ne 0 ]; then
-  for n in a b; do tail -5 "$work/$n.ctl.out" "$work/$n.ctl.err" "$work/$n.sim.err"; done
+  for n in a b; do tail -n 5 "$work/$n.ctl.out" "$work/$n.ctl.err" "$work/$n.sim.err"; done
   echo FAIL; exit 1
 fi
 /usr/bin/python3 - "$work" "$cycles" <<'PY'
