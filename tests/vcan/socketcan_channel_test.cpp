@@ -20,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 #include <system_error>
+#include <array>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -725,6 +726,132 @@ TEST(SocketCanChannelTest, RealTimeCallsDoNotAllocate) {
   }
   EXPECT_EQ(exo::test::AllocationCount() - before, 0);
   EXPECT_EQ(b.Stats().rx_frames, 100U);
+}
+
+
+TEST(SocketCanChannelTest, BatchesKeepOrderAcrossManySystemCalls) {
+  SocketCanOptions big;
+  big.rcvbuf = 8U << 20;  // the 300 frames wait in the socket until the batch reads
+  SocketCanChannel rx("vcan2", big);
+  SocketCanChannel tx("vcan2");
+  // 300 frames in one SendBatch: more than one sendmmsg (64 a call), one status each.
+  std::vector<CanFrame> frames;
+  for (std::uint32_t i = 0; i < 300; ++i) {
+    CanFrame f = CanFrame::Classic(0x100 + (i % 0x500), {0, 0, 0, 0}, i % 5 == 0);
+    PutLe<std::uint32_t>(f.data, 0, i);
+    frames.push_back(f);
+  }
+  std::vector<SendStatus> status(frames.size(), SendStatus::kError);
+  ASSERT_EQ(tx.SendBatch(frames, status), frames.size());
+  for (std::size_t i = 0; i < status.size(); ++i) ASSERT_EQ(status[i], SendStatus::kOk) << i;
+  EXPECT_EQ(tx.Stats().tx_frames, 300U);
+  ASSERT_TRUE(rx.Wait(1s));
+  // ReceiveBatch drains in calls of up to out.size(); a short batch means nothing is left.
+  std::vector<ReceivedFrame> out(100);
+  std::vector<ReceivedFrame> got;
+  for (int calls = 0; calls < 10 && got.size() < frames.size(); ++calls) {
+    const std::size_t n = rx.ReceiveBatch(out);
+    got.insert(got.end(), out.begin(), out.begin() + static_cast<std::ptrdiff_t>(n));
+  }
+  ASSERT_EQ(got.size(), frames.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    ASSERT_EQ(got[i].frame, frames[i]) << "frame " << i << " out of order or changed";
+    ASSERT_FALSE(got[i].own);
+    if (i > 0) {
+      ASSERT_GE(got[i].stamp_ns, got[i - 1].stamp_ns);
+    }
+  }
+  EXPECT_EQ(rx.ReceiveBatch(out), 0U);
+  EXPECT_EQ(rx.Stats().rx_frames, 300U);
+  EXPECT_EQ(rx.Stats().rx_dropped, 0U);
+}
+
+TEST(SocketCanChannelTest, SendBatchOnAFullQueueRefusesFrameForFrameAsSendWould) {
+  if (!Root()) GTEST_SKIP() << "needs root to attach a qdisc to vcan2";
+  constexpr unsigned kQueued = 10;
+  const PluggedQueue plug("vcan2", kQueued * CAN_MTU);
+  ASSERT_TRUE(plug.Ok()) << "tc qdisc add dev vcan2 root plug failed (sch_plug missing?)";
+  SocketCanChannel tx("vcan2");
+  SocketCanChannel rx("vcan2");
+  std::vector<CanFrame> frames;
+  for (unsigned i = 0; i < kQueued + 3; ++i) {
+    frames.push_back(CanFrame::Classic(0x321, {static_cast<std::uint8_t>(i)}));
+  }
+  CanFrame bad = frames[2];
+  bad.len = 9;  // invalid: refused before the kernel, the others still tried
+  frames.insert(frames.begin() + 2, bad);
+  std::vector<SendStatus> status(frames.size(), SendStatus::kOk);
+  EXPECT_EQ(tx.SendBatch(frames, status), kQueued);
+  EXPECT_EQ(status[2], SendStatus::kInvalidFrame);
+  unsigned ok = 0;
+  for (std::size_t i = 0; i < status.size(); ++i) {
+    if (i == 2) continue;
+    if (ok < kQueued) {
+      EXPECT_EQ(status[i], SendStatus::kOk) << i;
+      ++ok;
+    } else {
+      EXPECT_EQ(status[i], SendStatus::kBufferFull) << i;
+    }
+  }
+  const ChannelStats s = tx.Stats();
+  EXPECT_EQ(s.tx_frames, kQueued);
+  EXPECT_EQ(s.tx_dropped_full, 3U);
+  EXPECT_EQ(s.tx_invalid, 1U);
+  EXPECT_EQ(s.last_errno, ENOBUFS) << ErrnoText(s.last_errno);
+  ASSERT_TRUE(plug.Release());
+  ReceivedFrame rf;
+  for (unsigned i = 0; i < kQueued; ++i) {
+    ASSERT_TRUE(ReceiveWithin(rx, rf)) << "frame " << i;
+    EXPECT_EQ(rf.frame.data[0], i) << "the accepted frames arrive in order";
+  }
+  EXPECT_TRUE(NothingArrives(rx)) << "a refused frame reached the bus";
+}
+
+TEST(SocketCanChannelTest, OwnFramesComeBackMarkedInTheOrderOfTheBus) {
+  SocketCanOptions own;
+  own.receive_own = true;
+  SocketCanChannel a("vcan1", own);
+  SocketCanChannel b("vcan1");
+  SocketCanChannel watcher("vcan1");  // candump's view: every frame, none its own
+  ASSERT_EQ(b.Send(CanFrame::Classic(0x201, {1})), SendStatus::kOk);
+  const std::array<CanFrame, 2> mine{CanFrame::Classic(0x181, {2}), CanFrame::Classic(0x281, {3})};
+  ASSERT_EQ(a.SendBatch(mine), 2U);
+  ASSERT_EQ(b.Send(CanFrame::Classic(0x080, {})), SendStatus::kOk);
+  std::array<ReceivedFrame, 8> got{};
+  std::array<ReceivedFrame, 8> seen{};
+  ASSERT_TRUE(a.Wait(1s));
+  std::this_thread::sleep_for(20ms);  // all four delivered (vcan delivers within the send)
+  ASSERT_EQ(a.ReceiveBatch(got), 4U);
+  ASSERT_EQ(watcher.ReceiveBatch(seen), 4U);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(got[i].frame, seen[i].frame) << i;
+    EXPECT_EQ(got[i].stamp_ns, seen[i].stamp_ns) << "one kernel timestamp for every reader";
+    EXPECT_FALSE(seen[i].own);
+  }
+  EXPECT_FALSE(got[0].own);
+  EXPECT_TRUE(got[1].own);
+  EXPECT_TRUE(got[2].own);
+  EXPECT_FALSE(got[3].own);
+  EXPECT_EQ(a.Stats().rx_own_frames, 2U);
+  EXPECT_EQ(a.Stats().rx_frames, 4U);
+}
+
+TEST(SocketCanChannelTest, BatchCallsDoNotAllocate) {
+  SocketCanChannel a("vcan1");
+  SocketCanChannel b("vcan1");
+  const std::array<CanFrame, 10> frames{};
+  std::array<ReceivedFrame, 16> out{};
+  std::array<SendStatus, 10> status{};
+  const long before = exo::test::AllocationCount();
+  std::size_t got = 0;
+  for (int i = 0; i < 50; ++i) {
+    a.SendBatch(frames, status);
+    b.Wait(1s);
+    got += b.ReceiveBatch(out);
+  }
+  while (got < 500 && b.Wait(100ms)) got += b.ReceiveBatch(out);
+  EXPECT_EQ(exo::test::AllocationCount() - before, 0);
+  EXPECT_EQ(got, 500U);
 }
 
 }  // namespace
