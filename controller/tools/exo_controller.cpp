@@ -180,7 +180,8 @@ int main(int argc, char** argv) {
   // with (chrt -f for a real-time priority on hardware).
   if (config.pacing == ctl::Pacing::kLockStep) {
     const std::string why = tool::UseBatchScheduling();
-    if (!why.empty()) std::fprintf(stderr, "exo-controller: note: SCHED_BATCH refused (%s)\n", why.c_str());
+    if (!why.empty())
+      std::fprintf(stderr, "exo-controller: note: SCHED_BATCH refused (%s)\n", why.c_str());
   }
 
   const ctl::ExoskeletonHardware& hw = runtime->hardware();

@@ -493,9 +493,9 @@ namespace {
 /// A wait's timeout as ppoll(2) takes it, clamped to [0, one year].
 timespec TimeoutSpec(std::chrono::nanoseconds timeout) noexcept {
   const auto max_wait = std::chrono::hours(24 * 365);
-  const auto ns = std::clamp<std::chrono::nanoseconds>(timeout, std::chrono::nanoseconds::zero(),
-                                                       max_wait)
-                      .count();
+  const auto ns =
+      std::clamp<std::chrono::nanoseconds>(timeout, std::chrono::nanoseconds::zero(), max_wait)
+          .count();
   return timespec{static_cast<time_t>(ns / 1'000'000'000), static_cast<long>(ns % 1'000'000'000)};
 }
 

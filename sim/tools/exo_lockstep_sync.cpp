@@ -12,8 +12,8 @@
 #include <sys/uio.h>
 #include <unistd.h>
 
-#include <array>
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cinttypes>
@@ -215,7 +215,8 @@ int main(int argc, char** argv) {
 
     // As exo-controller in lock-step: SCHED_BATCH, one wake-up per cycle (docs/simulator.md).
     const std::string why = exo::hil::tool::UseBatchScheduling();
-    if (!why.empty()) std::fprintf(stderr, "exo-lockstep-sync: note: SCHED_BATCH refused (%s)\n", why.c_str());
+    if (!why.empty())
+      std::fprintf(stderr, "exo-lockstep-sync: note: SCHED_BATCH refused (%s)\n", why.c_str());
     long timeouts = 0;
     std::uint64_t frames = 0;
     std::chrono::steady_clock::time_point t0;

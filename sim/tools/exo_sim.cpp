@@ -305,7 +305,8 @@ int Run(int argc, char** argv) {
   exo::hil::tool::InstallStopHandlers();
   if (opt.batch_scheduling) {
     const std::string why = exo::hil::tool::UseBatchScheduling();
-    if (!why.empty()) std::fprintf(stderr, "exo-sim: note: SCHED_BATCH refused (%s)\n", why.c_str());
+    if (!why.empty())
+      std::fprintf(stderr, "exo-sim: note: SCHED_BATCH refused (%s)\n", why.c_str());
   }
   dev::SimBus& bus = session->bus();
   bus.SetBusLog(bus_log.get());

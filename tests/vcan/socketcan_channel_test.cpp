@@ -11,6 +11,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -20,7 +21,6 @@
 #include <stdexcept>
 #include <string>
 #include <system_error>
-#include <array>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -727,7 +727,6 @@ TEST(SocketCanChannelTest, RealTimeCallsDoNotAllocate) {
   EXPECT_EQ(exo::test::AllocationCount() - before, 0);
   EXPECT_EQ(b.Stats().rx_frames, 100U);
 }
-
 
 TEST(SocketCanChannelTest, BatchesKeepOrderAcrossManySystemCalls) {
   SocketCanOptions big;

@@ -23,13 +23,14 @@
 ///    interface went down) -> kError with ChannelStats::last_errno; while error frames report
 ///    bus-off, Send() refuses with kBusOff without calling the kernel.
 ///  - Wait() and SocketCanPoller::Wait(): ppoll(2), one system call and no clock read (the
-///    kernel hands back the time left for a wait that must go on). Asio's socket.async_wait(wait_read) +
-///    io_context.run_for() was the alternative and is not used: Asio's epoll reactor is
-///    edge-triggered and async_wait does no readiness check of its own, so a frame already queued
-///    before the wait (e.g. left over after a Receive() loop stopped early) would not wake it;
-///    every async_wait allocates an operation (recycled only for one or two at a time per thread);
-///    and running an io_context from Wait() would fight with a thread that runs the same context.
-///    poll() on the descriptor has none of these problems and costs one system call.
+///    kernel hands back the time left for a wait that must go on). Asio's
+///    socket.async_wait(wait_read) + io_context.run_for() was the alternative and is not used:
+///    Asio's epoll reactor is edge-triggered and async_wait does no readiness check of its own, so
+///    a frame already queued before the wait (e.g. left over after a Receive() loop stopped early)
+///    would not wake it; every async_wait allocates an operation (recycled only for one or two at a
+///    time per thread); and running an io_context from Wait() would fight with a thread that runs
+///    the same context. poll() on the descriptor has none of these problems and costs one system
+///    call.
 /// Error frames are always enabled (CAN_RAW_ERR_FILTER = CAN_ERR_MASK); Receive() returns them as
 /// CanFrame{error = true} and folds them into State() with NextBusState(). Bus-off ends with a
 /// CAN_ERR_RESTARTED error frame, or with the first data or remote frame received after it (a
