@@ -37,10 +37,10 @@ if(EXO_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
 endif()
 
-# One library per folder; dependency direction sim -> hil, controller -> hil, never
-# controller -> sim (docs/architecture.md).
+# One library per folder; dependency direction sim -> model + hil, controller -> model + hil,
+# never controller <-> sim, model -> nothing of ours (docs/architecture.md).
 add_subdirectory(hil)
-foreach(part controller sim)
+foreach(part model controller sim)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

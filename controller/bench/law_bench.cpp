@@ -16,8 +16,8 @@
 
 #include "exo/controller/law/law_config.hpp"
 #include "exo/controller/law/methods.hpp"
-#include "exo/controller/model/exoskeleton_config.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/exoskeleton_config.hpp"
+#include "exo/model/model.hpp"
 
 namespace {
 
@@ -25,7 +25,7 @@ using exo::controller::ControlInput;
 using exo::controller::ControlLawConfig;
 using exo::controller::ControlTerms;
 using exo::controller::Method;
-using ExoModel = exo::controller::Model<9>;
+using ExoModel = exo::model::Model<9>;
 
 const ExoModel& Exoskeleton() {
   static const ExoModel model =

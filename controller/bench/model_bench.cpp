@@ -8,17 +8,17 @@
 #include <random>
 #include <string>
 
-#include "exo/controller/model/dynamics.hpp"
-#include "exo/controller/model/exoskeleton_config.hpp"
-#include "exo/controller/model/kinematics.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/dynamics.hpp"
+#include "exo/model/exoskeleton_config.hpp"
+#include "exo/model/kinematics.hpp"
+#include "exo/model/model.hpp"
 
 namespace {
 
-using exo::controller::Data;
-using exo::controller::Model;
+using exo::model::Data;
+using exo::model::Model;
 using exo::controller::ReferenceFrame;
-using ExoModel = Model<9>;
+using ExoModel = model::Model<9>;
 
 const ExoModel& Exoskeleton() {
   static const ExoModel model =
@@ -48,7 +48,7 @@ struct States {
 
 void BM_DynamicsAndJacobians(benchmark::State& state) {
   const ExoModel& model = Exoskeleton();
-  Data<9> data;
+  model::Data<9> data;
   const States states(model);
   const int ua = model.FrameIndex("ft_ua");
   const int fa = model.FrameIndex("ft_fa");
@@ -67,12 +67,12 @@ void BM_DynamicsAndJacobians(benchmark::State& state) {
   int k = 0;
   while (state.KeepRunning()) {
     exo::controller::ComputeDynamics(model, data, states.q[k], states.v[k]);
-    auto s1 = FrameJacobian(model, data, ua, bas_ua, ReferenceFrame::kLocal, j_bas_ua);
-    auto s2 = FrameJacobian(model, data, fa, bas_fa, ReferenceFrame::kLocal, j_bas_fa);
-    auto s3 = FrameJacobian(model, data, ha, bas_ha, ReferenceFrame::kLocal, j_bas_ha);
-    auto s4 = FrameJacobian(model, data, ua, base_ua, ReferenceFrame::kLocal, j_base_ua);
-    auto s5 = FrameJacobian(model, data, fa, base_fa, ReferenceFrame::kLocal, j_base_fa);
-    auto s6 = FrameJacobian(model, data, ha, base_ha, ReferenceFrame::kLocal, j_base_ha);
+    auto s1 = FrameJacobian(model, data, ua, bas_ua, model::ReferenceFrame::kLocal, j_bas_ua);
+    auto s2 = FrameJacobian(model, data, fa, bas_fa, model::ReferenceFrame::kLocal, j_bas_fa);
+    auto s3 = FrameJacobian(model, data, ha, bas_ha, model::ReferenceFrame::kLocal, j_bas_ha);
+    auto s4 = FrameJacobian(model, data, ua, base_ua, model::ReferenceFrame::kLocal, j_base_ua);
+    auto s5 = FrameJacobian(model, data, fa, base_fa, model::ReferenceFrame::kLocal, j_base_fa);
+    auto s6 = FrameJacobian(model, data, ha, base_ha, model::ReferenceFrame::kLocal, j_base_ha);
     benchmark::DoNotOptimize(s1);
     benchmark::DoNotOptimize(s2);
     benchmark::DoNotOptimize(s3);
@@ -96,7 +96,7 @@ BENCHMARK(BM_DynamicsAndJacobians);
 
 void BM_ComputeDynamics(benchmark::State& state) {
   const ExoModel& model = Exoskeleton();
-  Data<9> data;
+  model::Data<9> data;
   const States states(model);
   int k = 0;
   while (state.KeepRunning()) {
@@ -110,7 +110,7 @@ BENCHMARK(BM_ComputeDynamics);
 
 void BM_Rnea(benchmark::State& state) {
   const ExoModel& model = Exoskeleton();
-  Data<9> data;
+  model::Data<9> data;
   const States states(model);
   int k = 0;
   while (state.KeepRunning()) {

@@ -5,7 +5,7 @@
 # step, their ratio and the real-time factor, the host's effective clock and each step in cycles,
 # with Bullet's articulated-body pass of the two bodies alone.
 add_executable(exo_sim_bench sim_bench.cpp)
-target_link_libraries(exo_sim_bench PRIVATE exo::sim exo::controller benchmark::benchmark)
+target_link_libraries(exo_sim_bench PRIVATE exo::sim exo::model benchmark::benchmark)
 target_compile_definitions(exo_sim_bench PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 exo_target_warnings(exo_sim_bench)
 

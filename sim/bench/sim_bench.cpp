@@ -38,9 +38,9 @@
 #include <map>
 #include <string>
 
-#include "exo/controller/model/exoskeleton_config.hpp"
-#include "exo/controller/model/human_arm.hpp"
-#include "exo/controller/model/urdf_loader.hpp"
+#include "exo/model/exoskeleton_config.hpp"
+#include "exo/model/human_arm.hpp"
+#include "exo/model/urdf_loader.hpp"
 #include "exo/sim/ft_sensor_model.hpp"
 #include "exo/sim/sim_world.hpp"
 
@@ -53,13 +53,13 @@ std::string SourcePath(const std::string& relative) {
 }
 
 std::shared_ptr<urdf::ModelInterface> Exo() {
-  return exo::controller::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml"));
+  return exo::model::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml"));
 }
 
 std::shared_ptr<urdf::ModelInterface> Arm() {
-  const auto file = exo::controller::LoadSubjects(SourcePath("config/subjects.yaml"));
-  return exo::controller::LoadUrdfString(
-      exo::controller::GenerateArmUrdf(exo::controller::FindSubject(file, 1), file.settings),
+  const auto file = exo::model::LoadSubjects(SourcePath("config/subjects.yaml"));
+  return exo::model::LoadUrdfString(
+      exo::model::GenerateArmUrdf(exo::model::FindSubject(file, 1), file.settings),
       "arm 1");
 }
 

@@ -2,9 +2,9 @@
 #include <stdexcept>
 #include <utility>
 
-#include "exo/controller/model/exoskeleton_config.hpp"
-#include "exo/controller/model/human_arm.hpp"
-#include "exo/controller/model/urdf_loader.hpp"
+#include "exo/model/exoskeleton_config.hpp"
+#include "exo/model/human_arm.hpp"
+#include "exo/model/urdf_loader.hpp"
 #include "exo/sim/devices/sim_session.hpp"
 
 namespace exo::sim::devices {
@@ -49,12 +49,12 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
   subject_ = options.subject != 0 ? options.subject : scenario_.subject;
   seed_ = options.seed.value_or(config.seed);
 
-  exo_urdf_ = controller::LoadConfiguredExoskeleton(config.exoskeleton.string());
+  exo_urdf_ = model::LoadConfiguredExoskeleton(config.exoskeleton.string());
   std::shared_ptr<const human::Model9> arm_model;
   if (config.human) {
-    const controller::SubjectsFile subjects = controller::LoadSubjects(config.subjects.string());
-    const controller::Subject& subject = controller::FindSubject(subjects, subject_);
-    arm_urdf_ = controller::LoadUrdfString(controller::GenerateArmUrdf(subject, subjects.settings),
+    const model::SubjectsFile subjects = model::LoadSubjects(config.subjects.string());
+    const model::Subject& subject = model::FindSubject(subjects, subject_);
+    arm_urdf_ = model::LoadUrdfString(model::GenerateArmUrdf(subject, subjects.settings),
                                            "arm of subject " + std::to_string(subject_));
     arm_model = std::make_shared<const human::Model9>(
         human::Model9::FromUrdf(*arm_urdf_, "arm of subject " + std::to_string(subject_)));

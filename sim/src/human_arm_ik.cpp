@@ -5,7 +5,7 @@
 #include <string>
 #include <utility>
 
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "exo/sim/human/arm_ik.hpp"
 
 namespace exo::sim::human {
@@ -25,12 +25,12 @@ ArmIk::ArmIk(std::shared_ptr<const Model9> model, int frame, const IkSettings& s
 
 void ArmIk::HandKinematics(const Vector9& q, Eigen::Vector3d& p,
                            Eigen::Matrix<double, 3, 9>& jacobian) noexcept {
-  exo::controller::ForwardKinematics(*model_, data_, q);
+  exo::model::ForwardKinematics(*model_, data_, q);
   Eigen::Isometry3d pose;
-  exo::controller::FramePlacement(*model_, data_, frame_, pose);
+  exo::model::FramePlacement(*model_, data_, frame_, pose);
   p = pose.translation();
-  exo::controller::FrameJacobian(*model_, data_, frame_, exo::controller::JointRange{0, 9},
-                                 exo::controller::ReferenceFrame::kWorldAligned, jacobian6_);
+  exo::model::FrameJacobian(*model_, data_, frame_, exo::model::JointRange{0, 9},
+                                 exo::model::ReferenceFrame::kWorldAligned, jacobian6_);
   jacobian = jacobian6_.topRows<3>();
 }
 

@@ -3,7 +3,7 @@
 #include <string>
 #include <utility>
 
-#include "exo/controller/model/dynamics.hpp"
+#include "exo/model/dynamics.hpp"
 #include "exo/sim/human/motor_model.hpp"
 
 namespace exo::sim::human {
@@ -55,7 +55,7 @@ const Vector9& HumanMotorModel::Compute(const Vector9& q, const Vector9& qd,
     return tau_;
   }
   // One RNEA pass gives M(q) qdd_ref + h(q, qd) + g(q).
-  const Vector9& feedforward = exo::controller::Rnea(*model_, data_, q, qd, ref.qdd);
+  const Vector9& feedforward = exo::model::Rnea(*model_, data_, q, qd, ref.qdd);
   tau_ = parameters_.feedforward_scale * feedforward +
          parameters_.stiffness.cwiseProduct(ref.q - q) +
          parameters_.damping.cwiseProduct(ref.qd - qd);

@@ -34,7 +34,7 @@ constexpr std::array<KindName, 11> kKindNames = {{
     {TaskKind::kFastCircle, "fast_circle"},
 }};
 
-// Joint indices of the generated arm (chain order of exo::controller::GenerateArmUrdf).
+// Joint indices of the generated arm (chain order of exo::model::GenerateArmUrdf).
 constexpr int kShoulderFlexion = 2;
 constexpr int kShoulderAbduction = 3;
 constexpr int kShoulderRotation = 4;

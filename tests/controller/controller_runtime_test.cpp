@@ -10,8 +10,8 @@
 #include <cmath>
 
 #include "allocation_counter.hpp"
-#include "exo/controller/model/dynamics.hpp"
-#include "exo/controller/model/exoskeleton_config.hpp"
+#include "exo/model/dynamics.hpp"
+#include "exo/model/exoskeleton_config.hpp"
 #include "runtime_bench.hpp"
 
 namespace exo::controller {
@@ -58,9 +58,9 @@ TEST(ControllerRuntimeTest, CyclesWithoutAllocatingAndSendsGravityCompensationAt
   // The bench's joints stand still and its sensors read zero: the law's command is the
   // feed-forward at rest, g(q) (friction of the smoothed model is 0 at v = 0, no inertia or
   // Coriolis term at rest), and the supervisor passes it unchanged (no wall, no limit).
-  const auto urdf = LoadConfiguredExoskeleton((SourceDir() / "config/exoskeleton.yaml").string());
-  const Model<kJoints> model = Model<kJoints>::FromUrdf(*urdf, "exoskeleton");
-  Data<kJoints> data;
+  const auto urdf = model::LoadConfiguredExoskeleton((SourceDir() / "config/exoskeleton.yaml").string());
+  const model::Model<kJoints> model = model::Model<kJoints>::FromUrdf(*urdf, "exoskeleton");
+  model::Data<kJoints> data;
   JointVector q = JointVector::Zero();
   q(5) = kEl2Counts * 2.0 * testing::kPi / (16384.0 * 100.0);  // docs/protocol.md section 2
   const JointVector g = Gravity(model, data, q);

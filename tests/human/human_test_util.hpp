@@ -1,13 +1,13 @@
 #pragma once
 // Shared fixtures of the human suite: the repository's subjects and scenarios, the generated
-// arm as exo::controller model and as URDF for Bullet.
+// arm as exo::model model and as URDF for Bullet.
 
 #include <map>
 #include <memory>
 #include <string>
 
-#include "exo/controller/model/human_arm.hpp"
-#include "exo/controller/model/urdf_loader.hpp"
+#include "exo/model/human_arm.hpp"
+#include "exo/model/urdf_loader.hpp"
 #include "exo/sim/human/scenario.hpp"
 
 namespace exo::sim::human::test {
@@ -16,15 +16,15 @@ inline std::string SourcePath(const std::string& relative) {
   return std::string(EXO_SOURCE_DIR) + "/" + relative;
 }
 
-inline const controller::SubjectsFile& Subjects() {
-  static const controller::SubjectsFile file =
-      controller::LoadSubjects(SourcePath("config/subjects.yaml"));
+inline const model::SubjectsFile& Subjects() {
+  static const model::SubjectsFile file =
+      model::LoadSubjects(SourcePath("config/subjects.yaml"));
   return file;
 }
 
 inline std::shared_ptr<urdf::ModelInterface> ArmUrdf(int subject) {
-  return controller::LoadUrdfString(
-      controller::GenerateArmUrdf(controller::FindSubject(Subjects(), subject),
+  return model::LoadUrdfString(
+      model::GenerateArmUrdf(model::FindSubject(Subjects(), subject),
                                   Subjects().settings),
       "human arm, subject " + std::to_string(subject));
 }

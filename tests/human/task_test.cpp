@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <numbers>
 
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "human_test_util.hpp"
 
 namespace exo::sim::human {
@@ -57,7 +57,7 @@ TEST(TaskTest, HandReferencesAreConsistent) {
     if (IsJointTask(s.task.kind)) continue;
     const auto arm = test::Arm(s.subject);
     Task task(s.task, arm, s.name);
-    controller::Data<9> data;
+    model::Data<9> data;
     TaskSample b;
     double worst_fk = 0, worst_vel = 0, worst_pd = 0;
     const double delta = 1e-5;
@@ -69,13 +69,13 @@ TEST(TaskTest, HandReferencesAreConsistent) {
       if (t > delta && t < task.duration() - delta) {
         worst_pd = std::max(worst_pd, ((p1 - p0) / (2 * delta) - b.pd).norm());
       }
-      controller::ForwardKinematics(*arm, data, b.q);
+      model::ForwardKinematics(*arm, data, b.q);
       Eigen::Isometry3d pose;
-      controller::FramePlacement(*arm, data, task.hand_frame(), pose);
+      model::FramePlacement(*arm, data, task.hand_frame(), pose);
       worst_fk = std::max(worst_fk, (pose.translation() - b.p).norm());
       Eigen::Matrix<double, 6, 9> j;
-      controller::FrameJacobian(*arm, data, task.hand_frame(), controller::JointRange{0, 9},
-                                controller::ReferenceFrame::kWorldAligned, j);
+      model::FrameJacobian(*arm, data, task.hand_frame(), model::JointRange{0, 9},
+                                model::ReferenceFrame::kWorldAligned, j);
       worst_vel = std::max(worst_vel, (j.topRows<3>() * b.qd - b.pd).norm());
       for (int i = 0; i < 9; ++i) {
         EXPECT_GE(b.q(i), arm->lower_limit()(i));
@@ -132,7 +132,7 @@ TEST(ArmIkTest, ReproducesReachableTargetsAndReportsUnreachable) {
   const auto arm = test::Arm(1);
   ArmIk ik(arm, arm->FrameIndex("hand_end"));
   const Vector9 posture = DefaultTaskParameters(TaskKind::kSliderTrack).posture;
-  controller::Data<9> data;
+  model::Data<9> data;
   int solved = 0;
   for (int k = 0; k < 50; ++k) {
     Vector9 q = posture;
@@ -140,14 +140,14 @@ TEST(ArmIkTest, ReproducesReachableTargetsAndReportsUnreachable) {
     q(3) += 0.3 * std::cos(0.7 * k);
     q(4) += 0.4 * std::sin(0.9 * k + 1);
     q(5) += 0.5 * std::cos(1.1 * k);
-    controller::ForwardKinematics(*arm, data, q);
+    model::ForwardKinematics(*arm, data, q);
     Eigen::Isometry3d pose;
-    controller::FramePlacement(*arm, data, ik.frame(), pose);
+    model::FramePlacement(*arm, data, ik.frame(), pose);
     Vector9 solution;
     const IkResult r = ik.Solve(pose.translation(), posture, posture, solution);
-    controller::ForwardKinematics(*arm, data, solution);
+    model::ForwardKinematics(*arm, data, solution);
     Eigen::Isometry3d reached;
-    controller::FramePlacement(*arm, data, ik.frame(), reached);
+    model::FramePlacement(*arm, data, ik.frame(), reached);
     EXPECT_TRUE(r.converged) << k;
     EXPECT_LT((reached.translation() - pose.translation()).norm(), 1e-9) << k;
     solved += r.converged ? 1 : 0;

@@ -22,8 +22,8 @@
 #include <utility>
 #include <vector>
 
-#include "exo/controller/model/exoskeleton_config.hpp"
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/exoskeleton_config.hpp"
+#include "exo/model/kinematics.hpp"
 #include "exo/sim/devices/human_driver.hpp"
 #include "exo/sim/devices/sim_config.hpp"
 #include "exo/sim/devices/sim_session.hpp"
@@ -131,9 +131,9 @@ class RecordingDriver final : public ArmTorqueSource {
       r_.lead_max = std::max(r_.lead_max, e_max);
     }
     if (ref_.has_target) {
-      controller::ForwardKinematics(driver_.model(), data_, q_);
+      model::ForwardKinematics(driver_.model(), data_, q_);
       Eigen::Isometry3d pose;
-      controller::FramePlacement(driver_.model(), data_, driver_.task().hand_frame(), pose);
+      model::FramePlacement(driver_.model(), data_, driver_.task().hand_frame(), pose);
       const double d = (ref_.p - pose.translation()).norm();
       hand_sq_ += d * d;
       ++hand_samples_;
@@ -164,7 +164,7 @@ class RecordingDriver final : public ArmTorqueSource {
   long samples_ = 0;
   double hand_sq_ = 0.0;
   long hand_samples_ = 0;
-  controller::Data<9> data_;
+  model::Data<9> data_;
   Tracking r_;
 };
 
@@ -176,7 +176,7 @@ class RecordingDriver final : public ArmTorqueSource {
 /// as if the exoskeleton were not there; its own hard stops stay. Hold, lead-in and task.
 Tracking Track(const Scenario& scenario) {
   const devices::SimConfig config = devices::LoadSimConfig(test::SourcePath("config/sim.yaml"));
-  const auto exo_urdf = controller::LoadConfiguredExoskeleton(config.exoskeleton.string());
+  const auto exo_urdf = model::LoadConfiguredExoskeleton(config.exoskeleton.string());
   const auto arm_urdf = test::ArmUrdf(scenario.subject);
   const auto model = test::Arm(scenario.subject);
   WorldParams wp;

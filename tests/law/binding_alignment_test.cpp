@@ -79,7 +79,7 @@ std::array<Wrench, kCuffs> HandFa(const std::array<Wrench, kCuffs>& w, const Cuf
 }
 
 TEST(BindingAlignmentTest, TorqueIsTheSensorJacobianTransposeOfFa) {
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   BasConfig config = test::DefaultConfig().bas;
   config.gain << 1.0, 0.7, 0.9, 1.1, 0.8, 1.2, 0.6, 1.3, 0.5;  // distinct gains per joint
   config.f_max = {{{12.0, 30.0}, {25.0, 8.0}, {15.0, 15.0}}};
@@ -92,7 +92,7 @@ TEST(BindingAlignmentTest, TorqueIsTheSensorJacobianTransposeOfFa) {
     ClassifiedForces classified;
     classifier.Classify(w, classified);
     const JointVector q = test::SamplePose();
-    Data<kJoints> data;
+    model::Data<kJoints> data;
     ForwardKinematics(model, data, q);
     BasResult out;
     bas.Compute(data, classified, out);
@@ -100,7 +100,7 @@ TEST(BindingAlignmentTest, TorqueIsTheSensorJacobianTransposeOfFa) {
     const std::array<Wrench, kCuffs> fa = HandFa(w, config.f_max, rc);
     JointVector expected = JointVector::Zero();  // SC1 gets no BAS torque
     const std::array<const char*, 3> frames = {"ft_ua", "ft_fa", "ft_ha"};
-    const std::array<JointRange, 3> ranges = {model.Range("SC2", "SH2"), model.Range("EL1", "EL2"),
+    const std::array<model::JointRange, 3> ranges = {model.Range("SC2", "SH2"), model.Range("EL1", "EL2"),
                                               model.Range("WR1", "WR3")};
     for (std::size_t c = 0; c < kCuffs; ++c) {
       // 1e-9: the F_a entries agree to 1e-15; the finite-difference Jacobian carries O(h^2)

@@ -22,7 +22,7 @@
 
 #include "exo/controller/law/feed_forward.hpp"
 #include "exo/controller/law/methods.hpp"
-#include "exo/controller/model/dynamics.hpp"
+#include "exo/model/dynamics.hpp"
 #include "law_test_util.hpp"
 
 namespace exo::controller {
@@ -48,7 +48,7 @@ struct LoopResult {
 
 class StrappedExoskeleton {
  public:
-  StrappedExoskeleton(const Model<kJoints>& model, const JointVector& q0,
+  StrappedExoskeleton(const model::Model<kJoints>& model, const JointVector& q0,
                       const FeedForwardConfig& friction)
       : model_(model), friction_(friction) {
     const std::array<const char*, 3> cuffs = {"cuff_ua", "cuff_fa", "cuff_ha"};
@@ -77,7 +77,7 @@ class StrappedExoskeleton {
       FramePlacement(model_, data_, s.cuff, cuff);
       FramePlacement(model_, data_, s.sensor, sensor);
       Eigen::Matrix<double, 6, kJoints> j;
-      FrameJacobian(model_, data_, s.cuff, JointRange{0, kJoints}, ReferenceFrame::kWorldAligned,
+      FrameJacobian(model_, data_, s.cuff, model::JointRange{0, kJoints}, model::ReferenceFrame::kWorldAligned,
                     j);
       const Eigen::Matrix<double, 6, 1> twist = j * qd;
       const Eigen::Matrix3d ra = s.attachment.linear();
@@ -121,10 +121,10 @@ class StrappedExoskeleton {
   }
 
  private:
-  const Model<kJoints>& model_;
+  const model::Model<kJoints>& model_;
   FeedForwardConfig friction_;
-  Data<kJoints> data_;
-  Data<kJoints> dyn_;
+  model::Data<kJoints> data_;
+  model::Data<kJoints> dyn_;
   std::array<Strap, kCuffs> straps_;
 };
 
@@ -137,7 +137,7 @@ JointVector ReferencePose() {
 
 LoopResult RunLoop(Method method, const ControlLawConfig& config, double seconds,
                    double offset_rad) {
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   const JointVector q0 = ReferencePose();
   StrappedExoskeleton plant(model, q0, config.feedforward);
   auto law = MakeControlLaw(method, config, model);

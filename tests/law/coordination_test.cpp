@@ -158,13 +158,13 @@ TEST(IntentionDistinctionTest, WristBranches) {
 }
 
 TEST(CoordinationMechanismTest, TorqueIsTheSelectedJacobianTransposeOfTheScaledForces) {
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   const FcmConfig config = HandConfig();
   const CoordinationMechanism fcm(model, config);
   // Target-oriented at the elbow and at the wrist, F_x = 2.5 N at every cuff.
   const ClassifiedForces forces = Forces(6.0, -8.0, -3.0, 4.0, 3.0, -1.5, 2.5);
   const JointVector q = test::SamplePose();
-  Data<kJoints> data;
+  model::Data<kJoints> data;
   ForwardKinematics(model, data, q);
   FcmResult out;
   fcm.Compute(data, forces, out);
@@ -206,12 +206,12 @@ TEST(CoordinationMechanismTest, TorqueIsTheSelectedJacobianTransposeOfTheScaledF
 }
 
 TEST(CoordinationMechanismTest, JointOrientedLeavesOnlyTheUpperArmsAxialForce) {
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   const CoordinationMechanism fcm(model, HandConfig());
   // Forearm and hand below their thresholds: no F_c^e, F_c^w; UA's uncoupled F_x stays.
   const ClassifiedForces forces = Forces(6.0, -8.0, 1.0, 1.0, 0.5, 0.5, 4.0);
   const JointVector q = test::SamplePose();
-  Data<kJoints> data;
+  model::Data<kJoints> data;
   ForwardKinematics(model, data, q);
   FcmResult out;
   fcm.Compute(data, forces, out);

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "exo/controller/model/dynamics.hpp"
+#include "exo/model/dynamics.hpp"
 #include "law_test_util.hpp"
 
 namespace exo::controller {
@@ -80,7 +80,7 @@ TEST(FrictionTest, AgreesWithThePrintedFormulaForSpeedsFarAboveA) {
 }
 
 TEST(DynamicsFeedForwardTest, FullScalesEqualRneaPlusFriction) {
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   FeedForwardConfig config = test::DefaultConfig().feedforward;
   config.inertia_scale = config.coriolis_scale = config.gravity_scale = config.friction_scale = 1.0;
   const DynamicsFeedForward ff(model, config);
@@ -88,10 +88,10 @@ TEST(DynamicsFeedForwardTest, FullScalesEqualRneaPlusFriction) {
   in.q = test::SamplePose();
   in.qd << 0.5, -0.3, 1.2, -0.8, 2.0, -1.5, 0.7, -2.5, 1.1;
   in.qdd << 3.0, -2.0, 5.0, -4.0, 6.0, -7.0, 8.0, -9.0, 10.0;
-  Data<kJoints> data;
+  model::Data<kJoints> data;
   FeedForwardTerms out;
   ff.Compute(in, data, out);
-  Data<kJoints> ref;
+  model::Data<kJoints> ref;
   const JointVector rnea = Rnea(model, ref, in.q, in.qd, in.qdd);
   JointVector friction;
   for (int i = 0; i < kJoints; ++i) {
@@ -110,7 +110,7 @@ TEST(DynamicsFeedForwardTest, FullScalesEqualRneaPlusFriction) {
 }
 
 TEST(DynamicsFeedForwardTest, EachTermIsScaledOnItsOwn) {
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   FeedForwardConfig config = test::DefaultConfig().feedforward;
   config.inertia_scale = 0.3;
   config.coriolis_scale = 0.6;
@@ -121,12 +121,12 @@ TEST(DynamicsFeedForwardTest, EachTermIsScaledOnItsOwn) {
   in.q = test::SamplePose();
   in.qd << -0.5, 0.3, -1.2, 0.8, -2.0, 1.5, -0.7, 2.5, -1.1;
   in.qdd << -3.0, 2.0, -5.0, 4.0, -6.0, 7.0, -8.0, 9.0, -10.0;
-  Data<kJoints> data;
+  model::Data<kJoints> data;
   FeedForwardTerms out;
   ff.Compute(in, data, out);
   // Each part from RNEA alone: g = RNEA(q, 0, 0), M qdd = RNEA(q, 0, qdd) - g,
   // h = RNEA(q, qd, 0) - g.
-  Data<kJoints> ref;
+  model::Data<kJoints> ref;
   const JointVector zero = JointVector::Zero();
   const JointVector g = Rnea(model, ref, in.q, zero, zero);
   const JointVector mqdd = Rnea(model, ref, in.q, zero, in.qdd) - g;

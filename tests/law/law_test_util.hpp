@@ -8,15 +8,15 @@
 
 #include "exo/controller/law/control_law.hpp"
 #include "exo/controller/law/law_config.hpp"
-#include "exo/controller/model/exoskeleton_config.hpp"
-#include "exo/controller/model/kinematics.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/exoskeleton_config.hpp"
+#include "exo/model/kinematics.hpp"
+#include "exo/model/model.hpp"
 
 namespace exo::controller::test {
 
-inline const Model<kJoints>& Exoskeleton() {
-  static const Model<kJoints> model = Model<kJoints>::FromUrdf(
-      *LoadConfiguredExoskeleton(std::string(EXO_SOURCE_DIR) + "/config/exoskeleton.yaml"),
+inline const model::Model<kJoints>& Exoskeleton() {
+  static const model::Model<kJoints> model = model::Model<kJoints>::FromUrdf(
+      *model::LoadConfiguredExoskeleton(std::string(EXO_SOURCE_DIR) + "/config/exoskeleton.yaml"),
       "urdf/exoskeleton.urdf");
   return model;
 }
@@ -42,9 +42,9 @@ inline JointVector SamplePose() {
 /// FrameJacobian() (only forward kinematics is used). Truncation error O(h^2) ~ 1e-10 at
 /// h = 1e-5 for these link lengths.
 inline Eigen::Matrix<double, 6, Eigen::Dynamic> FiniteDifferenceJacobian(
-    const Model<kJoints>& model, const JointVector& q, int frame, JointRange range) {
+    const model::Model<kJoints>& model, const JointVector& q, int frame, model::JointRange range) {
   constexpr double h = 1e-5;
-  Data<kJoints> data;
+  model::Data<kJoints> data;
   ForwardKinematics(model, data, q);
   Eigen::Isometry3d pose;
   FramePlacement(model, data, frame, pose);

@@ -65,7 +65,7 @@ bool AllFinite(const ControlTerms& t) {
 TEST(ControlLawTest, EveryMethodWritesEveryFieldAndSendsFeedForwardPlusFeedback) {
   const ControlInput in = SampleInput();
   FeedForwardTerms ff;
-  Data<kJoints> data;
+  model::Data<kJoints> data;
   DynamicsFeedForward(test::Exoskeleton(), test::DefaultConfig().feedforward).Compute(in, data, ff);
   for (const Method m : kMethods) {
     auto law = MakeControlLaw(m, test::DefaultConfig(), test::Exoskeleton());
@@ -96,12 +96,12 @@ TEST(ControlLawTest, EveryMethodWritesEveryFieldAndSendsFeedForwardPlusFeedback)
 
 TEST(ControlLawTest, BasFcmIsTheSumOfTheStrategiesComputedSeparately) {
   const ControlLawConfig& config = test::DefaultConfig();
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   const ControlInput in = SampleInput();
   auto law = MakeControlLaw(Method::kBasFcm, config, model);
   ControlTerms t;
   law->Compute(in, t);
-  Data<kJoints> data;
+  model::Data<kJoints> data;
   ForwardKinematics(model, data, in.q);
   ClassifiedForces classified;
   ForceClassifier(config.classifier.redundant_gain).Classify(in.wrench, classified);
@@ -125,14 +125,14 @@ TEST(ControlLawTest, BasFcmIsTheSumOfTheStrategiesComputedSeparately) {
 
 TEST(ControlLawTest, FeedForwardMethodIsTheDecoupledJacobianTranspose) {
   const ControlLawConfig& config = test::DefaultConfig();
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   const ControlInput in = SampleInput();
   auto law = MakeControlLaw(Method::kFeedForward, config, model);
   ControlTerms t;
   law->Compute(in, t);
   // UA -> SC1..SH2, FA -> EL1..EL2, HA -> WR1..WR3, full wrenches.
   const std::array<const char*, 3> frames = {"ft_ua", "ft_fa", "ft_ha"};
-  const std::array<JointRange, 3> ranges = {model.Range("SC1", "SH2"), model.Range("EL1", "EL2"),
+  const std::array<model::JointRange, 3> ranges = {model.Range("SC1", "SH2"), model.Range("EL1", "EL2"),
                                             model.Range("WR1", "WR3")};
   JointVector expected;
   for (std::size_t c = 0; c < kCuffs; ++c) {
@@ -146,7 +146,7 @@ TEST(ControlLawTest, FeedForwardMethodIsTheDecoupledJacobianTranspose) {
 
 TEST(ControlLawTest, VirtualMassIntegratesTheStrapTorqueAndIsTracked) {
   ControlLawConfig config = test::DefaultConfig();
-  const Model<kJoints>& model = test::Exoskeleton();
+  const model::Model<kJoints>& model = test::Exoskeleton();
   config.vmc.max_velocity.setConstant(1e3);  // no clamp in this test
   auto law = MakeControlLaw(Method::kVirtualMass, config, model);
   ControlInput in = SampleInput();

@@ -16,3 +16,13 @@ set_tests_properties(lint.clang_tidy PROPERTIES LABELS "lint;tidy_full" PROCESSO
 add_test(NAME lint.clang_tidy_changed
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-tidy --changed ${CMAKE_BINARY_DIR})
 set_tests_properties(lint.clang_tidy_changed PROPERTIES LABELS "lint" PROCESSORS 2 TIMEOUT 3000)
+
+# The direction of the dependency arrows between model/, hil/, sim/ and controller/, from the
+# #include lines; and, so that the check is known to bite, the same script on a scratch tree
+# whose sim/ includes the controller and whose model/ includes Bullet must fail.
+add_test(NAME lint.include_direction
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/lint/include_direction.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME lint.include_direction_catches_a_wrong_arrow
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/lint/include_direction.sh --self-test)
+set_tests_properties(lint.include_direction lint.include_direction_catches_a_wrong_arrow
+                     PROPERTIES LABELS "lint")

@@ -1,9 +1,8 @@
-# Model suite (issue 3): exo::controller's URDF loading, kinematics and dynamics, the human arm
-# generator, the exoskeleton URDF, and the cross-check against Bullet (exo::sim's multibody
-# builder). The only target that links both exo::controller and Bullet.
+# Model suite: exo::model's URDF loading, kinematics and dynamics, the human arm generator, the
+# exoskeleton URDF, and the cross-check against Bullet (exo::sim's multibody builder).
 file(GLOB EXO_MODEL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(exo_model_tests ${EXO_MODEL_TEST_SOURCES})
-target_link_libraries(exo_model_tests PRIVATE exo::controller exo::sim exo_test_allocation_counter GTest::gmock GTest::gtest
+target_link_libraries(exo_model_tests PRIVATE exo::model exo::sim exo_test_allocation_counter GTest::gmock GTest::gtest
                                               GTest::gtest_main)
 target_compile_definitions(exo_model_tests PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            EXO_MAKE_ARM="$<TARGET_FILE:exo-make-arm>")

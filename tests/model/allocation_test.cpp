@@ -7,11 +7,11 @@
 #include <vector>
 
 #include "allocation_counter.hpp"
-#include "exo/controller/model/dynamics.hpp"
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/dynamics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "model_test_util.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 using test::Model9;
@@ -63,4 +63,4 @@ TEST(AllocationTest, RealTimeModelCallsDoNotAllocate) {
 }
 
 }  // namespace
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -18,11 +18,11 @@
 #include <string>
 #include <vector>
 
-#include "exo/controller/model/dynamics.hpp"
+#include "exo/model/dynamics.hpp"
 #include "exo/sim/multibody_builder.hpp"
 #include "model_test_util.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 using sim::UrdfMultiBody;
@@ -303,4 +303,4 @@ TEST(UrdfMultiBodyTest, BuildsAFixedBaseChainWithDampingAndClampsOff) {
 }
 
 }  // namespace
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -2,7 +2,7 @@
 // independent reference: a closed-form two-link arm, the kinetic energy from body velocities
 // (Jacobians), the gradient of the potential energy, and the energy identity v^T h = v^T Mdot v/2.
 
-#include "exo/controller/model/dynamics.hpp"
+#include "exo/model/dynamics.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@
 
 #include "model_test_util.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 using test::Model9;
@@ -248,4 +248,4 @@ TEST(DynamicsTest, TwoLinkArmMatchesTheClosedForm) {
 }
 
 }  // namespace
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -1,7 +1,7 @@
 // config/exoskeleton.yaml: segment lengths reach the kinematics; bad settings fail naming the
 // file, the key and the joint.
 
-#include "exo/controller/model/exoskeleton_config.hpp"
+#include "exo/model/exoskeleton_config.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -10,11 +10,11 @@
 #include <fstream>
 #include <string>
 
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "model_test_util.hpp"
 #include "scratch_dir.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 using ::testing::HasSubstr;
@@ -109,4 +109,4 @@ TEST(ExoskeletonConfigTest, MisspelledKeysAndMissingValuesAreRejected) {
 }
 
 }  // namespace
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -14,11 +14,11 @@
 #include <utility>
 #include <vector>
 
-#include "exo/controller/model/dynamics.hpp"
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/dynamics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "model_test_util.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 using test::Model9;
@@ -266,4 +266,4 @@ TEST(ExoskeletonTest, ShoulderGimbalFollowsTheHumanShoulderMotions) {
 }
 
 }  // namespace
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -2,7 +2,7 @@
 // mass and radii of gyration for that body weight, one YAML entry per new subject, and the
 // checked-in URDF of subject 1 equal to what the generator writes.
 
-#include "exo/controller/model/human_arm.hpp"
+#include "exo/model/human_arm.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -14,11 +14,11 @@
 #include <sstream>
 #include <string>
 
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "model_test_util.hpp"
 #include "scratch_dir.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 using ::testing::HasSubstr;
@@ -175,4 +175,4 @@ TEST(HumanArmTest, BadSubjectEntriesNameTheKey) {
 }
 
 }  // namespace
-}  // namespace exo::controller
+}  // namespace exo::model

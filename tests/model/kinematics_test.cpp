@@ -1,7 +1,7 @@
 // Frame Jacobians against central finite differences of forward kinematics, on the exoskeleton
 // and a generated human arm, for every frame, both reference frames, over random positions.
 
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 
 #include "model_test_util.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 using test::Model9;
@@ -145,4 +145,4 @@ TEST(KinematicsTest, BadArgumentsReturnAStatus) {
 }
 
 }  // namespace
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -5,12 +5,12 @@
 #include <random>
 #include <string>
 
-#include "exo/controller/model/exoskeleton_config.hpp"
-#include "exo/controller/model/human_arm.hpp"
-#include "exo/controller/model/model.hpp"
-#include "exo/controller/model/urdf_loader.hpp"
+#include "exo/model/exoskeleton_config.hpp"
+#include "exo/model/human_arm.hpp"
+#include "exo/model/model.hpp"
+#include "exo/model/urdf_loader.hpp"
 
-namespace exo::controller::test {
+namespace exo::model::test {
 
 using Model9 = Model<9>;
 using Vector9 = Model9::JointVector;
@@ -67,4 +67,4 @@ class RandomStates {
   std::mt19937 rng_;
 };
 
-}  // namespace exo::controller::test
+}  // namespace exo::model::test

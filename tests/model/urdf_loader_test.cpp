@@ -1,17 +1,17 @@
 // URDF loading and validation: broken files fail with a message naming the element; fixed links
 // are lumped into their moving body as the parallel-axis theorem says.
 
-#include "exo/controller/model/urdf_loader.hpp"
+#include "exo/model/urdf_loader.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "exo/controller/model/kinematic_tree.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/kinematic_tree.hpp"
+#include "exo/model/model.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 using ::testing::HasSubstr;
@@ -189,4 +189,4 @@ TEST(KinematicTreeTest, FixedLinksAreLumpedByTheParallelAxisTheorem) {
 }
 
 }  // namespace
-}  // namespace exo::controller
+}  // namespace exo::model

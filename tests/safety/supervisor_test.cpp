@@ -37,7 +37,7 @@ struct Bench {
   SafetySupervisor sup;
   SafetyInput in;
   SafetyOutput out;
-  std::array<hil::BusState, 1> buses{hil::BusState::kErrorActive};
+  std::array<BusCondition, 1> buses{BusCondition::kErrorActive};
   int k = 0;
 
   explicit Bench(SafetyConfig c = SafetyConfig{}) : config(c), sup(c, TestLimits(), kPeriod) {
@@ -205,7 +205,7 @@ TEST(SafetySupervisorTest, DriveFaultsQuickStopAllDrivesAtOnce) {
     int cycles;  // documented in docs/safety.md
   };
   static std::array<EmcyEvent, 1> emcy{EmcyEvent{5, 0x2310, 0x03}};
-  static std::array<hil::BusState, 2> bus_off{hil::BusState::kErrorActive, hil::BusState::kBusOff};
+  static std::array<BusCondition, 2> bus_off{BusCondition::kErrorActive, BusCondition::kBusOff};
   const Case cases[] = {
       {"statusword fault", FaultKind::kDriveFault,
        [](Bench& b) { b.in.drives[3].statusword = 0x0208; }, 1},
@@ -251,7 +251,7 @@ TEST(SafetySupervisorTest, EmcyRecordCarriesNodeAndCode) {
 
 TEST(SafetySupervisorTest, ErrorPassiveIsLoggedWithoutStateChange) {
   Bench b;
-  b.buses[0] = hil::BusState::kErrorPassive;
+  b.buses[0] = BusCondition::kErrorPassive;
   for (int i = 0; i < 5; ++i) EXPECT_EQ(b.Step(), SupervisorState::kRunning);
   ASSERT_EQ(b.sup.log().size(), 1U);  // logged once, on entry
   EXPECT_EQ(b.sup.log()[0].kind, FaultKind::kBusErrorPassive);

@@ -1,8 +1,8 @@
 # Simulator suite (issue 4): exo::sim's physics core (world, straps, F/T sensor model, joint
-# drives) against independent references (exo::controller's model, closed forms).
+# drives) against independent references (exo::model's model, closed forms).
 file(GLOB EXO_SIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(exo_sim_tests ${EXO_SIM_TEST_SOURCES})
-target_link_libraries(exo_sim_tests PRIVATE exo::sim exo::controller GTest::gmock GTest::gtest
+target_link_libraries(exo_sim_tests PRIVATE exo::sim exo::model GTest::gmock GTest::gtest
                                             GTest::gtest_main)
 target_compile_definitions(exo_sim_tests PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 exo_target_warnings(exo_sim_tests)

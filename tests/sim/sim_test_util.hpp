@@ -10,16 +10,16 @@
 #include <memory>
 #include <string>
 
-#include "exo/controller/model/dynamics.hpp"
-#include "exo/controller/model/exoskeleton_config.hpp"
-#include "exo/controller/model/human_arm.hpp"
-#include "exo/controller/model/kinematics.hpp"
-#include "exo/controller/model/urdf_loader.hpp"
+#include "exo/model/dynamics.hpp"
+#include "exo/model/exoskeleton_config.hpp"
+#include "exo/model/human_arm.hpp"
+#include "exo/model/kinematics.hpp"
+#include "exo/model/urdf_loader.hpp"
 #include "exo/sim/sim_world.hpp"
 
 namespace exo::sim::test {
 
-using Model9 = controller::Model<9>;
+using Model9 = model::Model<9>;
 using Vector9 = Model9::JointVector;
 
 inline std::string SourcePath(const std::string& relative) {
@@ -28,25 +28,25 @@ inline std::string SourcePath(const std::string& relative) {
 
 inline const std::shared_ptr<urdf::ModelInterface>& ExoUrdf() {
   static const auto urdf =
-      controller::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml"));
+      model::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml"));
   return urdf;
 }
 
 inline std::shared_ptr<urdf::ModelInterface> ArmUrdf(int subject) {
-  const controller::SubjectsFile file =
-      controller::LoadSubjects(SourcePath("config/subjects.yaml"));
-  return controller::LoadUrdfString(
-      controller::GenerateArmUrdf(controller::FindSubject(file, subject), file.settings),
+  const model::SubjectsFile file =
+      model::LoadSubjects(SourcePath("config/subjects.yaml"));
+  return model::LoadUrdfString(
+      model::GenerateArmUrdf(model::FindSubject(file, subject), file.settings),
       "arm " + std::to_string(subject));
 }
 
 /// World pose of URDF frame `name` of `model` at `q` (exo::controller's FK).
 inline Eigen::Isometry3d Fk(const Model9& model, const Vector9& q, const std::string& name) {
-  controller::Data<9> data;
-  controller::ForwardKinematics(model, data, q);
+  model::Data<9> data;
+  model::ForwardKinematics(model, data, q);
   Eigen::Isometry3d pose;
-  EXPECT_EQ(controller::FramePlacement(model, data, model.FrameIndex(name), pose),
-            controller::ModelStatus::kOk);
+  EXPECT_EQ(model::FramePlacement(model, data, model.FrameIndex(name), pose),
+            model::ModelStatus::kOk);
   return pose;
 }
 
@@ -103,11 +103,11 @@ inline void ReadState(const UrdfMultiBody& body, const Model9& model, Vector9& q
 /// Mechanical energy [J] of a chain from exo::controller's model (independent of Bullet):
 /// kinetic v^T M(q) v / 2 (CRBA) plus potential -sum m_i g . c_i (forward kinematics of the
 /// lumped bodies' centres of mass), gravity (0, 0, -9.81).
-inline double MechanicalEnergy(const Model9& model, controller::Data<9>& data, const Vector9& q,
+inline double MechanicalEnergy(const Model9& model, model::Data<9>& data, const Vector9& q,
                                const Vector9& v) {
-  const auto& m = controller::MassMatrix(model, data, q);
+  const auto& m = model::MassMatrix(model, data, q);
   double e = 0.5 * v.dot(m * v);
-  controller::ForwardKinematics(model, data, q);
+  model::ForwardKinematics(model, data, q);
   for (int i = 0; i < 9; ++i) {
     const auto& b = model.body(i);
     const Eigen::Vector3d c = data.position_world[i] + data.rotation_world[i] * b.com;

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "exo/sim/ft_sensor_model.hpp"
 #include "sim_test_util.hpp"
 

@@ -64,7 +64,7 @@ EnergyRun RunEnergy(double sub_step, double seconds, bool limits,
   p.world.joint_limits = limits;
   SimWorld world(*test::ExoUrdf(), nullptr, p);
   const Model9 model = Model9::FromUrdf(*test::ExoUrdf(), "exoskeleton");
-  controller::Data<9> data;
+  model::Data<9> data;
   world.SetExoState(start, std::array<double, 9>{});
   Vector9 q, v;
   test::ReadState(world.exo(), model, q, v);
@@ -156,16 +156,16 @@ constexpr double kSwingAmplitude = 0.1;  // initial offset of SH1 and SH2 from e
 /// (g(q) = 0 on them, Newton's method on exo::controller's gravity torques). Not the zero pose:
 /// the exoskeleton's links carry their motors off the arm's axis.
 Vector9 HangingPose(const Model9& model) {
-  controller::Data<9> data;
+  model::Data<9> data;
   Vector9 q = Vector9::Zero();
   for (int it = 0; it < 30; ++it) {
-    const Vector9 g = controller::Gravity(model, data, q);
+    const Vector9 g = model::Gravity(model, data, q);
     Eigen::Matrix2d jac;
     for (int c = 0; c < 2; ++c) {
       Vector9 dq = Vector9::Zero();
       dq(2 + c) = 1e-6;
-      const Vector9 plus = controller::Gravity(model, data, Vector9(q + dq));
-      const Vector9 minus = controller::Gravity(model, data, Vector9(q - dq));
+      const Vector9 plus = model::Gravity(model, data, Vector9(q + dq));
+      const Vector9 minus = model::Gravity(model, data, Vector9(q - dq));
       jac.col(c) = (plus - minus).segment<2>(2) / 2e-6;
     }
     q.segment<2>(2) -= jac.inverse() * g.segment<2>(2);
@@ -197,7 +197,7 @@ TEST(SimWorldTest, SmallSwingAboutTheHangingPoseKeepsItsEnergyForTenSeconds) {
     p.drives.push_back(d);
   }
   SimWorld world(*test::ExoUrdf(), nullptr, p);
-  controller::Data<9> data;
+  model::Data<9> data;
   const Vector9 rest = HangingPose(model);
   std::array<double, 9> start{};
   for (int j = 0; j < 9; ++j) {
@@ -253,7 +253,7 @@ TEST(SimWorldTest, SmallSwingAboutTheHangingPoseKeepsItsEnergyForTenSeconds) {
       swing, max_dev, first_max, last_max, first_mean, last_mean, margin, max_speed_ratio,
       stop_rows, held_travel);
   std::printf("  hanging pose SH1 %.4f SH2 %.4f rad, |g| there %.2g N m\n", rest(2), rest(3),
-              controller::Gravity(model, data, rest).segment<2>(2).norm());
+              model::Gravity(model, data, rest).segment<2>(2).norm());
   ASSERT_GT(swing, 0.1);  // it really swings
   // Never near a stop or a velocity limit (the run is the smooth case throughout).
   ASSERT_GT(margin, 0.05);

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "capture_sink.hpp"
-#include "exo/controller/model/exoskeleton_config.hpp"
+#include "exo/model/exoskeleton_config.hpp"
 #include "exo/hil/candump_log.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
 #include "exo/hil/canopen/master.hpp"
@@ -91,7 +91,7 @@ TEST(BusLoadTest, OneDefaultCycleAt80HzIsThirtyPercent) {
 TEST(SimDrivePlantTest, ScalesTorqueThroughTheGearAndQuantisesTheEncoder) {
   SceneParams p;
   p.world.friction = false;
-  SimWorld world(*controller::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml")),
+  SimWorld world(*model::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml")),
                  nullptr, p);
   const hil::BusMap map = hil::DefaultBusMap();
   const hil::DriveEntry& el2 = *map.FindDrive(6);  // EL2, 200 mN m, gear 100

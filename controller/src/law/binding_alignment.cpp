@@ -3,7 +3,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 
 namespace exo::controller {
 
@@ -17,13 +17,13 @@ BasPairGains BasGains(double force, double f_max) noexcept {
   return g;
 }
 
-BindingAlignment::BindingAlignment(const Model<kJoints>& model, const BasConfig& config)
+BindingAlignment::BindingAlignment(const model::Model<kJoints>& model, const BasConfig& config)
     : model_(&model), config_(config) {
   frame_ = {model.FrameIndex("ft_ua"), model.FrameIndex("ft_fa"), model.FrameIndex("ft_ha")};
   range_ = {model.Range("SC2", "SH2"), model.Range("EL1", "EL2"), model.Range("WR1", "WR3")};
 }
 
-void BindingAlignment::Compute(const Data<kJoints>& data, const ClassifiedForces& forces,
+void BindingAlignment::Compute(const model::Data<kJoints>& data, const ClassifiedForces& forces,
                                BasResult& out) const noexcept {
   out.tau_raw.setZero();
   for (std::size_t c = 0; c < kCuffs; ++c) {
@@ -43,9 +43,9 @@ void BindingAlignment::Compute(const Data<kJoints>& data, const ClassifiedForces
     // T_x: the hand's is a major component without a pair (passes unchanged); the upper arm's
     // and forearm's are redundant (already attenuated by the classifier).
     f(kTx) = in.major(kTx) + in.redundant(kTx);
-    const JointRange r = range_[c];
+    const model::JointRange r = range_[c];
     Eigen::Matrix<double, 6, 3> j = Eigen::Matrix<double, 6, 3>::Zero();
-    FrameJacobian(*model_, data, frame_[c], r, ReferenceFrame::kLocal, j.leftCols(r.count));
+    FrameJacobian(*model_, data, frame_[c], r, model::ReferenceFrame::kLocal, j.leftCols(r.count));
     out.tau_raw.segment(r.first, r.count).noalias() = j.leftCols(r.count).transpose() * f;
   }
   out.tau = config_.gain.cwiseProduct(out.tau_raw);

@@ -4,7 +4,7 @@
 #include <limits>
 #include <numbers>
 
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 
 namespace exo::controller {
 namespace {
@@ -92,7 +92,7 @@ IntentResult IntentionDistinction::Wrist(const ClassifiedForces& forces) const n
   return Decide(joint, target, Magnitude(forces, Cuff::kHand), a_es, config_.lambda_wrist);
 }
 
-CoordinationMechanism::CoordinationMechanism(const Model<kJoints>& model, const FcmConfig& config)
+CoordinationMechanism::CoordinationMechanism(const model::Model<kJoints>& model, const FcmConfig& config)
     : model_(&model), config_(config), idm_(config) {
   frame_ = {model.FrameIndex("ft_ua"), model.FrameIndex("ft_fa"), model.FrameIndex("ft_ha")};
   // The selection matrices of eq. tau_fcm: E_4x4 on rows 1-4, [O_1x5; E_5x5] on rows 2-6,
@@ -100,7 +100,7 @@ CoordinationMechanism::CoordinationMechanism(const Model<kJoints>& model, const 
   range_ = {model.Range("SC1", "SH2"), model.Range("SC2", "EL2"), model.Range("SC2", "WR3")};
 }
 
-void CoordinationMechanism::Compute(const Data<kJoints>& data, const ClassifiedForces& forces,
+void CoordinationMechanism::Compute(const model::Data<kJoints>& data, const ClassifiedForces& forces,
                                     FcmResult& out) const noexcept {
   out.elbow = idm_.Elbow(forces);
   out.wrist = idm_.Wrist(forces);
@@ -114,9 +114,9 @@ void CoordinationMechanism::Compute(const Data<kJoints>& data, const ClassifiedF
       out.wrist.k_c * (forces.cuff[2].coordination_uncoupled + forces.cuff[2].coordination_coupled);
   out.tau_raw.setZero();
   for (std::size_t c = 0; c < kCuffs; ++c) {
-    const JointRange r = range_[c];
+    const model::JointRange r = range_[c];
     Eigen::Matrix<double, 6, 8> j = Eigen::Matrix<double, 6, 8>::Zero();
-    FrameJacobian(*model_, data, frame_[c], r, ReferenceFrame::kLocal, j.leftCols(r.count));
+    FrameJacobian(*model_, data, frame_[c], r, model::ReferenceFrame::kLocal, j.leftCols(r.count));
     out.tau_raw.segment(r.first, r.count).noalias() += j.leftCols(r.count).transpose() * out.f_c[c];
   }
   out.tau = config_.gain.cwiseProduct(out.tau_raw);

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "exo/controller/model/dynamics.hpp"
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/dynamics.hpp"
+#include "exo/model/kinematics.hpp"
 
 namespace exo::controller {
 
@@ -17,7 +17,7 @@ double SmoothedStribeckFriction(const FrictionParameters& p, double velocity) no
   return s * (p.coulomb + stribeck) + p.viscous * velocity;
 }
 
-void DynamicsFeedForward::Compute(const ControlInput& input, Data<kJoints>& data,
+void DynamicsFeedForward::Compute(const ControlInput& input, model::Data<kJoints>& data,
                                   FeedForwardTerms& out) const noexcept {
   if (config_.inertia_scale != 0.0) {
     ComputeDynamics(*model_, data, input.q, input.qd);

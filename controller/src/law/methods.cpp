@@ -7,7 +7,7 @@
 #include "exo/controller/law/coordination.hpp"
 #include "exo/controller/law/feed_forward.hpp"
 #include "exo/controller/law/force_classifier.hpp"
-#include "exo/controller/model/kinematics.hpp"
+#include "exo/model/kinematics.hpp"
 
 namespace exo::controller {
 namespace {
@@ -37,7 +37,7 @@ void Clear(ControlTerms& terms) noexcept {
 /// What every method shares: the model workspace and tau_com.
 class LawBase : public ControlLaw {
  public:
-  LawBase(Method method, const ControlLawConfig& config, const Model<kJoints>& model)
+  LawBase(Method method, const ControlLawConfig& config, const model::Model<kJoints>& model)
       : method_(method), model_(&model), feedforward_(model, config.feedforward) {}
 
   [[nodiscard]] Method method() const noexcept override { return method_; }
@@ -57,9 +57,9 @@ class LawBase : public ControlLaw {
   static void Finish(ControlTerms& terms) noexcept { terms.tau_cmd = terms.tau_com + terms.tau_ft; }
 
   Method method_;
-  const Model<kJoints>* model_;
+  const model::Model<kJoints>* model_;
   DynamicsFeedForward feedforward_;
-  Data<kJoints> data_;
+  model::Data<kJoints> data_;
   FeedForwardTerms ff_;
 };
 
@@ -67,7 +67,7 @@ class LawBase : public ControlLaw {
 /// method": SC1..SH2 from UA only, EL1..EL2 from FA only, WR1..WR3 from HA only).
 class DecoupledLaw final : public LawBase {
  public:
-  DecoupledLaw(const ControlLawConfig& config, const Model<kJoints>& model)
+  DecoupledLaw(const ControlLawConfig& config, const model::Model<kJoints>& model)
       : LawBase(Method::kFeedForward, config, model), gain_(config.ff.gain) {
     frame_ = {model.FrameIndex("ft_ua"), model.FrameIndex("ft_fa"), model.FrameIndex("ft_ha")};
     range_ = {model.Range("SC1", "SH2"), model.Range("EL1", "EL2"), model.Range("WR1", "WR3")};
@@ -77,9 +77,9 @@ class DecoupledLaw final : public LawBase {
     FeedForward(input, terms);
     JointVector raw = JointVector::Zero();
     for (std::size_t c = 0; c < kCuffs; ++c) {
-      const JointRange r = range_[c];
+      const model::JointRange r = range_[c];
       Eigen::Matrix<double, 6, 4> j = Eigen::Matrix<double, 6, 4>::Zero();
-      FrameJacobian(*model_, data_, frame_[c], r, ReferenceFrame::kLocal, j.leftCols(r.count));
+      FrameJacobian(*model_, data_, frame_[c], r, model::ReferenceFrame::kLocal, j.leftCols(r.count));
       raw.segment(r.first, r.count).noalias() = j.leftCols(r.count).transpose() * input.wrench[c];
     }
     terms.tau_ft = gain_.cwiseProduct(raw);
@@ -89,7 +89,7 @@ class DecoupledLaw final : public LawBase {
  private:
   JointVector gain_;
   std::array<int, kCuffs> frame_{};
-  std::array<JointRange, kCuffs> range_{};
+  std::array<model::JointRange, kCuffs> range_{};
 };
 
 /// "vmc": virtual-mass admittance. The straps' torque on the joints, tau_h = sum_i J_i^T F_i
@@ -98,7 +98,7 @@ class DecoupledLaw final : public LawBase {
 /// tau_ft = K (qd_v - qd) on top of the feed-forward (docs/control-law.md).
 class VirtualMassLaw final : public LawBase {
  public:
-  VirtualMassLaw(const ControlLawConfig& config, const Model<kJoints>& model)
+  VirtualMassLaw(const ControlLawConfig& config, const model::Model<kJoints>& model)
       : LawBase(Method::kVirtualMass, config, model), config_(config.vmc) {
     frame_ = {model.FrameIndex("ft_ua"), model.FrameIndex("ft_fa"), model.FrameIndex("ft_ha")};
     all_ = model.Range("SC1", "WR3");
@@ -112,7 +112,7 @@ class VirtualMassLaw final : public LawBase {
     JointVector tau_h = JointVector::Zero();
     for (std::size_t c = 0; c < kCuffs; ++c) {
       Eigen::Matrix<double, 6, kJoints> j;
-      FrameJacobian(*model_, data_, frame_[c], all_, ReferenceFrame::kLocal, j);
+      FrameJacobian(*model_, data_, frame_[c], all_, model::ReferenceFrame::kLocal, j);
       tau_h.noalias() += j.transpose() * input.wrench[c];
     }
     // Semi-implicit Euler (damping implicit, so any D_v dt is stable):
@@ -134,14 +134,14 @@ class VirtualMassLaw final : public LawBase {
  private:
   VmcConfig config_;
   std::array<int, kCuffs> frame_{};
-  JointRange all_{};
+  model::JointRange all_{};
   JointVector qd_virtual_ = JointVector::Zero();
 };
 
 /// "bas", "fcm", "bas+fcm": classification, then Strategy 1 and/or Strategy 2.
 class InteractionLaw final : public LawBase {
  public:
-  InteractionLaw(Method method, const ControlLawConfig& config, const Model<kJoints>& model)
+  InteractionLaw(Method method, const ControlLawConfig& config, const model::Model<kJoints>& model)
       : LawBase(method, config, model),
         classifier_(config.classifier.redundant_gain),
         bas_(model, config.bas),
@@ -190,7 +190,7 @@ class InteractionLaw final : public LawBase {
 }  // namespace
 
 std::unique_ptr<ControlLaw> MakeControlLaw(Method method, const ControlLawConfig& config,
-                                           const Model<kJoints>& model) {
+                                           const model::Model<kJoints>& model) {
   ValidateControlLawConfig(config);
   switch (method) {
     case Method::kFeedForward: return std::make_unique<DecoupledLaw>(config, model);

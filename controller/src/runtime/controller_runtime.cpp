@@ -7,12 +7,23 @@
 
 #include "exo/controller/law/law_config.hpp"
 #include "exo/controller/law/methods.hpp"
-#include "exo/controller/model/dynamics.hpp"
-#include "exo/controller/model/exoskeleton_config.hpp"
+#include "exo/model/dynamics.hpp"
+#include "exo/model/exoskeleton_config.hpp"
 
 namespace exo::controller {
 
 namespace {
+
+/// The wire's bus state as the supervisor's condition (the same four states).
+BusCondition ToBusCondition(hil::BusState s) noexcept {
+  switch (s) {
+    case hil::BusState::kErrorActive: return BusCondition::kErrorActive;
+    case hil::BusState::kErrorWarning: return BusCondition::kErrorWarning;
+    case hil::BusState::kErrorPassive: return BusCondition::kErrorPassive;
+    case hil::BusState::kBusOff: return BusCondition::kBusOff;
+  }
+  return BusCondition::kBusOff;  // not reached: an unknown state is judged the worst
+}
 
 std::int64_t SteadyNs() noexcept {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -44,10 +55,10 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
       options_(std::move(options)),
       period_s_(static_cast<double>(config.period_us) * 1e-6) {
   // The law's side: model, parameters, method.
-  const auto urdf = LoadConfiguredExoskeleton(config_.exoskeleton.string());
-  model_ = std::make_unique<Model<kJoints>>(
-      Model<kJoints>::FromUrdf(*urdf, config_.exoskeleton.string()));
-  data_ = std::make_unique<Data<kJoints>>();
+  const auto urdf = model::LoadConfiguredExoskeleton(config_.exoskeleton.string());
+  model_ = std::make_unique<model::Model<kJoints>>(
+      model::Model<kJoints>::FromUrdf(*urdf, config_.exoskeleton.string()));
+  data_ = std::make_unique<model::Data<kJoints>>();
   const ControlLawConfig law_config = LoadControlLawConfig(config_.law_config);
   law_ = MakeControlLaw(config_.method, law_config, *model_);
 
@@ -219,9 +230,10 @@ void ControllerRuntime::Cycle() noexcept {
   safety_in_.sensors = sample_.sensors;
   safety_in_.emcy = std::span<const EmcyEvent>(emcy_.data(), n_emcy);
   for (int b = 0; b < state_.num_buses; ++b) {
-    bus_states_[static_cast<std::size_t>(b)] = state_.buses[static_cast<std::size_t>(b)].state;
+    bus_states_[static_cast<std::size_t>(b)] =
+        ToBusCondition(state_.buses[static_cast<std::size_t>(b)].state);
   }
-  safety_in_.buses = std::span<const hil::BusState>(bus_states_.data(),
+  safety_in_.buses = std::span<const BusCondition>(bus_states_.data(),
                                                     static_cast<std::size_t>(state_.num_buses));
   const SupervisorState st = supervisor_->Step(safety_in_, safety_out_);
   if (st != SupervisorState::kRunning && summary_.first_trip_cycle == 0) {

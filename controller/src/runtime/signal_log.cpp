@@ -5,19 +5,21 @@
 #include <chrono>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <system_error>
 
 namespace exo::controller {
 
 namespace {
 
-constexpr std::array<const char*, kJoints> kJointNames = {"SC1", "SC2", "SH1", "SH2", "EL1",
-                                                          "EL2", "WR1", "WR2", "WR3"};
-constexpr std::array<const char*, kCuffs> kCuffNames = {"UA", "FA", "HA"};
 constexpr std::array<const char*, 6> kAxes = {"fx", "fy", "fz", "tx", "ty", "tz"};
 
 void JointColumns(std::string& h, const char* prefix) {
-  for (const char* j : kJointNames) h += std::string(",") + prefix + j;
+  for (const std::string_view j : kJointNames) {
+    h += ",";
+    h += prefix;
+    h += j;
+  }
 }
 
 void Joints(std::FILE* f, const JointVector& v) {
@@ -31,11 +33,13 @@ std::string SignalLog::Header() {
   JointColumns(h, "q_");
   JointColumns(h, "qd_");
   JointColumns(h, "qdd_");
-  for (const char* c : kCuffNames) {
-    for (const char* a : kAxes) h += std::string(",w_") + c + "_" + a;
+  for (const std::string_view cuff : kCuffNames) {
+    const std::string c(cuff);
+    for (const char* a : kAxes) h += ",w_" + c + "_" + a;
   }
-  for (const char* c : kCuffNames) {
-    h += std::string(",kf_") + c + "_y," + "kf_" + c + "_z," + "kt_" + c + "_z," + "kt_" + c + "_y";
+  for (const std::string_view cuff : kCuffNames) {
+    const std::string c(cuff);
+    h += ",kf_" + c + "_y," + "kf_" + c + "_z," + "kt_" + c + "_z," + "kt_" + c + "_y";
   }
   h += ",kc_elbow,kc_wrist,intent_elbow,intent_wrist,pc_elbow,pc_wrist";
   JointColumns(h, "tau_com_");

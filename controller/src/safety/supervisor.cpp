@@ -12,8 +12,6 @@
 namespace exo::controller {
 namespace {
 
-constexpr std::array<std::string_view, kJoints> kJointNames = {"SC1", "SC2", "SH1", "SH2", "EL1",
-                                                               "EL2", "WR1", "WR2", "WR3"};
 
 std::string Format(double value) {
   std::ostringstream out;
@@ -401,11 +399,11 @@ void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
   const int n = config_.max_missed_cycles;
   // Buses.
   for (std::size_t b = 0; b < in.buses.size() && b < kMaxIndex; ++b) {
-    const hil::BusState bs = in.buses[b];
+    const BusCondition bs = in.buses[b];
     const int bi = static_cast<int>(b);
-    Condition(bs == hil::BusState::kBusOff, FaultKind::kBusOff, FaultSource::kBus, bi, 0,
+    Condition(bs == BusCondition::kBusOff, FaultKind::kBusOff, FaultSource::kBus, bi, 0,
               static_cast<double>(bs));
-    Condition(bs == hil::BusState::kErrorPassive || bs == hil::BusState::kErrorWarning,
+    Condition(bs == BusCondition::kErrorPassive || bs == BusCondition::kErrorWarning,
               FaultKind::kBusErrorPassive, FaultSource::kBus, bi, 0, static_cast<double>(bs));
   }
   // EMCY: every frame with a non-zero code is logged and trips.

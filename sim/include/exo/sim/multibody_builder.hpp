@@ -50,7 +50,7 @@ struct MultiBodyOptions {
 class UrdfMultiBody {
  public:
   /// Builds the multibody.
-  /// @param[in] urdf    parsed URDF (exo::controller::LoadUrdfFile() or the configured
+  /// @param[in] urdf    parsed URDF (exo::model::LoadUrdfFile() or the configured
   ///                    exoskeleton), validated
   /// @param[in] source  label for error messages
   /// @throws std::runtime_error naming `source` and the joint for joint types other than

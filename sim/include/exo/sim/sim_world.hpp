@@ -146,8 +146,8 @@ class ArmTorqueSource {
 /// See the file comment. Not copyable or movable (Bullet holds pointers into it).
 class SimWorld {
  public:
-  /// @param exo_urdf  the configured exoskeleton (exo::controller::LoadConfiguredExoskeleton)
-  /// @param arm_urdf  the subject's arm (exo::controller::GenerateArmUrdf, loaded), or null for
+  /// @param exo_urdf  the configured exoskeleton (exo::model::LoadConfiguredExoskeleton)
+  /// @param arm_urdf  the subject's arm (exo::model::GenerateArmUrdf, loaded), or null for
   ///                  the exoskeleton alone (no straps then)
   /// @throws std::runtime_error naming the parameter, strap, drive or joint at fault
   SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterface* arm_urdf,

@@ -34,7 +34,7 @@
 #include "exo/controller/law/control_law.hpp"
 #include "exo/controller/law/force_classifier.hpp"
 #include "exo/controller/law/law_config.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/model.hpp"
 
 namespace exo::controller {
 
@@ -63,19 +63,19 @@ class BindingAlignment {
  public:
   /// Resolves the frames ft_ua, ft_fa, ft_ha and the ranges SC2..SH2, EL1..EL2, WR1..WR3.
   /// @throws std::runtime_error when the model lacks one of them
-  BindingAlignment(const Model<kJoints>& model, const BasConfig& config);
+  BindingAlignment(const model::Model<kJoints>& model, const BasConfig& config);
 
   /// @param data  kinematics of the current q (ForwardKinematics()/ComputeDynamics() done)
-  void Compute(const Data<kJoints>& data, const ClassifiedForces& forces,
+  void Compute(const model::Data<kJoints>& data, const ClassifiedForces& forces,
                BasResult& out) const noexcept;
 
   [[nodiscard]] const BasConfig& config() const noexcept { return config_; }
 
  private:
-  const Model<kJoints>* model_;
+  const model::Model<kJoints>* model_;
   BasConfig config_;
   std::array<int, kCuffs> frame_{};
-  std::array<JointRange, kCuffs> range_{};
+  std::array<model::JointRange, kCuffs> range_{};
 };
 
 }  // namespace exo::controller

@@ -23,13 +23,10 @@
 #include <memory>
 #include <string_view>
 
+#include "exo/controller/vocabulary.hpp"
+
 namespace exo::controller {
 
-inline constexpr int kJoints = 9;  ///< SC1 SC2 SH1 SH2 EL1 EL2 WR1 WR2 WR3
-inline constexpr int kCuffs = 3;   ///< UA, FA, HA
-
-using JointVector = Eigen::Matrix<double, kJoints, 1>;  ///< one value per joint, chain order
-using Wrench = Eigen::Matrix<double, 6, 1>;             ///< [Fx Fy Fz Tx Ty Tz] [N, N m]
 
 /// The three binding points, in chain order; also the index into per-cuff arrays.
 enum class Cuff : std::uint8_t { kUpperArm = 0, kForearm = 1, kHand = 2 };

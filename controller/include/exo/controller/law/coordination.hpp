@@ -44,7 +44,7 @@
 #include "exo/controller/law/control_law.hpp"
 #include "exo/controller/law/force_classifier.hpp"
 #include "exo/controller/law/law_config.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/model.hpp"
 
 namespace exo::controller {
 
@@ -106,20 +106,20 @@ class CoordinationMechanism {
  public:
   /// Resolves ft_ua, ft_fa, ft_ha and the ranges SC1..SH2, SC2..EL2, SC2..WR3.
   /// @throws std::runtime_error when the model lacks one of them
-  CoordinationMechanism(const Model<kJoints>& model, const FcmConfig& config);
+  CoordinationMechanism(const model::Model<kJoints>& model, const FcmConfig& config);
 
   /// @param data  kinematics of the current q (ForwardKinematics()/ComputeDynamics() done)
-  void Compute(const Data<kJoints>& data, const ClassifiedForces& forces,
+  void Compute(const model::Data<kJoints>& data, const ClassifiedForces& forces,
                FcmResult& out) const noexcept;
 
   [[nodiscard]] const IntentionDistinction& idm() const noexcept { return idm_; }
 
  private:
-  const Model<kJoints>* model_;
+  const model::Model<kJoints>* model_;
   FcmConfig config_;
   IntentionDistinction idm_;
   std::array<int, kCuffs> frame_{};
-  std::array<JointRange, kCuffs> range_{};
+  std::array<model::JointRange, kCuffs> range_{};
 };
 
 }  // namespace exo::controller

@@ -16,7 +16,7 @@
 
 #include "exo/controller/law/control_law.hpp"
 #include "exo/controller/law/law_config.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/model.hpp"
 
 namespace exo::controller {
 
@@ -35,18 +35,18 @@ struct FeedForwardTerms {
 /// Const after construction.
 class DynamicsFeedForward {
  public:
-  DynamicsFeedForward(const Model<kJoints>& model, const FeedForwardConfig& config) noexcept
+  DynamicsFeedForward(const model::Model<kJoints>& model, const FeedForwardConfig& config) noexcept
       : model_(&model), config_(config) {}
 
   /// Runs ComputeDynamics(q, qd) into `data` (without the mass matrix when s_M = 0), so data's
   /// kinematics are those of input.q afterwards, and fills `out`.
-  void Compute(const ControlInput& input, Data<kJoints>& data,
+  void Compute(const ControlInput& input, model::Data<kJoints>& data,
                FeedForwardTerms& out) const noexcept;
 
   [[nodiscard]] const FeedForwardConfig& config() const noexcept { return config_; }
 
  private:
-  const Model<kJoints>* model_;
+  const model::Model<kJoints>* model_;
   FeedForwardConfig config_;
 };
 

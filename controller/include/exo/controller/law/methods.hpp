@@ -18,7 +18,7 @@
 
 #include "exo/controller/law/control_law.hpp"
 #include "exo/controller/law/law_config.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/model.hpp"
 
 namespace exo::controller {
 
@@ -26,6 +26,6 @@ namespace exo::controller {
 /// Validates `config` first (ValidateControlLawConfig).
 /// @throws std::runtime_error naming config.source and the key, or the missing model frame
 std::unique_ptr<ControlLaw> MakeControlLaw(Method method, const ControlLawConfig& config,
-                                           const Model<kJoints>& model);
+                                           const model::Model<kJoints>& model);
 
 }  // namespace exo::controller

@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "exo/controller/law/control_law.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/model.hpp"
 #include "exo/controller/runtime/controller_config.hpp"
 #include "exo/controller/runtime/exoskeleton_hardware.hpp"
 #include "exo/controller/runtime/signal_log.hpp"
@@ -127,8 +127,8 @@ class ControllerRuntime {
 
   ControllerConfig config_;
   RuntimeOptions options_;
-  std::unique_ptr<Model<kJoints>> model_;
-  std::unique_ptr<Data<kJoints>> data_;  // workspace of the walk's gravity compensation
+  std::unique_ptr<model::Model<kJoints>> model_;
+  std::unique_ptr<model::Data<kJoints>> data_;  // workspace of the walk's gravity compensation
   std::unique_ptr<ControlLaw> law_;
   std::unique_ptr<SignalChain> signals_;
   std::unique_ptr<SafetySupervisor> supervisor_;
@@ -146,7 +146,7 @@ class ControllerRuntime {
   HardwareCommand command_;
   SignalRecord record_;
   std::array<EmcyEvent, std::size_t{kJoints} * 8> emcy_{};
-  std::array<hil::BusState, kMaxBuses> bus_states_{};
+  std::array<BusCondition, kMaxBuses> bus_states_{};
   /// A refused tare is restarted during the first this many cycles (2 s at 80 Hz).
   static constexpr std::uint64_t kTareRetryCycles = 160;
   int tare_restarts_ = 0;

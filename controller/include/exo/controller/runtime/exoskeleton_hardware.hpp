@@ -281,7 +281,5 @@ class ExoskeletonHardware {
   std::uint8_t failed_node_ = 0;
 };
 
-/// Names of the cuffs in bus-map spelling: "UA", "FA", "HA".
-inline constexpr std::array<std::string_view, kCuffs> kCuffNames = {"UA", "FA", "HA"};
 
 }  // namespace exo::controller

@@ -44,14 +44,18 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "exo/controller/law/control_law.hpp"
-#include "exo/controller/model/dynamics.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/controller/vocabulary.hpp"
+#include "exo/model/dynamics.hpp"
+#include "exo/model/model.hpp"
 #include "exo/controller/safety/fault_log.hpp"
 #include "exo/controller/signals/signal_chain.hpp"
-#include "exo/hil/can_channel.hpp"
 
 namespace exo::controller {
+
+/// A bus's fault-confinement state as the supervisor judges it: the same four states as the
+/// channel's hil::BusState, which the runtime maps onto these one to one (ToBusCondition()), so
+/// that the supervisor needs nothing of the wire.
+enum class BusCondition : std::uint8_t { kErrorActive, kErrorWarning, kErrorPassive, kBusOff };
 
 /// A supervisor configuration value is invalid; the message names the file (when loaded), the
 /// key, the value and what was expected.
@@ -105,13 +109,13 @@ struct SafetyLimits {
 };
 /// lower/upper/velocity/effort limits of the model (torque = effort; take the minimum with the
 /// drives' maximum torque afterwards) and the effective inertias at q = 0.
-[[nodiscard]] inline SafetyLimits LimitsFromModel(const Model<kJoints>& model) {
+[[nodiscard]] inline SafetyLimits LimitsFromModel(const model::Model<kJoints>& model) {
   SafetyLimits l;
   l.lower = model.lower_limit();
   l.upper = model.upper_limit();
   l.velocity = model.velocity_limit();
   l.torque = model.effort_limit();
-  Data<kJoints> data;
+  model::Data<kJoints> data;
   const Eigen::Matrix<double, kJoints, kJoints> inverse =
       MassMatrix(model, data, JointVector::Zero())
           .ldlt()
@@ -147,7 +151,7 @@ struct SafetyInput {
   std::array<DriveFeedback, kJoints> drives{};
   std::array<SensorSample, kCuffs> sensors{};  ///< raw readings (untared) and freshness
   std::span<const EmcyEvent> emcy{};           ///< EMCY frames received this cycle
-  std::span<const hil::BusState> buses{};      ///< state of every bus
+  std::span<const BusCondition> buses{};      ///< state of every bus
   bool supervise_drive_velocity = false;       ///< TPDO2 misses count (velocity_source drive)
 };
 

@@ -14,11 +14,11 @@
 #include <Eigen/Core>
 #include <memory>
 
-#include "exo/controller/model/model.hpp"
+#include "exo/model/model.hpp"
 
 namespace exo::sim::human {
 
-using Model9 = exo::controller::Model<9>;  ///< the human arm model
+using Model9 = exo::model::Model<9>;  ///< the human arm model
 using Vector9 = Model9::JointVector;       ///< joint vector, chain order [rad] etc.
 
 /// IK settings (constant).
@@ -62,7 +62,7 @@ class ArmIk {
   std::shared_ptr<const Model9> model_;
   int frame_;
   IkSettings settings_;
-  exo::controller::Data<9> data_;
+  exo::model::Data<9> data_;
   Eigen::Matrix<double, 6, 9> jacobian6_;
 };
 

@@ -71,7 +71,7 @@ class HumanMotorModel {
  private:
   std::shared_ptr<const Model9> model_;
   MotorParameters parameters_;
-  exo::controller::Data<9> data_;
+  exo::model::Data<9> data_;
   TaskSample sample_;
   Vector9 tau_ = Vector9::Zero();
   MotorStats stats_;

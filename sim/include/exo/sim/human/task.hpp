@@ -2,7 +2,7 @@
 /// @file
 /// Motion tasks of the simulated human (the seed paper's experiments): reference generators that
 /// give, for a time t [s], the human's joint references q_ref [rad], qd_ref [rad/s] and
-/// qdd_ref [rad/s^2] for the 9 joints of the generated arm (exo::controller::GenerateArmUrdf,
+/// qdd_ref [rad/s^2] for the 9 joints of the generated arm (exo::model::GenerateArmUrdf,
 /// chain order sc_elevation .. wrist_deviation), and for target-oriented tasks the Cartesian
 /// reference of the hand point (frame `hand_end`, MET3 head) in the arm's base frame (thorax at
 /// the right SC joint: x anterior, y left, z up) [m, m/s, m/s^2].
@@ -24,7 +24,7 @@
 #include <string>
 #include <string_view>
 
-#include "exo/controller/model/model.hpp"
+#include "exo/model/model.hpp"
 #include "exo/sim/human/arm_ik.hpp"
 
 namespace exo::sim::human {

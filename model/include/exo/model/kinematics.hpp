@@ -8,9 +8,9 @@
 #include <cmath>
 #include <cstdint>
 
-#include "exo/controller/model/model.hpp"
+#include "exo/model/model.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 
 /// Places every body for joint positions `q` [rad], dim N: fills data.q, rotation_parent,
 /// rotation_world, position_world and axis_world. Call before FramePlacement()/FrameJacobian().
@@ -108,4 +108,4 @@ ModelStatus FrameJacobian(const Model<N>& model, const Data<N>& data, int frame,
   return ModelStatus::kOk;
 }
 
-}  // namespace exo::controller
+}  // namespace exo::model

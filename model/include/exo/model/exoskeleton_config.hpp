@@ -19,7 +19,7 @@
 #include <string_view>
 #include <vector>
 
-namespace exo::controller {
+namespace exo::model {
 
 /// One adjustable segment.
 struct SegmentLength {
@@ -55,4 +55,4 @@ void ApplySegmentLengths(const ExoskeletonConfig& config, urdf::ModelInterface& 
 /// configured, ready for Model<9>::FromUrdf() and exo::sim's multibody builder.
 std::shared_ptr<urdf::ModelInterface> LoadConfiguredExoskeleton(const std::string& config_path);
 
-}  // namespace exo::controller
+}  // namespace exo::model

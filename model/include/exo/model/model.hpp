@@ -27,9 +27,9 @@
 #include <string_view>
 #include <vector>
 
-#include "exo/controller/model/kinematic_tree.hpp"
+#include "exo/model/kinematic_tree.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 
 /// Coordinates a frame Jacobian is expressed in.
 enum class ReferenceFrame : std::uint8_t {
@@ -250,4 +250,4 @@ JointRange Model<N>::Range(std::string_view first, std::string_view last) const 
   return JointRange{a, b - a + 1};
 }
 
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -1,4 +1,4 @@
-#include "exo/controller/model/urdf_loader.hpp"
+#include "exo/model/urdf_loader.hpp"
 
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 /// Collects urdfdom's console_bridge messages while a parse runs.
@@ -166,4 +166,4 @@ std::shared_ptr<urdf::ModelInterface> LoadUrdfFile(const std::string& path) {
   return LoadUrdfString(text.str(), path);
 }
 
-}  // namespace exo::controller
+}  // namespace exo::model

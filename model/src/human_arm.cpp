@@ -1,4 +1,4 @@
-#include "exo/controller/model/human_arm.hpp"
+#include "exo/model/human_arm.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
@@ -355,4 +355,4 @@ std::string GenerateArmUrdf(const Subject& subject, const ArmModelSettings& sett
   return out.str();
 }
 
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -11,10 +11,10 @@
 
 #include <Eigen/Core>
 
-#include "exo/controller/model/kinematics.hpp"
-#include "exo/controller/model/model.hpp"
+#include "exo/model/kinematics.hpp"
+#include "exo/model/model.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace detail {
 
 /// RNEA on the kinematics already in `data`: out = M a + h(v) + (with_gravity ? g : 0).
@@ -187,4 +187,4 @@ const typename Model<N>::JointVector& ForwardDynamics(
   return data.qdd;
 }
 
-}  // namespace exo::controller
+}  // namespace exo::model

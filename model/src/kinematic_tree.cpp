@@ -1,4 +1,4 @@
-#include "exo/controller/model/kinematic_tree.hpp"
+#include "exo/model/kinematic_tree.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 struct Placement {
@@ -128,4 +128,4 @@ KinematicTree BuildKinematicTree(const urdf::ModelInterface& model, std::string_
   return builder.tree;
 }
 
-}  // namespace exo::controller
+}  // namespace exo::model

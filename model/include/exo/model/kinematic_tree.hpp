@@ -20,7 +20,7 @@
 #include <string_view>
 #include <vector>
 
-namespace exo::controller {
+namespace exo::model {
 
 /// One movable (revolute or continuous) joint and the rigid body it moves.
 struct TreeBody {
@@ -65,4 +65,4 @@ struct KinematicTree {
 ///         no mass or a non-positive-definite lumped inertia
 KinematicTree BuildKinematicTree(const urdf::ModelInterface& model, std::string_view source);
 
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -16,7 +16,7 @@
 #include <string>
 #include <string_view>
 
-namespace exo::controller {
+namespace exo::model {
 
 /// Parses URDF text with urdfdom and validates it (ValidateUrdf()).
 /// @param[in] xml     the URDF document
@@ -43,4 +43,4 @@ std::shared_ptr<urdf::ModelInterface> LoadUrdfFile(const std::string& path);
 /// @throws std::runtime_error naming `source`, the link or joint and the violated rule
 void ValidateUrdf(const urdf::ModelInterface& model, std::string_view source);
 
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-namespace exo::controller {
+namespace exo::model {
 
 /// Sex, selecting the de Leva column.
 enum class Sex { kMale, kFemale };
@@ -93,4 +93,4 @@ ArmSegments ComputeArmSegments(const Subject& subject, const ArmModelSettings& s
 /// the same inputs give byte-identical text.
 std::string GenerateArmUrdf(const Subject& subject, const ArmModelSettings& settings);
 
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -1,4 +1,4 @@
-#include "exo/controller/model/exoskeleton_config.hpp"
+#include "exo/model/exoskeleton_config.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -9,9 +9,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "exo/controller/model/urdf_loader.hpp"
+#include "exo/model/urdf_loader.hpp"
 
-namespace exo::controller {
+namespace exo::model {
 namespace {
 
 [[noreturn]] void Fail(std::string_view source, const std::string& what) {
@@ -145,4 +145,4 @@ std::shared_ptr<urdf::ModelInterface> LoadConfiguredExoskeleton(const std::strin
   return model;
 }
 
-}  // namespace exo::controller
+}  // namespace exo::model

@@ -12,7 +12,7 @@
 #include <string>
 #include <string_view>
 
-#include "exo/controller/model/human_arm.hpp"
+#include "exo/model/human_arm.hpp"
 
 namespace {
 
