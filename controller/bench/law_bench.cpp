@@ -29,8 +29,8 @@ using ExoModel = exo::model::Model<9>;
 
 const ExoModel& Exoskeleton() {
   static const ExoModel model =
-      ExoModel::FromUrdf(*exo::controller::LoadConfiguredExoskeleton(std::string(EXO_SOURCE_DIR) +
-                                                                     "/config/exoskeleton.yaml"),
+      ExoModel::FromUrdf(*exo::model::LoadConfiguredExoskeleton(std::string(EXO_SOURCE_DIR) +
+                                                                "/config/exoskeleton.yaml"),
                          "urdf/exoskeleton.urdf");
   return model;
 }

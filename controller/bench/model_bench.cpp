@@ -17,13 +17,13 @@ namespace {
 
 using exo::model::Data;
 using exo::model::Model;
-using exo::controller::ReferenceFrame;
-using ExoModel = model::Model<9>;
+using exo::model::ReferenceFrame;
+using ExoModel = Model<9>;
 
 const ExoModel& Exoskeleton() {
   static const ExoModel model =
-      ExoModel::FromUrdf(*exo::controller::LoadConfiguredExoskeleton(std::string(EXO_SOURCE_DIR) +
-                                                                     "/config/exoskeleton.yaml"),
+      ExoModel::FromUrdf(*exo::model::LoadConfiguredExoskeleton(std::string(EXO_SOURCE_DIR) +
+                                                                "/config/exoskeleton.yaml"),
                          "urdf/exoskeleton.urdf");
   return model;
 }
@@ -48,7 +48,7 @@ struct States {
 
 void BM_DynamicsAndJacobians(benchmark::State& state) {
   const ExoModel& model = Exoskeleton();
-  model::Data<9> data;
+  Data<9> data;
   const States states(model);
   const int ua = model.FrameIndex("ft_ua");
   const int fa = model.FrameIndex("ft_fa");
@@ -66,13 +66,13 @@ void BM_DynamicsAndJacobians(benchmark::State& state) {
   Eigen::Matrix<double, 6, 9> j_base_ha;
   int k = 0;
   while (state.KeepRunning()) {
-    exo::controller::ComputeDynamics(model, data, states.q[k], states.v[k]);
-    auto s1 = FrameJacobian(model, data, ua, bas_ua, model::ReferenceFrame::kLocal, j_bas_ua);
-    auto s2 = FrameJacobian(model, data, fa, bas_fa, model::ReferenceFrame::kLocal, j_bas_fa);
-    auto s3 = FrameJacobian(model, data, ha, bas_ha, model::ReferenceFrame::kLocal, j_bas_ha);
-    auto s4 = FrameJacobian(model, data, ua, base_ua, model::ReferenceFrame::kLocal, j_base_ua);
-    auto s5 = FrameJacobian(model, data, fa, base_fa, model::ReferenceFrame::kLocal, j_base_fa);
-    auto s6 = FrameJacobian(model, data, ha, base_ha, model::ReferenceFrame::kLocal, j_base_ha);
+    exo::model::ComputeDynamics(model, data, states.q[k], states.v[k]);
+    auto s1 = FrameJacobian(model, data, ua, bas_ua, ReferenceFrame::kLocal, j_bas_ua);
+    auto s2 = FrameJacobian(model, data, fa, bas_fa, ReferenceFrame::kLocal, j_bas_fa);
+    auto s3 = FrameJacobian(model, data, ha, bas_ha, ReferenceFrame::kLocal, j_bas_ha);
+    auto s4 = FrameJacobian(model, data, ua, base_ua, ReferenceFrame::kLocal, j_base_ua);
+    auto s5 = FrameJacobian(model, data, fa, base_fa, ReferenceFrame::kLocal, j_base_fa);
+    auto s6 = FrameJacobian(model, data, ha, base_ha, ReferenceFrame::kLocal, j_base_ha);
     benchmark::DoNotOptimize(s1);
     benchmark::DoNotOptimize(s2);
     benchmark::DoNotOptimize(s3);
@@ -96,11 +96,11 @@ BENCHMARK(BM_DynamicsAndJacobians);
 
 void BM_ComputeDynamics(benchmark::State& state) {
   const ExoModel& model = Exoskeleton();
-  model::Data<9> data;
+  Data<9> data;
   const States states(model);
   int k = 0;
   while (state.KeepRunning()) {
-    exo::controller::ComputeDynamics(model, data, states.q[k], states.v[k]);
+    exo::model::ComputeDynamics(model, data, states.q[k], states.v[k]);
     benchmark::DoNotOptimize(data.mass_matrix.data());
     benchmark::ClobberMemory();
     k = (k + 1) % States::kCount;
@@ -110,12 +110,12 @@ BENCHMARK(BM_ComputeDynamics);
 
 void BM_Rnea(benchmark::State& state) {
   const ExoModel& model = Exoskeleton();
-  model::Data<9> data;
+  Data<9> data;
   const States states(model);
   int k = 0;
   while (state.KeepRunning()) {
-    const auto& tau = exo::controller::Rnea(model, data, states.q[k], states.v[k],
-                                            states.v[(k + 1) % States::kCount]);
+    const auto& tau =
+        exo::model::Rnea(model, data, states.q[k], states.v[k], states.v[(k + 1) % States::kCount]);
     benchmark::DoNotOptimize(tau.data());
     benchmark::ClobberMemory();
     k = (k + 1) % States::kCount;

@@ -54,9 +54,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const exo::controller::SubjectsFile file = exo::controller::LoadSubjects(subjects_path);
-    const exo::controller::Subject& subject = exo::controller::FindSubject(file, subject_id);
-    const std::string urdf = exo::controller::GenerateArmUrdf(subject, file.settings);
+    const exo::model::SubjectsFile file = exo::model::LoadSubjects(subjects_path);
+    const exo::model::Subject& subject = exo::model::FindSubject(file, subject_id);
+    const std::string urdf = exo::model::GenerateArmUrdf(subject, file.settings);
     if (output.empty()) {
       std::cout << urdf;
       return std::cout ? 0 : 1;

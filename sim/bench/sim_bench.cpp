@@ -59,8 +59,7 @@ std::shared_ptr<urdf::ModelInterface> Exo() {
 std::shared_ptr<urdf::ModelInterface> Arm() {
   const auto file = exo::model::LoadSubjects(SourcePath("config/subjects.yaml"));
   return exo::model::LoadUrdfString(
-      exo::model::GenerateArmUrdf(exo::model::FindSubject(file, 1), file.settings),
-      "arm 1");
+      exo::model::GenerateArmUrdf(exo::model::FindSubject(file, 1), file.settings), "arm 1");
 }
 
 /// PD on every arm joint towards a slow elbow and shoulder flexion swing (a stand-in for the

@@ -236,6 +236,22 @@ void SimBus::Service(std::int64_t now_ns) noexcept {
   Poll(now_ns);
 }
 
+void SimBus::DrainToLog() noexcept {
+  if (bus_log_ == nullptr) return;
+  for (auto& b : buses_) {
+    Bus& bus = *b;
+    // What is left of a batch held at the SYNC barrier was recorded when it was taken.
+    std::size_t n = 0;
+    do {
+      n = bus.channel->ReceiveBatch(bus.rx);
+      for (std::size_t i = 0; i < n; ++i) {
+        bus_log_->Record(bus.rx[i].stamp_ns, bus.channel->Name(), bus.rx[i].frame);
+      }
+    } while (n == bus.rx.size());
+    bus.rx_next = bus.rx_count = 0;
+  }
+}
+
 void SimBus::FlushTx() noexcept {
   for (auto& b : buses_) (void)b->batch.Flush();
 }

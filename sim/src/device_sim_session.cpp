@@ -55,7 +55,7 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
     const model::SubjectsFile subjects = model::LoadSubjects(config.subjects.string());
     const model::Subject& subject = model::FindSubject(subjects, subject_);
     arm_urdf_ = model::LoadUrdfString(model::GenerateArmUrdf(subject, subjects.settings),
-                                           "arm of subject " + std::to_string(subject_));
+                                      "arm of subject " + std::to_string(subject_));
     arm_model = std::make_shared<const human::Model9>(
         human::Model9::FromUrdf(*arm_urdf_, "arm of subject " + std::to_string(subject_)));
   }

@@ -30,7 +30,7 @@ void ArmIk::HandKinematics(const Vector9& q, Eigen::Vector3d& p,
   exo::model::FramePlacement(*model_, data_, frame_, pose);
   p = pose.translation();
   exo::model::FrameJacobian(*model_, data_, frame_, exo::model::JointRange{0, 9},
-                                 exo::model::ReferenceFrame::kWorldAligned, jacobian6_);
+                            exo::model::ReferenceFrame::kWorldAligned, jacobian6_);
   jacobian = jacobian6_.topRows<3>();
 }
 

@@ -452,6 +452,7 @@ int Run(int argc, char** argv) {
                  s.stats().malformed);
   }
   if (bus_log) {
+    bus.DrainToLog();
     const bool ok = bus_log->Flush();
     std::fprintf(stderr, "  bus log %s: %" PRIu64 " frames, %" PRIu64 " lost to write errors\n",
                  bus_log->path().c_str(), bus_log->LinesRecorded(), bus_log->LinesLost());

@@ -58,7 +58,8 @@ TEST(ControllerRuntimeTest, CyclesWithoutAllocatingAndSendsGravityCompensationAt
   // The bench's joints stand still and its sensors read zero: the law's command is the
   // feed-forward at rest, g(q) (friction of the smoothed model is 0 at v = 0, no inertia or
   // Coriolis term at rest), and the supervisor passes it unchanged (no wall, no limit).
-  const auto urdf = model::LoadConfiguredExoskeleton((SourceDir() / "config/exoskeleton.yaml").string());
+  const auto urdf =
+      model::LoadConfiguredExoskeleton((SourceDir() / "config/exoskeleton.yaml").string());
   const model::Model<kJoints> model = model::Model<kJoints>::FromUrdf(*urdf, "exoskeleton");
   model::Data<kJoints> data;
   JointVector q = JointVector::Zero();

@@ -17,15 +17,13 @@ inline std::string SourcePath(const std::string& relative) {
 }
 
 inline const model::SubjectsFile& Subjects() {
-  static const model::SubjectsFile file =
-      model::LoadSubjects(SourcePath("config/subjects.yaml"));
+  static const model::SubjectsFile file = model::LoadSubjects(SourcePath("config/subjects.yaml"));
   return file;
 }
 
 inline std::shared_ptr<urdf::ModelInterface> ArmUrdf(int subject) {
   return model::LoadUrdfString(
-      model::GenerateArmUrdf(model::FindSubject(Subjects(), subject),
-                                  Subjects().settings),
+      model::GenerateArmUrdf(model::FindSubject(Subjects(), subject), Subjects().settings),
       "human arm, subject " + std::to_string(subject));
 }
 

@@ -75,7 +75,7 @@ TEST(TaskTest, HandReferencesAreConsistent) {
       worst_fk = std::max(worst_fk, (pose.translation() - b.p).norm());
       Eigen::Matrix<double, 6, 9> j;
       model::FrameJacobian(*arm, data, task.hand_frame(), model::JointRange{0, 9},
-                                model::ReferenceFrame::kWorldAligned, j);
+                           model::ReferenceFrame::kWorldAligned, j);
       worst_vel = std::max(worst_vel, (j.topRows<3>() * b.qd - b.pd).norm());
       for (int i = 0; i < 9; ++i) {
         EXPECT_GE(b.q(i), arm->lower_limit()(i));

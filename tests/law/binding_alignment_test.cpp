@@ -100,8 +100,8 @@ TEST(BindingAlignmentTest, TorqueIsTheSensorJacobianTransposeOfFa) {
     const std::array<Wrench, kCuffs> fa = HandFa(w, config.f_max, rc);
     JointVector expected = JointVector::Zero();  // SC1 gets no BAS torque
     const std::array<const char*, 3> frames = {"ft_ua", "ft_fa", "ft_ha"};
-    const std::array<model::JointRange, 3> ranges = {model.Range("SC2", "SH2"), model.Range("EL1", "EL2"),
-                                              model.Range("WR1", "WR3")};
+    const std::array<model::JointRange, 3> ranges = {
+        model.Range("SC2", "SH2"), model.Range("EL1", "EL2"), model.Range("WR1", "WR3")};
     for (std::size_t c = 0; c < kCuffs; ++c) {
       // 1e-9: the F_a entries agree to 1e-15; the finite-difference Jacobian carries O(h^2)
       // truncation (~1e-10 m) and cancellation (~1e-11) error, times |F_a| < 30 N.

@@ -77,8 +77,8 @@ class StrappedExoskeleton {
       FramePlacement(model_, data_, s.cuff, cuff);
       FramePlacement(model_, data_, s.sensor, sensor);
       Eigen::Matrix<double, 6, kJoints> j;
-      FrameJacobian(model_, data_, s.cuff, model::JointRange{0, kJoints}, model::ReferenceFrame::kWorldAligned,
-                    j);
+      FrameJacobian(model_, data_, s.cuff, model::JointRange{0, kJoints},
+                    model::ReferenceFrame::kWorldAligned, j);
       const Eigen::Matrix<double, 6, 1> twist = j * qd;
       const Eigen::Matrix3d ra = s.attachment.linear();
       const Eigen::Vector3d d = ra.transpose() * (cuff.translation() - s.attachment.translation());

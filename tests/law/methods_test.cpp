@@ -132,8 +132,8 @@ TEST(ControlLawTest, FeedForwardMethodIsTheDecoupledJacobianTranspose) {
   law->Compute(in, t);
   // UA -> SC1..SH2, FA -> EL1..EL2, HA -> WR1..WR3, full wrenches.
   const std::array<const char*, 3> frames = {"ft_ua", "ft_fa", "ft_ha"};
-  const std::array<model::JointRange, 3> ranges = {model.Range("SC1", "SH2"), model.Range("EL1", "EL2"),
-                                            model.Range("WR1", "WR3")};
+  const std::array<model::JointRange, 3> ranges = {
+      model.Range("SC1", "SH2"), model.Range("EL1", "EL2"), model.Range("WR1", "WR3")};
   JointVector expected;
   for (std::size_t c = 0; c < kCuffs; ++c) {
     const auto j =

@@ -76,7 +76,7 @@ if ok and not sim[0].endswith(" 701#00"):
 if ok:
     k = cd.index(sim[0])
     tail = cd[k + len(sim):]
-    if len(tail) > 2:
+    if tail:
         print(f"FAIL: candump has {len(tail)} frames after exo-sim's log ends: {tail[:3]}"); ok = False
 syncs = sum(1 for l in ctl if l.endswith(" 080#"))
 if syncs < 200:

@@ -27,14 +27,12 @@ inline std::string SourcePath(const std::string& relative) {
 }
 
 inline const std::shared_ptr<urdf::ModelInterface>& ExoUrdf() {
-  static const auto urdf =
-      model::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml"));
+  static const auto urdf = model::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml"));
   return urdf;
 }
 
 inline std::shared_ptr<urdf::ModelInterface> ArmUrdf(int subject) {
-  const model::SubjectsFile file =
-      model::LoadSubjects(SourcePath("config/subjects.yaml"));
+  const model::SubjectsFile file = model::LoadSubjects(SourcePath("config/subjects.yaml"));
   return model::LoadUrdfString(
       model::GenerateArmUrdf(model::FindSubject(file, subject), file.settings),
       "arm " + std::to_string(subject));

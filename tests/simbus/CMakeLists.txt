@@ -9,7 +9,7 @@
 #    (EMCY, Fault, I²t over-current, 0x6007) from the frames on a VirtualBus.
 file(GLOB EXO_SIMBUS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(exo_simbus_tests ${EXO_SIMBUS_TEST_SOURCES})
-target_link_libraries(exo_simbus_tests PRIVATE exo::sim exo::hil exo::model GTest::gmock
+target_link_libraries(exo_simbus_tests PRIVATE exo::sim exo::hil exo::model exo::controller GTest::gmock
                                                GTest::gtest GTest::gtest_main)
 target_compile_definitions(exo_simbus_tests PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 exo_target_warnings(exo_simbus_tests)

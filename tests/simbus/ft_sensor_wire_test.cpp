@@ -22,12 +22,12 @@
 #include "../controller/runtime_bench.hpp"
 #include "../sim/sim_test_util.hpp"
 #include "capture_sink.hpp"
-#include "exo/model/kinematics.hpp"
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/candump_log.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
 #include "exo/hil/rft/robotous_rft.hpp"
 #include "exo/hil/virtual_bus.hpp"
+#include "exo/model/kinematics.hpp"
 #include "exo/sim/devices/sim_bus.hpp"
 #include "exo/sim/devices/sim_ft_sensor.hpp"
 
@@ -116,7 +116,7 @@ TEST(SimFtSensorTest, SaturationSetsTheOverloadFlagOnTheWire) {
 // RFT decoder) against the test bench's drives and FA / HA sensors, with UA replaced by the
 // simulator's SimFtSensor on the same VirtualBus, answering every SYNC.
 TEST(SimFtSensorTest, ControllerHardwareSeesTheOverloadFlag) {
-  model::testing::Bench bench;
+  controller::testing::Bench bench;
   bench.Create(0, "UA");
   const hil::BusMap map = hil::LoadBusMap(std::string(EXO_SOURCE_DIR) + "/config/can/bus_map.yaml");
   const hil::SensorEntry& ua = map.sensors[0];
@@ -135,7 +135,7 @@ TEST(SimFtSensorTest, ControllerHardwareSeesTheOverloadFlag) {
   ASSERT_TRUE(bench.hw().Activate(bench)) << bench.hw().FailureReason();
   ASSERT_TRUE(sensor.streaming());
   bench.Cycle();
-  model::HardwareState st = bench.Cycle();
+  controller::HardwareState st = bench.Cycle();
   ASSERT_TRUE(st.sensors[0].fresh);
   EXPECT_EQ(st.sensors[0].overload_mask, 0x01);
   EXPECT_DOUBLE_EQ(st.sensors[0].wrench(0), 50.0);

@@ -18,13 +18,13 @@
 #include <vector>
 
 #include "capture_sink.hpp"
-#include "exo/model/exoskeleton_config.hpp"
 #include "exo/hil/candump_log.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
 #include "exo/hil/canopen/master.hpp"
 #include "exo/hil/drive_bringup.hpp"
 #include "exo/hil/rft/robotous_rft.hpp"
 #include "exo/hil/virtual_bus.hpp"
+#include "exo/model/exoskeleton_config.hpp"
 #include "exo/sim/devices/bus_load.hpp"
 #include "exo/sim/devices/sim_session.hpp"
 
@@ -91,8 +91,8 @@ TEST(BusLoadTest, OneDefaultCycleAt80HzIsThirtyPercent) {
 TEST(SimDrivePlantTest, ScalesTorqueThroughTheGearAndQuantisesTheEncoder) {
   SceneParams p;
   p.world.friction = false;
-  SimWorld world(*model::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml")),
-                 nullptr, p);
+  SimWorld world(*model::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml")), nullptr,
+                 p);
   const hil::BusMap map = hil::DefaultBusMap();
   const hil::DriveEntry& el2 = *map.FindDrive(6);  // EL2, 200 mN m, gear 100
   const int j = world.exo().JointIndex("EL2");

@@ -92,7 +92,8 @@ IntentResult IntentionDistinction::Wrist(const ClassifiedForces& forces) const n
   return Decide(joint, target, Magnitude(forces, Cuff::kHand), a_es, config_.lambda_wrist);
 }
 
-CoordinationMechanism::CoordinationMechanism(const model::Model<kJoints>& model, const FcmConfig& config)
+CoordinationMechanism::CoordinationMechanism(const model::Model<kJoints>& model,
+                                             const FcmConfig& config)
     : model_(&model), config_(config), idm_(config) {
   frame_ = {model.FrameIndex("ft_ua"), model.FrameIndex("ft_fa"), model.FrameIndex("ft_ha")};
   // The selection matrices of eq. tau_fcm: E_4x4 on rows 1-4, [O_1x5; E_5x5] on rows 2-6,
@@ -100,8 +101,8 @@ CoordinationMechanism::CoordinationMechanism(const model::Model<kJoints>& model,
   range_ = {model.Range("SC1", "SH2"), model.Range("SC2", "EL2"), model.Range("SC2", "WR3")};
 }
 
-void CoordinationMechanism::Compute(const model::Data<kJoints>& data, const ClassifiedForces& forces,
-                                    FcmResult& out) const noexcept {
+void CoordinationMechanism::Compute(const model::Data<kJoints>& data,
+                                    const ClassifiedForces& forces, FcmResult& out) const noexcept {
   out.elbow = idm_.Elbow(forces);
   out.wrist = idm_.Wrist(forces);
   // F_c^s: the uncoupled component F_x^s, used directly (no conflict with a major component).

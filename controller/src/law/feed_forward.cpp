@@ -27,8 +27,8 @@ void DynamicsFeedForward::Compute(const ControlInput& input, model::Data<kJoints
     // ComputeDynamics() only (the CRBA is about a third of its cost).
     ForwardKinematics(*model_, data, input.q);
     const JointVector zero = JointVector::Zero();
-    detail::RneaPass(*model_, data, zero, zero, true, data.gravity);
-    detail::RneaPass(*model_, data, input.qd, zero, false, data.coriolis);
+    model::detail::RneaPass(*model_, data, zero, zero, true, data.gravity);
+    model::detail::RneaPass(*model_, data, input.qd, zero, false, data.coriolis);
     out.inertia.setZero();
   }
   out.coriolis = config_.coriolis_scale * data.coriolis;

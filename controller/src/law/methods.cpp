@@ -79,7 +79,8 @@ class DecoupledLaw final : public LawBase {
     for (std::size_t c = 0; c < kCuffs; ++c) {
       const model::JointRange r = range_[c];
       Eigen::Matrix<double, 6, 4> j = Eigen::Matrix<double, 6, 4>::Zero();
-      FrameJacobian(*model_, data_, frame_[c], r, model::ReferenceFrame::kLocal, j.leftCols(r.count));
+      FrameJacobian(*model_, data_, frame_[c], r, model::ReferenceFrame::kLocal,
+                    j.leftCols(r.count));
       raw.segment(r.first, r.count).noalias() = j.leftCols(r.count).transpose() * input.wrench[c];
     }
     terms.tau_ft = gain_.cwiseProduct(raw);

@@ -233,8 +233,8 @@ void ControllerRuntime::Cycle() noexcept {
     bus_states_[static_cast<std::size_t>(b)] =
         ToBusCondition(state_.buses[static_cast<std::size_t>(b)].state);
   }
-  safety_in_.buses = std::span<const BusCondition>(bus_states_.data(),
-                                                    static_cast<std::size_t>(state_.num_buses));
+  safety_in_.buses =
+      std::span<const BusCondition>(bus_states_.data(), static_cast<std::size_t>(state_.num_buses));
   const SupervisorState st = supervisor_->Step(safety_in_, safety_out_);
   if (st != SupervisorState::kRunning && summary_.first_trip_cycle == 0) {
     summary_.first_trip_cycle = state_.cycle;

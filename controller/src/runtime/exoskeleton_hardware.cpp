@@ -643,7 +643,19 @@ DeactivateResult ExoskeletonHardware::Deactivate(RuntimeClock& clock) noexcept {
           hil::canopen::NmtCommand::kEnterPreOperational, j->entry->node);
     }
     FlushAll();
-    if (bus_log_) (void)bus_log_->Flush();
+    if (bus_log_) {
+      // Our last frames come back from the kernel after the last Spin(): into the log too.
+      for (auto& b : buses_) {
+        std::size_t n = 0;
+        do {
+          n = b->channel->ReceiveBatch(rx_);
+          for (std::size_t i = 0; i < n; ++i) {
+            bus_log_->Record(rx_[i].stamp_ns, b->channel->Name(), rx_[i].frame);
+          }
+        } while (n == rx_.size());
+      }
+      (void)bus_log_->Flush();
+    }
     r.cycles = static_cast<int>(cycle_ - start_cycle);
     r.confirmed = true;
     for (std::size_t i = 0; i < joints_.size(); ++i) {

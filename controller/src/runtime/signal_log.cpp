@@ -33,13 +33,22 @@ std::string SignalLog::Header() {
   JointColumns(h, "q_");
   JointColumns(h, "qd_");
   JointColumns(h, "qdd_");
-  for (const std::string_view cuff : kCuffNames) {
-    const std::string c(cuff);
-    for (const char* a : kAxes) h += ",w_" + c + "_" + a;
+  const auto column = [&h](std::string_view prefix, std::string_view cuff, std::string_view tail) {
+    h += prefix;
+    h += cuff;
+    h += tail;
+  };
+  for (const std::string_view c : kCuffNames) {
+    for (const char* a : kAxes) {
+      column(",w_", c, "_");
+      h += a;
+    }
   }
-  for (const std::string_view cuff : kCuffNames) {
-    const std::string c(cuff);
-    h += ",kf_" + c + "_y," + "kf_" + c + "_z," + "kt_" + c + "_z," + "kt_" + c + "_y";
+  for (const std::string_view c : kCuffNames) {
+    column(",kf_", c, "_y");
+    column(",kf_", c, "_z");
+    column(",kt_", c, "_z");
+    column(",kt_", c, "_y");
   }
   h += ",kc_elbow,kc_wrist,intent_elbow,intent_wrist,pc_elbow,pc_wrist";
   JointColumns(h, "tau_com_");

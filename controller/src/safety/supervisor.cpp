@@ -12,7 +12,6 @@
 namespace exo::controller {
 namespace {
 
-
 std::string Format(double value) {
   std::ostringstream out;
   out.precision(9);

@@ -27,7 +27,6 @@
 
 namespace exo::controller {
 
-
 /// The three binding points, in chain order; also the index into per-cuff arrays.
 enum class Cuff : std::uint8_t { kUpperArm = 0, kForearm = 1, kHand = 2 };
 

@@ -25,12 +25,12 @@
 #include <vector>
 
 #include "exo/controller/law/control_law.hpp"
-#include "exo/model/model.hpp"
 #include "exo/controller/runtime/controller_config.hpp"
 #include "exo/controller/runtime/exoskeleton_hardware.hpp"
 #include "exo/controller/runtime/signal_log.hpp"
 #include "exo/controller/safety/supervisor.hpp"
 #include "exo/controller/signals/signal_chain.hpp"
+#include "exo/model/model.hpp"
 
 namespace exo::controller {
 

@@ -281,5 +281,4 @@ class ExoskeletonHardware {
   std::uint8_t failed_node_ = 0;
 };
 
-
 }  // namespace exo::controller

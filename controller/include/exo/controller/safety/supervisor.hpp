@@ -44,11 +44,11 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "exo/controller/safety/fault_log.hpp"
+#include "exo/controller/signals/signal_chain.hpp"
 #include "exo/controller/vocabulary.hpp"
 #include "exo/model/dynamics.hpp"
 #include "exo/model/model.hpp"
-#include "exo/controller/safety/fault_log.hpp"
-#include "exo/controller/signals/signal_chain.hpp"
 
 namespace exo::controller {
 
@@ -151,7 +151,7 @@ struct SafetyInput {
   std::array<DriveFeedback, kJoints> drives{};
   std::array<SensorSample, kCuffs> sensors{};  ///< raw readings (untared) and freshness
   std::span<const EmcyEvent> emcy{};           ///< EMCY frames received this cycle
-  std::span<const BusCondition> buses{};      ///< state of every bus
+  std::span<const BusCondition> buses{};       ///< state of every bus
   bool supervise_drive_velocity = false;       ///< TPDO2 misses count (velocity_source drive)
 };
 

@@ -34,7 +34,7 @@
 #include <string>
 #include <string_view>
 
-#include "exo/controller/vocabulary.hpp"
+#include "exo/controller/law/control_law.hpp"
 #include "exo/controller/signals/filters.hpp"
 
 namespace exo::controller {

@@ -174,6 +174,9 @@ class SimBus {
   void Service(std::int64_t now_ns) noexcept;
   /// Device timers (heartbeats, SDO and RPDO timeouts, fault reactions); then FlushTx().
   void Poll(std::int64_t now_ns) noexcept;
+  /// At exit: takes what is still queued on every channel into the bus log (the devices' last
+  /// frames come back from the kernel after the last Service()), acting on none of it.
+  void DrainToLog() noexcept;
   /// Sends what the devices emitted, one batch per bus (CanChannel::SendBatch). Start(),
   /// Poll() (so Service()) and every cycle, before its physics, call it.
   void FlushTx() noexcept;

@@ -19,7 +19,7 @@
 namespace exo::sim::human {
 
 using Model9 = exo::model::Model<9>;  ///< the human arm model
-using Vector9 = Model9::JointVector;       ///< joint vector, chain order [rad] etc.
+using Vector9 = Model9::JointVector;  ///< joint vector, chain order [rad] etc.
 
 /// IK settings (constant).
 struct IkSettings {
