@@ -458,6 +458,12 @@ void SimBus::TryAdvance(std::int64_t now_ns) noexcept {
   FlushTx();
   StepPhysics();
   ++stats_.cycles;
+  // With the bus log on, the kernel has handed our answers back by now (the channels receive
+  // their own frames): one more receive in this Service() takes them (and whatever the master
+  // sent meanwhile), instead of a second wake-up and clock read for them.
+  if (bus_log_ != nullptr) {
+    for (auto& b : buses_) b->drained = false;
+  }
   // Release the buses that are a cycle ahead; each holds one SYNC at most.
   for (std::size_t b = 0; b < buses_.size(); ++b) {
     Bus& bus = *buses_[b];
