@@ -5,7 +5,7 @@ set_tests_properties(lint.clang_format PROPERTIES LABELS "lint")
 # clang-tidy (the repository's .clang-tidy, clang-tidy 14) over every .cpp of hil/, tests/hil,
 # sim/src, sim/tools, controller/src and controller/tools (87 files), with this build's
 # compile_commands.json; two files at a time (PROCESSORS tells ctest so).
-#  - lint.clang_tidy: the whole gate. About 14 min on an idle two-core machine, 38 min on one
+#  - lint.clang_tidy: the whole gate. 5.4 to 6 min on an idle two-core machine, 38 min on one
 #    shared with two builds: the timeout leaves room for a loaded machine within CI's 90
 #    minutes. .ci/run runs it (as a step of its own after scripts/test), and scripts/test --all.
 #  - lint.clang_tidy_changed: only the files whose clean result is not recorded and that differ
