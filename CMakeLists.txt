@@ -46,6 +46,35 @@ foreach(part model controller sim)
   endif()
 endforeach()
 
+# Install rules and the exported package (find_package(exohil); tests/package builds a consumer
+# against an installed tree): libraries, headers, the tools in bin/, config/ and urdf/ in
+# share/exohil/.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(EXOHIL_INSTALL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/exohil)
+set(EXOHIL_INSTALL_CONFIG_DIR ${CMAKE_INSTALL_DATADIR}/exohil/config)
+set(EXOHIL_INSTALL_URDF_DIR ${CMAKE_INSTALL_DATADIR}/exohil/urdf)
+foreach(lib hil model controller sim)
+  set_target_properties(exo_${lib} PROPERTIES EXPORT_NAME ${lib})
+  install(TARGETS exo_${lib} EXPORT exohilTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(DIRECTORY ${lib}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endforeach()
+install(TARGETS exo_sim_bin exo_controller_bin exo_candecode exo_drive_emu exo_bringup exo-make-arm
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY config/ DESTINATION ${EXOHIL_INSTALL_CONFIG_DIR})
+install(DIRECTORY urdf/ DESTINATION ${EXOHIL_INSTALL_URDF_DIR})
+install(EXPORT exohilTargets NAMESPACE exohil:: DESTINATION ${EXOHIL_INSTALL_CMAKE_DIR})
+configure_package_config_file(cmake/exohilConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/exohilConfig.cmake INSTALL_DESTINATION ${EXOHIL_INSTALL_CMAKE_DIR}
+  PATH_VARS EXOHIL_INSTALL_CONFIG_DIR EXOHIL_INSTALL_URDF_DIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/exohilConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/exohilConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/exohilConfigVersion.cmake
+        DESTINATION ${EXOHIL_INSTALL_CMAKE_DIR})
+
 if(EXO_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <ctime>
+#include <filesystem>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -164,6 +165,14 @@ std::filesystem::path ConfigDir() {
   // NOLINTNEXTLINE(concurrency-mt-unsafe): read once at start-up, before any thread exists.
   if (const char* env = std::getenv("EXO_CONFIG_DIR"); env != nullptr && *env != '\0') {
     return env;
+  }
+  // An installed tool (PREFIX/bin/exo-...) uses the configuration installed beside it.
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    std::filesystem::path installed =
+        exe.parent_path().parent_path() / "share" / "exohil" / "config";
+    if (std::filesystem::is_directory(installed, ec)) return installed;
   }
   return EXO_SOURCE_CONFIG_DIR;
 }

@@ -79,8 +79,9 @@ std::vector<DriveEntry> SelectDrives(const BusMap& map, std::string_view bus,
                                      std::span<const std::uint8_t> nodes,
                                      const std::string& source);
 
-/// The project's config/ folder: $EXO_CONFIG_DIR if set, else config/ next to the source tree
-/// this binary was built from (EXO_SOURCE_CONFIG_DIR).
+/// The project's config/ folder: $EXO_CONFIG_DIR if set; else, for an installed tool
+/// (PREFIX/bin/exo-...), PREFIX/share/exohil/config; else config/ of the source tree this binary
+/// was built from (EXO_SOURCE_CONFIG_DIR).
 std::filesystem::path ConfigDir();
 
 }  // namespace exo::hil::tool
