@@ -588,13 +588,22 @@ class PluggedQueue {
   bool ok_ = false;
 };
 
+/// vcan2 with its queue plugged after kFrames classic frames, a sender and a receiver on it (the
+/// qdisc first, so the channels are closed before it is removed).
+struct PluggedVcan2 {
+  static constexpr unsigned kFrames = 10;
+  const PluggedQueue plug{"vcan2", kFrames* CAN_MTU};
+  SocketCanChannel tx{"vcan2"};
+  SocketCanChannel rx{"vcan2"};
+};
+
 TEST(SocketCanChannelTest, FullTransmitQueueIsBufferFullCountedAndNotSent) {
   if (!Root()) GTEST_SKIP() << "needs root to attach a qdisc to vcan2";
-  constexpr unsigned kQueued = 10;
-  const PluggedQueue plug("vcan2", kQueued * CAN_MTU);
-  ASSERT_TRUE(plug.Ok()) << "tc qdisc add dev vcan2 root plug failed (sch_plug missing?)";
-  SocketCanChannel tx("vcan2");
-  SocketCanChannel rx("vcan2");
+  constexpr unsigned kQueued = PluggedVcan2::kFrames;
+  PluggedVcan2 bus;
+  ASSERT_TRUE(bus.plug.Ok()) << "tc qdisc add dev vcan2 root plug failed (sch_plug missing?)";
+  SocketCanChannel& tx = bus.tx;
+  SocketCanChannel& rx = bus.rx;
   for (unsigned i = 0; i < kQueued; ++i) {
     ASSERT_EQ(tx.Send(CanFrame::Classic(0x321, {static_cast<std::uint8_t>(i)})), SendStatus::kOk)
         << "frame " << i << " should fit the queue";
@@ -614,7 +623,7 @@ TEST(SocketCanChannelTest, FullTransmitQueueIsBufferFullCountedAndNotSent) {
     EXPECT_EQ(rf.frame.data[0], i);
   }
   EXPECT_TRUE(NothingArrives(rx)) << "a refused frame reached the bus";
-  ASSERT_TRUE(plug.Release());
+  ASSERT_TRUE(bus.plug.Release());
   EXPECT_EQ(tx.Send(CanFrame::Classic(0x321, {0x42})), SendStatus::kOk) << "usable once drained";
   ASSERT_TRUE(ReceiveWithin(rx, rf));
   EXPECT_EQ(rf.frame.data[0], 0x42);
@@ -767,11 +776,11 @@ TEST(SocketCanChannelTest, BatchesKeepOrderAcrossManySystemCalls) {
 
 TEST(SocketCanChannelTest, SendBatchOnAFullQueueRefusesFrameForFrameAsSendWould) {
   if (!Root()) GTEST_SKIP() << "needs root to attach a qdisc to vcan2";
-  constexpr unsigned kQueued = 10;
-  const PluggedQueue plug("vcan2", kQueued * CAN_MTU);
-  ASSERT_TRUE(plug.Ok()) << "tc qdisc add dev vcan2 root plug failed (sch_plug missing?)";
-  SocketCanChannel tx("vcan2");
-  SocketCanChannel rx("vcan2");
+  constexpr unsigned kQueued = PluggedVcan2::kFrames;
+  PluggedVcan2 bus;
+  ASSERT_TRUE(bus.plug.Ok()) << "tc qdisc add dev vcan2 root plug failed (sch_plug missing?)";
+  SocketCanChannel& tx = bus.tx;
+  SocketCanChannel& rx = bus.rx;
   std::vector<CanFrame> frames;
   for (unsigned i = 0; i < kQueued + 3; ++i) {
     frames.push_back(CanFrame::Classic(0x321, {static_cast<std::uint8_t>(i)}));
@@ -797,7 +806,7 @@ TEST(SocketCanChannelTest, SendBatchOnAFullQueueRefusesFrameForFrameAsSendWould)
   EXPECT_EQ(s.tx_dropped_full, 3U);
   EXPECT_EQ(s.tx_invalid, 1U);
   EXPECT_EQ(s.last_errno, ENOBUFS) << ErrnoText(s.last_errno);
-  ASSERT_TRUE(plug.Release());
+  ASSERT_TRUE(bus.plug.Release());
   ReceivedFrame rf;
   for (unsigned i = 0; i < kQueued; ++i) {
     ASSERT_TRUE(ReceiveWithin(rx, rf)) << "frame " << i;
