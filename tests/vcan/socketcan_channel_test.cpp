@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -597,13 +598,21 @@ struct PluggedVcan2 {
   SocketCanChannel rx{"vcan2"};
 };
 
-TEST(SocketCanChannelTest, FullTransmitQueueIsBufferFullCountedAndNotSent) {
-  if (!Root()) GTEST_SKIP() << "needs root to attach a qdisc to vcan2";
+/// Tests on a plugged vcan2 (root only: the qdisc).
+class PluggedVcan2Test : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!Root()) GTEST_SKIP() << "needs root to attach a qdisc to vcan2";
+    bus_ = std::make_unique<PluggedVcan2>();
+    ASSERT_TRUE(bus_->plug.Ok()) << "tc qdisc add dev vcan2 root plug failed (sch_plug missing?)";
+  }
+  std::unique_ptr<PluggedVcan2> bus_;
+};
+
+TEST_F(PluggedVcan2Test, FullTransmitQueueIsBufferFullCountedAndNotSent) {
   constexpr unsigned kQueued = PluggedVcan2::kFrames;
-  PluggedVcan2 bus;
-  ASSERT_TRUE(bus.plug.Ok()) << "tc qdisc add dev vcan2 root plug failed (sch_plug missing?)";
-  SocketCanChannel& tx = bus.tx;
-  SocketCanChannel& rx = bus.rx;
+  SocketCanChannel& tx = bus_->tx;
+  SocketCanChannel& rx = bus_->rx;
   for (unsigned i = 0; i < kQueued; ++i) {
     ASSERT_EQ(tx.Send(CanFrame::Classic(0x321, {static_cast<std::uint8_t>(i)})), SendStatus::kOk)
         << "frame " << i << " should fit the queue";
@@ -623,7 +632,7 @@ TEST(SocketCanChannelTest, FullTransmitQueueIsBufferFullCountedAndNotSent) {
     EXPECT_EQ(rf.frame.data[0], i);
   }
   EXPECT_TRUE(NothingArrives(rx)) << "a refused frame reached the bus";
-  ASSERT_TRUE(bus.plug.Release());
+  ASSERT_TRUE(bus_->plug.Release());
   EXPECT_EQ(tx.Send(CanFrame::Classic(0x321, {0x42})), SendStatus::kOk) << "usable once drained";
   ASSERT_TRUE(ReceiveWithin(rx, rf));
   EXPECT_EQ(rf.frame.data[0], 0x42);
@@ -774,13 +783,10 @@ TEST(SocketCanChannelTest, BatchesKeepOrderAcrossManySystemCalls) {
   EXPECT_EQ(rx.Stats().rx_dropped, 0U);
 }
 
-TEST(SocketCanChannelTest, SendBatchOnAFullQueueRefusesFrameForFrameAsSendWould) {
-  if (!Root()) GTEST_SKIP() << "needs root to attach a qdisc to vcan2";
+TEST_F(PluggedVcan2Test, SendBatchOnAFullQueueRefusesFrameForFrameAsSendWould) {
   constexpr unsigned kQueued = PluggedVcan2::kFrames;
-  PluggedVcan2 bus;
-  ASSERT_TRUE(bus.plug.Ok()) << "tc qdisc add dev vcan2 root plug failed (sch_plug missing?)";
-  SocketCanChannel& tx = bus.tx;
-  SocketCanChannel& rx = bus.rx;
+  SocketCanChannel& tx = bus_->tx;
+  SocketCanChannel& rx = bus_->rx;
   std::vector<CanFrame> frames;
   for (unsigned i = 0; i < kQueued + 3; ++i) {
     frames.push_back(CanFrame::Classic(0x321, {static_cast<std::uint8_t>(i)}));
@@ -806,7 +812,7 @@ TEST(SocketCanChannelTest, SendBatchOnAFullQueueRefusesFrameForFrameAsSendWould)
   EXPECT_EQ(s.tx_dropped_full, 3U);
   EXPECT_EQ(s.tx_invalid, 1U);
   EXPECT_EQ(s.last_errno, ENOBUFS) << ErrnoText(s.last_errno);
-  ASSERT_TRUE(bus.plug.Release());
+  ASSERT_TRUE(bus_->plug.Release());
   ReceivedFrame rf;
   for (unsigned i = 0; i < kQueued; ++i) {
     ASSERT_TRUE(ReceiveWithin(rx, rf)) << "frame " << i;
