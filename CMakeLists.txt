@@ -38,7 +38,9 @@ if(EXO_BUILD_BENCHMARKS)
 endif()
 
 # One library per folder; dependency direction sim -> model + hil, controller -> model + hil,
-# never controller <-> sim, model -> nothing of ours (docs/architecture.md).
+# never controller <-> sim, model -> support only, support -> nothing of ours
+# (docs/architecture.md).
+add_subdirectory(support)
 add_subdirectory(hil)
 foreach(part model controller sim)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${part}/CMakeLists.txt)
@@ -54,7 +56,7 @@ include(CMakePackageConfigHelpers)
 set(EXOHIL_INSTALL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/exohil)
 set(EXOHIL_INSTALL_CONFIG_DIR ${CMAKE_INSTALL_DATADIR}/exohil/config)
 set(EXOHIL_INSTALL_URDF_DIR ${CMAKE_INSTALL_DATADIR}/exohil/urdf)
-foreach(lib hil model controller sim)
+foreach(lib support hil model controller sim)
   set_target_properties(exo_${lib} PROPERTIES EXPORT_NAME ${lib})
   install(TARGETS exo_${lib} EXPORT exohilTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -9,11 +9,11 @@ set(EXO_VCAN_RUN ${PROJECT_SOURCE_DIR}/scripts/vcan-run CACHE INTERNAL "")
 set(EXO_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with Debian's python3-* packages")
 
 # Shared test support first (the allocation counter), then every suite.
-add_subdirectory(support)
+add_subdirectory(testing)
 file(GLOB EXO_TEST_SUITES LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT EXO_TEST_SUITES)
 foreach(dir IN LISTS EXO_TEST_SUITES)
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT dir MATCHES "/support$")
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT dir MATCHES "/testing$")
     add_subdirectory(${dir})
   endif()
 endforeach()

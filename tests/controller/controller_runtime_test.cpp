@@ -1,6 +1,6 @@
 // ControllerRuntime (read -> signals -> law -> supervisor -> write) on the in-process bench with
 // the shipped configuration: the cycle allocates nothing after activation (the shared counter of
-// tests/support counts operator new calls around every Cycle()), and at rest with unloaded cuffs
+// tests/testing counts operator new calls around every Cycle()), and at rest with unloaded cuffs
 // the torque the drives receive is the model's gravity compensation g(q), computed here separately,
 // in per mille at the motor.
 #include "exo/controller/runtime/controller_runtime.hpp"

@@ -1,5 +1,5 @@
 // The real-time paths of SlaveNode, Master and SdoClient do not allocate: global operator new is
-// replaced in exo_hil_tests by the shared counting one (tests/support), and a full run of cycles,
+// replaced in exo_hil_tests by the shared counting one (tests/testing), and a full run of cycles,
 // SDO transfers, EMCYs, NMT changes and malformed frames must leave the count at zero.
 #include <gtest/gtest.h>
 

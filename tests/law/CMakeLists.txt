@@ -1,6 +1,6 @@
 # Control-law suite (issue 5, items 4-8): classification, BAS, FCM/IDM, friction and dynamics
 # feed-forward, the five methods, their configuration, and a closed loop against the model
-# strapped to a fixed arm. Links the shared allocation counter (tests/support: it replaces the
+# strapped to a fixed arm. Links the shared allocation counter (tests/testing: it replaces the
 # global operator new of this test binary).
 file(GLOB EXO_LAW_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(exo_law_tests ${EXO_LAW_TEST_SOURCES})

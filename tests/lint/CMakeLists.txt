@@ -17,7 +17,7 @@ add_test(NAME lint.clang_tidy_changed
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-tidy --changed ${CMAKE_BINARY_DIR})
 set_tests_properties(lint.clang_tidy_changed PROPERTIES LABELS "lint" PROCESSORS 2 TIMEOUT 3000)
 
-# The direction of the dependency arrows between model/, hil/, sim/ and controller/, from the
+# The direction of the dependency arrows between support/, model/, hil/, sim/ and controller/, from the
 # #include lines; and, so that the check is known to bite, the same script on a scratch tree
 # whose sim/ includes the controller and whose model/ includes Bullet must fail.
 add_test(NAME lint.include_direction

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The direction of every dependency arrow between exohil's folders, from the #include lines
 # (docs/architecture.md "Layers"):
-#   model/      includes nothing of exohil and no Bullet: the bodies' description stands alone
+#   support/    includes nothing of exohil: the configuration reader every layer shares
+#   model/      includes only support/ and no Bullet: the bodies' description stands alone
 #   hil/        includes nothing of model/, sim/ or controller/: the wire knows no robot model
 #   sim/        includes model/ and hil/, never controller/
 #   controller/ includes model/ and hil/, never sim/ and no Bullet
@@ -39,6 +40,7 @@ rule() {  # rule DESCRIPTION PATTERN DIR...
   fi
 }
 bullet='btBulletDynamicsCommon|BulletDynamics/|BulletCollision/|LinearMath/|Bullet3'
+rule "support/ includes nothing of exohil" 'exo/(hil|model|sim|controller)/' support
 rule "model/ includes no other exohil folder" 'exo/(hil|sim|controller)/' model
 rule "model/ includes no Bullet" "$bullet" model
 rule "hil/ includes no model, simulator or controller" 'exo/(model|sim|controller)/' hil

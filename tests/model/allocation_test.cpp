@@ -1,5 +1,5 @@
 // The real-time calls (kinematics, Jacobians, dynamics) allocate nothing once the model is
-// built: the shared allocation counter (tests/support) replaces global operator new in this test
+// built: the shared allocation counter (tests/testing) replaces global operator new in this test
 // binary, and a test compares the count before and after the calls.
 
 #include <gtest/gtest.h>

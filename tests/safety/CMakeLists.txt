@@ -1,6 +1,6 @@
 # Safety suite (issue 5 items 3 and 9): exo::controller's signal chain (tare, Butterworth
 # low-pass, differentiation) and the safety supervisor. The shared allocation counter
-# (tests/support) replaces operator new in this executable so the real-time calls can be shown not to allocate.
+# (tests/testing) replaces operator new in this executable so the real-time calls can be shown not to allocate.
 file(GLOB EXO_SAFETY_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(exo_safety_tests ${EXO_SAFETY_TEST_SOURCES})
 target_link_libraries(exo_safety_tests PRIVATE exo::controller exo_test_allocation_counter GTest::gtest GTest::gtest_main)

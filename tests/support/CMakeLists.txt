@@ -1,5 +1,6 @@
-# Support code shared by several test binaries (not a suite of its own). An object library, so
-# linking it puts the replaced operator new/delete into the test binary unconditionally.
-add_library(exo_test_allocation_counter OBJECT allocation_counter.cpp)
-target_include_directories(exo_test_allocation_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-exo_target_warnings(exo_test_allocation_counter)
+# Support suite: exo::support's YAML configuration reader and number formatting.
+file(GLOB EXO_SUPPORT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(exo_support_tests ${EXO_SUPPORT_TEST_SOURCES})
+target_link_libraries(exo_support_tests PRIVATE exo::support GTest::gtest GTest::gtest_main)
+exo_target_warnings(exo_support_tests)
+gtest_discover_tests(exo_support_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")

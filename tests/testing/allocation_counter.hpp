@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Allocation counter shared by the test binaries that prove a real-time path allocates nothing.
-/// Linking the object library exo_test_allocation_counter (tests/support/CMakeLists.txt) replaces
+/// Linking the object library exo_test_allocation_counter (tests/testing/CMakeLists.txt) replaces
 /// the global operator new/delete of that binary with counting ones; a test reads the count
 /// before and after the calls under test and expects no difference.
 
