@@ -11,7 +11,7 @@ add_library(exo::controller ALIAS exo_controller)
 target_include_directories(exo_controller PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 # Imported targets: their include directories are SYSTEM, so their warnings do not count.
-target_link_libraries(exo_controller PUBLIC exo::model exo::hil PRIVATE exo::support)
+target_link_libraries(exo_controller PUBLIC exo::model exo::hil exo::support)
 target_compile_features(exo_controller PUBLIC cxx_std_20)
 exo_target_warnings(exo_controller)
 

@@ -8,7 +8,7 @@ target_include_directories(exo_hil PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOUR
 target_link_libraries(exo_hil PUBLIC Boost::headers Threads::Threads)
 # yaml-cpp: the bus map loader (busmap_loader.cpp).
 find_package(yaml-cpp REQUIRED)
-target_link_libraries(exo_hil PRIVATE exo::support)
+target_link_libraries(exo_hil PUBLIC exo::support)
 target_compile_features(exo_hil PUBLIC cxx_std_20)
 # Where the tools find config/ when neither an option nor EXO_CONFIG_DIR says.
 set_source_files_properties(src/tool_support.cpp PROPERTIES

@@ -13,7 +13,7 @@ add_library(exo::model ALIAS exo_model)
 target_include_directories(exo_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 # Imported targets: their include directories are SYSTEM, so their warnings do not count.
-target_link_libraries(exo_model PUBLIC Eigen3::Eigen urdfdom::urdfdom_model PRIVATE exo::support)
+target_link_libraries(exo_model PUBLIC Eigen3::Eigen urdfdom::urdfdom_model exo::support)
 target_compile_features(exo_model PUBLIC cxx_std_20)
 exo_target_warnings(exo_model)
 

@@ -17,7 +17,7 @@ target_compile_features(exo_sim PUBLIC cxx_std_20)
 exo_target_warnings(exo_sim)
 # The human model (src/human_*.cpp): tasks, inverse kinematics and the motor model use
 # exo::model's rigid-body model of the generated arm; scenarios are read with yaml-cpp.
-target_link_libraries(exo_sim PUBLIC exo::model PRIVATE exo::support)
+target_link_libraries(exo_sim PUBLIC exo::model exo::support)
 
 if(EXO_BUILD_BENCHMARKS)
   add_subdirectory(bench)

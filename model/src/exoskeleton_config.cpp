@@ -5,11 +5,12 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "exo/model/urdf_loader.hpp"
+#include "exo/support/format.hpp"
+#include "exo/support/yaml_reader.hpp"
 
 namespace exo::model {
 namespace {
@@ -18,29 +19,8 @@ namespace {
   throw std::runtime_error(std::string(source) + ": " + what);
 }
 
-std::string Format(double value) {
-  std::ostringstream out;
-  out.precision(6);
-  out << value;
-  return out.str();
-}
-
-/// Reads `node[field]` as a positive length [m]; `where` is the key of `node` for messages.
-double ReadLength(const YAML::Node& node, const std::string& field, std::string_view source,
-                  const std::string& where) {
-  const std::string key = where + "." + field;
-  if (!node[field]) Fail(source, key + ": missing (expected a length in metres)");
-  double value = 0.0;
-  try {
-    value = node[field].as<double>();
-  } catch (const YAML::Exception&) {
-    Fail(source, key + ": expected a number of metres, got '" + node[field].Scalar() + "'");
-  }
-  if (!std::isfinite(value) || !(value > 0.0)) {
-    Fail(source, key + ": expected a positive length in metres, got " + Format(value));
-  }
-  return value;
-}
+using support::FormatNumber;
+using support::YamlReader;
 
 /// "a, b, c" of the names in `joints` (for messages).
 std::string JointList(const std::map<std::string, urdf::JointSharedPtr>& joints) {
@@ -52,63 +32,43 @@ std::string JointList(const std::map<std::string, urdf::JointSharedPtr>& joints)
   return list;
 }
 
-[[noreturn]] void FailUnknownKey(std::string_view source, const std::string& key,
-                                 const std::string& field) {
-  Fail(source, key + "." + field + ": unknown key (expected joint, length, min, max)");
-}
-
-void CheckSegmentKeys(const YAML::Node& node, std::string_view source, const std::string& key) {
-  for (const auto& field : node) {
-    const std::string f = field.first.as<std::string>();
-    if (f != "joint" && f != "length" && f != "min" && f != "max") FailUnknownKey(source, key, f);
-  }
-}
-
 }  // namespace
 
 ExoskeletonConfig LoadExoskeletonConfig(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    Fail(path, "cannot open the configuration file");
-  } catch (const YAML::Exception& e) {
-    Fail(path, std::string("not valid YAML: ") + e.what());
-  }
+  const YamlReader r = YamlReader::FromFile(path);
+  const YAML::Node& root = r.root();
   ExoskeletonConfig config;
   config.source = path;
-  if (!root.IsMap()) Fail(path, "expected a mapping at the top level");
-  if (!root["urdf"] || !root["urdf"].IsScalar()) {
-    Fail(path, "urdf: missing (expected the URDF path, relative to this file)");
-  }
-  const std::filesystem::path urdf = root["urdf"].as<std::string>();
-  config.urdf_path =
-      urdf.is_absolute()
-          ? urdf.string()
-          : (std::filesystem::path(path).parent_path() / urdf).lexically_normal().string();
-  const YAML::Node segments = root["segment_lengths"];
-  if (segments) {
-    if (!segments.IsMap()) Fail(path, "segment_lengths: expected a mapping of segment names");
+  r.CheckKeys(root, "", {"urdf", "segment_lengths"});
+  const YAML::Node urdf = r.Required(root, "", "urdf", "the URDF path, relative to this file");
+  config.urdf_path = r.Path(urdf, "urdf").lexically_normal().string();
+  if (const YAML::Node segments = root["segment_lengths"]) {
+    if (!segments.IsMap()) {
+      r.Fail(segments, "segment_lengths", "expected a mapping of segment names");
+    }
     for (const auto& entry : segments) {
       SegmentLength s;
-      s.name = entry.first.as<std::string>();
-      const std::string key = "segment_lengths." + s.name;
+      s.name = entry.first.Scalar();
+      const std::string key = YamlReader::Child("segment_lengths", s.name);
       const YAML::Node& node = entry.second;
-      if (!node.IsMap()) Fail(path, key + ": expected {joint, length, min, max}");
-      CheckSegmentKeys(node, path, key);
-      if (!node["joint"] || !node["joint"].IsScalar()) {
-        Fail(path, key + ".joint: missing (expected a URDF joint name)");
-      }
-      s.joint = node["joint"].as<std::string>();
-      s.length = ReadLength(node, "length", path, key);
-      s.min = ReadLength(node, "min", path, key);
-      s.max = ReadLength(node, "max", path, key);
+      r.CheckKeys(node, key, {"joint", "length", "min", "max"});
+      s.joint = r.NonEmptyString(r.Required(node, key, "joint", "a URDF joint name"),
+                                 YamlReader::Child(key, "joint"));
+      const auto length = [&](const char* field) {
+        return r.Positive(r.Required(node, key, field, "a length in metres"),
+                          YamlReader::Child(key, field));
+      };
+      s.length = length("length");
+      s.min = length("min");
+      s.max = length("max");
       if (!(s.min <= s.max)) {
-        Fail(path, key + ": min " + Format(s.min) + " m exceeds max " + Format(s.max) + " m");
+        r.Fail(node, key,
+               "min " + FormatNumber(s.min) + " m exceeds max " + FormatNumber(s.max) + " m");
       }
       if (s.length < s.min || s.length > s.max) {
-        Fail(path, key + ".length: " + Format(s.length) + " m is outside the adjustable range [" +
-                       Format(s.min) + ", " + Format(s.max) + "] m");
+        r.Fail(node["length"], YamlReader::Child(key, "length"),
+               FormatNumber(s.length) + " m is outside the adjustable range [" +
+                   FormatNumber(s.min) + ", " + FormatNumber(s.max) + "] m");
       }
       config.segments.push_back(s);
     }

@@ -9,7 +9,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
+#include "exo/support/format.hpp"
+#include "exo/support/yaml_reader.hpp"
 namespace exo::model {
 namespace {
 
@@ -71,24 +74,7 @@ constexpr std::array<JointRow, 9> kJoints{{
     {"wrist_deviation", {0, 1, 0}, -20, 30},
 }};
 
-[[noreturn]] void Fail(std::string_view source, const std::string& what) {
-  throw std::runtime_error(std::string(source) + ": " + what);
-}
-
-double ReadPositive(const YAML::Node& node, const std::string& key, const std::string& where,
-                    std::string_view source) {
-  if (!node[key]) Fail(source, where + "." + key + ": missing (expected a positive number)");
-  double value = 0.0;
-  try {
-    value = node[key].as<double>();
-  } catch (const YAML::Exception&) {
-    Fail(source, where + "." + key + ": expected a number, got '" + node[key].Scalar() + "'");
-  }
-  if (!std::isfinite(value) || !(value > 0.0)) {
-    Fail(source, where + "." + key + ": expected a positive number");
-  }
-  return value;
-}
+using support::YamlReader;
 
 /// "a, b, c" of `items`.
 template <typename Range, typename ToString>
@@ -101,99 +87,85 @@ std::string JoinList(const Range& items, ToString to_string) {
   return list;
 }
 
-[[noreturn]] void FailUnknownKey(std::string_view source, const std::string& where,
-                                 const std::string& key, const std::set<std::string>& allowed) {
-  Fail(source, where + "." + key + ": unknown key (expected one of " +
-                   JoinList(allowed, [](const std::string& a) { return a; }) + ")");
+/// `node[key]` if there (else `value` unchanged), a number > 0; `where` is the key of `node`.
+void ReadPositive(const YamlReader& r, const YAML::Node& node, const std::string& where,
+                  const char* key, double& value) {
+  if (const YAML::Node v = node[key]) value = r.Positive(v, YamlReader::Child(where, key));
 }
 
-void CheckKeys(const YAML::Node& node, const std::set<std::string>& allowed,
-               const std::string& where, std::string_view source) {
-  for (const auto& field : node) {
-    const std::string key = field.first.as<std::string>();
-    if (allowed.count(key) == 0) FailUnknownKey(source, where, key, allowed);
-  }
+/// `node[key]`, which must be there, a number > 0.
+double RequirePositive(const YamlReader& r, const YAML::Node& node, const std::string& where,
+                       const char* key) {
+  return r.Positive(r.Required(node, where, key, "a number > 0"), YamlReader::Child(where, key));
 }
 
-void ReadSettings(const YAML::Node& node, ArmModelSettings& s, std::string_view source) {
+void ReadSettings(const YamlReader& r, const YAML::Node& node, ArmModelSettings& s) {
   const std::string where = "model";
-  if (!node.IsMap()) Fail(source, "model: expected a mapping");
-  CheckKeys(
-      node,
-      {"clavicle_per_height", "clavicle_direction", "virtual_link", "max_velocity", "max_torque"},
-      where, source);
-  if (node["clavicle_per_height"]) {
-    s.clavicle_per_height = ReadPositive(node, "clavicle_per_height", where, source);
-  }
-  if (node["clavicle_direction"]) {
-    const YAML::Node d = node["clavicle_direction"];
-    if (!d.IsSequence() || d.size() != 3) {
-      Fail(source, "model.clavicle_direction: expected [x, y, z]");
-    }
-    for (std::size_t i = 0; i < 3; ++i)
-      s.clavicle_direction(static_cast<int>(i)) = d[i].as<double>();
+  r.CheckKeys(
+      node, where,
+      {"clavicle_per_height", "clavicle_direction", "virtual_link", "max_velocity", "max_torque"});
+  ReadPositive(r, node, where, "clavicle_per_height", s.clavicle_per_height);
+  if (const YAML::Node d = node["clavicle_direction"]) {
+    const std::vector<double> v = r.Numbers(d, "model.clavicle_direction", 3, "x, y, z");
+    s.clavicle_direction = Eigen::Vector3d(v[0], v[1], v[2]);
     if (!(s.clavicle_direction.norm() > 1e-9)) {
-      Fail(source, "model.clavicle_direction: must not be the zero vector");
+      r.Fail(d, "model.clavicle_direction", "expected a direction, got the zero vector");
     }
   }
-  if (node["virtual_link"]) {
-    const YAML::Node v = node["virtual_link"];
-    CheckKeys(v, {"mass", "gyration"}, "model.virtual_link", source);
-    s.virtual_link_mass = ReadPositive(v, "mass", "model.virtual_link", source);
-    s.virtual_link_gyration = ReadPositive(v, "gyration", "model.virtual_link", source);
+  if (const YAML::Node v = node["virtual_link"]) {
+    r.CheckKeys(v, "model.virtual_link", {"mass", "gyration"});
+    s.virtual_link_mass = RequirePositive(r, v, "model.virtual_link", "mass");
+    s.virtual_link_gyration = RequirePositive(r, v, "model.virtual_link", "gyration");
   }
-  if (node["max_velocity"]) s.max_velocity = ReadPositive(node, "max_velocity", where, source);
-  if (node["max_torque"]) {
-    const YAML::Node t = node["max_torque"];
-    std::set<std::string> names;
-    for (const JointRow& j : kJoints) names.insert(j.name);
-    CheckKeys(t, names, "model.max_torque", source);
+  ReadPositive(r, node, where, "max_velocity", s.max_velocity);
+  if (const YAML::Node t = node["max_torque"]) {
+    std::vector<std::string> names;
+    for (const JointRow& j : kJoints) names.emplace_back(j.name);
+    r.CheckKeys(t, "model.max_torque", names);
     for (std::size_t i = 0; i < kJoints.size(); ++i) {
-      if (t[kJoints[i].name]) {
-        s.max_torque[i] = ReadPositive(t, kJoints[i].name, "model.max_torque", source);
-      }
+      ReadPositive(r, t, "model.max_torque", kJoints[i].name, s.max_torque[i]);
     }
   }
 }
 
-Subject ReadSubject(const YAML::Node& node, const std::string& where, std::string_view source) {
-  if (!node.IsMap()) Fail(source, where + ": expected a mapping");
-  CheckKeys(node,
-            {"id", "label", "sex", "height", "mass", "upper_arm", "forearm", "hand", "clavicle"},
-            where, source);
+Subject ReadSubject(const YamlReader& r, const YAML::Node& node, const std::string& where) {
+  r.CheckKeys(node, where,
+              {"id", "label", "sex", "height", "mass", "upper_arm", "forearm", "hand", "clavicle"});
   Subject s;
-  if (!node["id"]) Fail(source, where + ".id: missing (expected an integer)");
-  try {
-    s.id = node["id"].as<int>();
-  } catch (const YAML::Exception&) {
-    Fail(source, where + ".id: expected an integer, got '" + node["id"].Scalar() + "'");
+  s.id = static_cast<int>(r.Integer(r.Required(node, where, "id", "an integer"),
+                                    YamlReader::Child(where, "id"), 1, 1'000'000));
+  if (const YAML::Node label = node["label"]) {
+    s.label = r.String(label, YamlReader::Child(where, "label"));
   }
-  if (node["label"]) s.label = node["label"].as<std::string>();
-  if (!node["sex"]) Fail(source, where + ".sex: missing (expected male or female)");
-  const std::string sex = node["sex"].as<std::string>();
+  const YAML::Node sex_node = r.Required(node, where, "sex", "male or female");
+  const std::string sex = r.String(sex_node, YamlReader::Child(where, "sex"));
   if (sex == "male") {
     s.sex = Sex::kMale;
   } else if (sex == "female") {
     s.sex = Sex::kFemale;
   } else {
-    Fail(source, where + ".sex: expected male or female, got '" + sex + "'");
+    r.Fail(sex_node, YamlReader::Child(where, "sex"), "expected male or female, got '" + sex + "'");
   }
-  s.height = ReadPositive(node, "height", where, source);
-  s.mass = ReadPositive(node, "mass", where, source);
-  s.upper_arm = ReadPositive(node, "upper_arm", where, source);
-  s.forearm = ReadPositive(node, "forearm", where, source);
-  if (node["hand"]) s.hand = ReadPositive(node, "hand", where, source);
-  if (node["clavicle"]) s.clavicle = ReadPositive(node, "clavicle", where, source);
+  s.height = RequirePositive(r, node, where, "height");
+  s.mass = RequirePositive(r, node, where, "mass");
+  s.upper_arm = RequirePositive(r, node, where, "upper_arm");
+  s.forearm = RequirePositive(r, node, where, "forearm");
+  if (node["hand"]) s.hand = RequirePositive(r, node, where, "hand");
+  if (node["clavicle"]) s.clavicle = RequirePositive(r, node, where, "clavicle");
   // Plausibility, so a value typed in mm or cm is caught: adults 1.2-2.3 m, 25-250 kg,
   // segments 0.1-0.6 m.
-  if (s.height < 1.2 || s.height > 2.3) Fail(source, where + ".height: expected metres (1.2-2.3)");
-  if (s.mass < 25.0 || s.mass > 250.0) Fail(source, where + ".mass: expected kilograms (25-250)");
-  for (const auto& [key, value] : {std::pair<const char*, double>{"upper_arm", s.upper_arm},
-                                   std::pair<const char*, double>{"forearm", s.forearm}}) {
-    if (value < 0.1 || value > 0.6) {
-      Fail(source, where + "." + key + ": expected metres (0.1-0.6)");
+  const auto plausible = [&](const char* key, double value, double lo, double hi,
+                             const char* unit) {
+    if (value < lo || value > hi) {
+      r.Fail(node[key], YamlReader::Child(where, key),
+             std::string("expected ") + unit + " (" + support::FormatNumber(lo) + "-" +
+                 support::FormatNumber(hi) + "), got " + support::FormatNumber(value));
     }
-  }
+  };
+  plausible("height", s.height, 1.2, 2.3, "metres");
+  plausible("mass", s.mass, 25.0, 250.0, "kilograms");
+  plausible("upper_arm", s.upper_arm, 0.1, 0.6, "metres");
+  plausible("forearm", s.forearm, 0.1, 0.6, "metres");
   return s;
 }
 
@@ -234,29 +206,22 @@ void WriteInertial(std::ostringstream& out, double mass, const Eigen::Vector3d& 
 }  // namespace
 
 SubjectsFile LoadSubjects(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    Fail(path, "cannot open the subjects file");
-  } catch (const YAML::Exception& e) {
-    Fail(path, std::string("not valid YAML: ") + e.what());
-  }
+  const YamlReader r = YamlReader::FromFile(path);
+  const YAML::Node& root = r.root();
   SubjectsFile file;
   file.source = path;
-  if (!root.IsMap()) Fail(path, "expected a mapping with `subjects` (and optionally `model`)");
-  CheckKeys(root, {"model", "subjects"}, "(top level)", path);
-  if (root["model"]) ReadSettings(root["model"], file.settings, path);
-  const YAML::Node list = root["subjects"];
-  if (!list || !list.IsSequence() || list.size() == 0) {
-    Fail(path, "subjects: missing or empty (expected a list of subjects)");
+  r.CheckKeys(root, "", {"model", "subjects"});
+  if (const YAML::Node model = root["model"]) ReadSettings(r, model, file.settings);
+  const YAML::Node list = r.Required(root, "", "subjects", "a list of subjects");
+  if (!list.IsSequence() || list.size() == 0) {
+    r.Fail(list, "subjects", "expected a non-empty list of subjects");
   }
   std::set<int> ids;
   for (std::size_t i = 0; i < list.size(); ++i) {
-    const std::string where = "subjects[" + std::to_string(i) + "]";
-    Subject s = ReadSubject(list[i], where, path);
+    const std::string where = YamlReader::Item("subjects", i);
+    Subject s = ReadSubject(r, list[i], where);
     if (!ids.insert(s.id).second) {
-      Fail(path, where + ".id: subject id " + std::to_string(s.id) + " is used twice");
+      r.Fail(list[i]["id"], where + ".id", "subject id " + std::to_string(s.id) + " is used twice");
     }
     file.subjects.push_back(std::move(s));
   }

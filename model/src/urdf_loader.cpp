@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "exo/support/format.hpp"
 namespace exo::model {
 namespace {
 
@@ -42,18 +43,13 @@ std::mutex& ParseMutex() {
   throw std::runtime_error(std::string(source) + ": " + what);
 }
 
-std::string Format(double value) {
-  std::ostringstream out;
-  out.precision(6);
-  out << value;
-  return out.str();
-}
+using support::FormatNumber;
 
 void ValidateInertial(const urdf::Link& link, std::string_view source) {
   const urdf::Inertial& in = *link.inertial;
   const std::string where = "link '" + link.name + "': <inertial>";
   if (!std::isfinite(in.mass) || !(in.mass > 0.0)) {
-    Fail(source, where + " mass " + Format(in.mass) + " kg must be positive");
+    Fail(source, where + " mass " + FormatNumber(in.mass) + " kg must be positive");
   }
   const std::array<double, 6> values{in.ixx, in.ixy, in.ixz, in.iyy, in.iyz, in.izz};
   for (double v : values) {
@@ -63,8 +59,9 @@ void ValidateInertial(const urdf::Link& link, std::string_view source) {
   inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(inertia);
   const Eigen::Vector3d& moments = solver.eigenvalues();  // ascending
-  const std::string listed = " (principal moments " + Format(moments(0)) + ", " +
-                             Format(moments(1)) + ", " + Format(moments(2)) + " kg m^2)";
+  const std::string listed = " (principal moments " + FormatNumber(moments(0)) + ", " +
+                             FormatNumber(moments(1)) + ", " + FormatNumber(moments(2)) +
+                             " kg m^2)";
   if (!(moments(0) > 0.0)) {
     Fail(source, where + " inertia is not positive definite" + listed);
   }
@@ -107,8 +104,8 @@ void ValidateJoint(const urdf::ModelInterface& model, const urdf::Joint& joint,
     if (!joint.limits) Fail(source, where + ": a revolute joint needs a <limit> element");
     const urdf::JointLimits& lim = *joint.limits;
     if (!(lim.lower <= lim.upper)) {
-      Fail(source, where + ": <limit> lower " + Format(lim.lower) + " rad exceeds upper " +
-                       Format(lim.upper) + " rad");
+      Fail(source, where + ": <limit> lower " + FormatNumber(lim.lower) + " rad exceeds upper " +
+                       FormatNumber(lim.upper) + " rad");
     }
     if (!(lim.velocity > 0.0)) {
       Fail(source, where + ": <limit> velocity must be positive [rad/s]");

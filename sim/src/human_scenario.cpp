@@ -11,100 +11,33 @@
 #include <vector>
 
 #include "exo/sim/human/scenario.hpp"
+#include "exo/support/yaml_reader.hpp"
 
 namespace exo::sim::human {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
+using support::YamlReader;
 
-  [[noreturn]] void Fail(const YAML::Node& node, const std::string& key,
-                         const std::string& what) const {
-    std::string where = file_;
-    if (node.IsDefined() && node.Mark().line >= 0) {
-      where += ":" + std::to_string(node.Mark().line + 1);
-    }
-    throw std::runtime_error(where + ": " + key + ": " + what);
-  }
+/// A list of exactly Size numbers.
+template <int Size>
+Eigen::Matrix<double, Size, 1> Vector(const YamlReader& r, const YAML::Node& node,
+                                      const std::string& key) {
+  const std::vector<double> v = r.Numbers(node, key, static_cast<std::size_t>(Size));
+  return Eigen::Map<const Eigen::Matrix<double, Size, 1>>(v.data());
+}
 
-  void CheckKeys(const YAML::Node& map, const std::string& prefix,
-                 const std::vector<std::string>& allowed) const {
-    if (!map.IsMap()) Fail(map, prefix.empty() ? "(top level)" : prefix, "expected a mapping");
-    for (const auto& item : map) {
-      const std::string key = item.first.as<std::string>();
-      if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
-        std::string list;
-        for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        Fail(item.first, prefix + key, "unknown key (expected one of: " + list + ")");
-      }
-    }
-  }
-
-  double Number(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar()) Fail(node, key, "expected a number");
-    try {
-      const double v = node.as<double>();
-      if (!std::isfinite(v)) Fail(node, key, "expected a finite number");
-      return v;
-    } catch (const YAML::BadConversion&) {
-      Fail(node, key, "expected a number, got '" + node.Scalar() + "'");
-    }
-  }
-
-  double Positive(const YAML::Node& node, const std::string& key) const {
-    const double v = Number(node, key);
-    if (!(v > 0.0)) Fail(node, key, "expected a number > 0");
-    return v;
-  }
-
-  double NonNegative(const YAML::Node& node, const std::string& key) const {
-    const double v = Number(node, key);
-    if (v < 0.0) Fail(node, key, "expected a number >= 0");
-    return v;
-  }
-
-  int Integer(const YAML::Node& node, const std::string& key) const {
-    const double v = Number(node, key);
-    if (v != std::round(v)) Fail(node, key, "expected an integer");
-    return static_cast<int>(v);
-  }
-
-  std::string String(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar()) Fail(node, key, "expected a string");
-    return node.Scalar();
-  }
-
-  template <int Size>
-  Eigen::Matrix<double, Size, 1> Vector(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsSequence() || node.size() != static_cast<std::size_t>(Size)) {
-      Fail(node, key, "expected a list of " + std::to_string(Size) + " numbers");
-    }
-    Eigen::Matrix<double, Size, 1> v;
-    for (int i = 0; i < Size; ++i) {
-      v(i) = Number(node[static_cast<std::size_t>(i)], key + "[" + std::to_string(i) + "]");
-    }
-    return v;
-  }
-
-  const std::string& file() const { return file_; }
-
- private:
-  std::string file_;
-};
-
-StrapSettings ReadStrap(const Reader& r, const YAML::Node& node, const std::string& prefix) {
+StrapSettings ReadStrap(const YamlReader& r, const YAML::Node& node, const std::string& prefix) {
   r.CheckKeys(node, prefix,
               {"offset_mm", "offset_deg", "stiffness_n_per_mm", "stiffness_nm_per_rad",
                "damping_ns_per_m", "damping_nms_per_rad"});
   StrapSettings s;
   auto vec = [&](const char* key, std::optional<Eigen::Vector3d>& out, bool positive) {
     if (!node[key]) return;
-    out = r.Vector<3>(node[key], prefix + key);
+    out = Vector<3>(r, node[key], YamlReader::Child(prefix, key));
     if (positive && ((out->array() < 0.0).any())) {
-      r.Fail(node[key], prefix + key, "expected values >= 0");
+      r.Fail(node[key], YamlReader::Child(prefix, key), "expected values >= 0");
     }
   };
   vec("offset_mm", s.offset_mm, false);
@@ -132,17 +65,9 @@ std::string SpeedLabel(double v) {
 }  // namespace
 
 std::vector<Scenario> LoadScenarioFile(const std::string& path) {
-  const Reader r(path);
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw std::runtime_error(path + ": cannot open the scenario file");
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(path + ":" + std::to_string(e.mark.line + 1) +
-                             ": YAML syntax error: " + e.msg);
-  }
-  if (!root.IsMap()) r.Fail(root, "(top level)", "expected a mapping with name, task, ...");
+  const YamlReader r = YamlReader::FromFile(path);
+  const YAML::Node& root = r.root();
+  if (!root.IsMap()) r.Fail(root, "(file)", "expected a mapping with name, task, ...");
   const std::vector<std::string> common = {"name",       "description", "task",   "subject",
                                            "duration_s", "cycles",      "straps", "posture_deg"};
   const std::vector<std::string> pendulum = {"peak_speed", "amplitude_deg", "center_deg"};
@@ -192,18 +117,17 @@ std::vector<Scenario> LoadScenarioFile(const std::string& path) {
   base.name = r.String(root["name"], "name");
   if (root["description"]) base.description = r.String(root["description"], "description");
   if (root["subject"]) {
-    base.subject = r.Integer(root["subject"], "subject");
-    if (base.subject < 1) r.Fail(root["subject"], "subject", "expected a subject id >= 1");
+    base.subject = static_cast<int>(r.Integer(root["subject"], "subject", 1, 1'000'000));
   }
   TaskParameters& t = base.task;
   t = DefaultTaskParameters(*kind);
-  if (root["posture_deg"]) t.posture = r.Vector<9>(root["posture_deg"], "posture_deg") * kDeg;
+  if (root["posture_deg"]) t.posture = Vector<9>(r, root["posture_deg"], "posture_deg") * kDeg;
   if (root["straps"]) {
     const YAML::Node straps = root["straps"];
-    r.CheckKeys(straps, "straps.", {"ua", "fa", "ha"});
-    if (straps["ua"]) base.straps.ua = ReadStrap(r, straps["ua"], "straps.ua.");
-    if (straps["fa"]) base.straps.fa = ReadStrap(r, straps["fa"], "straps.fa.");
-    if (straps["ha"]) base.straps.ha = ReadStrap(r, straps["ha"], "straps.ha.");
+    r.CheckKeys(straps, "straps", {"ua", "fa", "ha"});
+    if (straps["ua"]) base.straps.ua = ReadStrap(r, straps["ua"], "straps.ua");
+    if (straps["fa"]) base.straps.fa = ReadStrap(r, straps["fa"], "straps.fa");
+    if (straps["ha"]) base.straps.ha = ReadStrap(r, straps["ha"], "straps.ha");
   }
   const bool has_duration = static_cast<bool>(root["duration_s"]);
   const bool has_cycles = static_cast<bool>(root["cycles"]);
@@ -264,7 +188,7 @@ std::vector<Scenario> LoadScenarioFile(const std::string& path) {
     }
     return out;
   }
-  if (root["center_m"]) t.center = r.Vector<3>(root["center_m"], "center_m");
+  if (root["center_m"]) t.center = Vector<3>(r, root["center_m"], "center_m");
   if (root["plane"]) {
     const std::string plane = r.String(root["plane"], "plane");
     const std::optional<PathPlane> p = ParsePlane(plane);
@@ -285,7 +209,7 @@ std::vector<Scenario> LoadScenarioFile(const std::string& path) {
   if (root["ramp_s"]) t.ramp = r.Positive(root["ramp_s"], "ramp_s");
   if (root["pause_s"]) t.pause = r.NonNegative(root["pause_s"], "pause_s");
   if (root["direction"]) {
-    t.direction = r.Vector<3>(root["direction"], "direction");
+    t.direction = Vector<3>(r, root["direction"], "direction");
     if (t.direction.norm() < 1e-9)
       r.Fail(root["direction"], "direction", "expected a non-zero vector");
   }

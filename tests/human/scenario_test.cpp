@@ -64,7 +64,7 @@ TEST(ScenarioTest, BadFilesNameFileLineAndKey) {
               AllOf(HasSubstr("straps.ua.offset_mm"), HasSubstr("list of 3 numbers")));
   EXPECT_THAT(ErrorOf("name: a\ntask: punch\nduration_s: 3\nstraps: {xx: {}}\n"),
               AllOf(HasSubstr("straps.xx"), HasSubstr("unknown key")));
-  EXPECT_THAT(ErrorOf("name: [a\n"), HasSubstr("YAML syntax error"));
+  EXPECT_THAT(ErrorOf("name: [a\n"), HasSubstr("(file): not valid YAML"));
   EXPECT_THAT(ErrorOf("name: a\ntask: shoulder_rotation\npeak_speed: 1\ncycles: 2\n"
                       "amplitude_deg: 10\ncenter_deg: 0\nduration_s: 3\n"),
               HasSubstr("either duration_s or cycles"));

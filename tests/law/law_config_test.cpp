@@ -97,7 +97,7 @@ TEST(LawConfigTest, MissingGainNamesTheKey) {
   const std::string e =
       LoadError("  gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]   # on J^T F_a",
                 "  # gain removed", &path);
-  EXPECT_THAT(e, AllOf(HasSubstr(path + ": bas.gain: missing"), HasSubstr("9 numbers")));
+  EXPECT_THAT(e, AllOf(HasSubstr(path + ":25: bas.gain: missing"), HasSubstr("9 numbers")));
 }
 
 TEST(LawConfigTest, NegativeFmaxNamesTheKey) {
@@ -123,14 +123,14 @@ TEST(LawConfigTest, WrongListLengthNamesTheKey) {
 
 TEST(LawConfigTest, UnknownKeyNamesIt) {
   const std::string e = LoadError("  lambda_wrist:", "  lambda_wirst:");
-  EXPECT_THAT(e, HasSubstr("fcm.lambda_wirst: unknown key (expected threshold, f_mc_c"));
+  EXPECT_THAT(e, HasSubstr("fcm.lambda_wirst: unknown key (expected one of: threshold, f_mc_c"));
   const std::string top = LoadError("vmc:", "vmcc:");
   EXPECT_THAT(top, HasSubstr("vmcc: unknown key"));
 }
 
 TEST(LawConfigTest, NonNumberNamesTheKey) {
   const std::string e = LoadError("lambda_elbow: 1.0", "lambda_elbow: fast");
-  EXPECT_THAT(e, HasSubstr("fcm.lambda_elbow: expected a number (lambda_c^e > 0), got 'fast'"));
+  EXPECT_THAT(e, HasSubstr("fcm.lambda_elbow: expected a number, got 'fast' (lambda_c^e > 0)"));
 }
 
 TEST(LawConfigTest, OutOfRangeValuesNameTheKey) {
@@ -149,7 +149,7 @@ TEST(LawConfigTest, MissingFileAndBrokenYamlNameTheFile) {
     LoadControlLawConfig("/nonexistent/controller_law.yaml");
     FAIL() << "no exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/controller_law.yaml: cannot open the configuration file");
+    EXPECT_STREQ(e.what(), "/nonexistent/controller_law.yaml: (file): cannot be read");
   }
   EXPECT_THAT(LoadError("vmc:", "vmc: [:"), HasSubstr("not valid YAML"));
 }

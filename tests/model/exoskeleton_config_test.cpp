@@ -99,12 +99,12 @@ TEST(ExoskeletonConfigTest, MisspelledKeysAndMissingValuesAreRejected) {
   EXPECT_THAT(ConfigError("  upper_arm: {joint: EL2, min: 0.27, max: 0.36}\n"),
               HasSubstr("length: missing"));
   EXPECT_THAT(ConfigError("  upper_arm: {joint: EL2, length: long, min: 0.27, max: 0.36}\n"),
-              HasSubstr("expected a number of metres, got 'long'"));
+              HasSubstr("segment_lengths.upper_arm.length: expected a number, got 'long'"));
   try {
     LoadExoskeletonConfig("/nonexistent/exoskeleton.yaml");
     FAIL() << "expected an exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/exoskeleton.yaml: cannot open"));
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/exoskeleton.yaml: (file): cannot be read"));
   }
 }
 

@@ -464,7 +464,7 @@ TEST(SimConfigTest, DefaultFileLoadsAndBadValuesNameFileLineAndKey) {
               HasSubstr("test.yaml:2: sensors.noise_std: expected a list of 6 numbers"));
   EXPECT_THAT(error("human:\n  hold: 1\n"),
               HasSubstr("test.yaml:2: human.hold: unknown key (expected one of: enabled"));
-  EXPECT_THAT(error("paths: [a]\n"), HasSubstr("test.yaml:1: paths.: expected a mapping"));
+  EXPECT_THAT(error("paths: [a]\n"), HasSubstr("test.yaml:1: paths: expected a mapping"));
   EXPECT_THROW(LoadSimConfig("/nonexistent/sim.yaml"), SimConfigError);
 }
 

@@ -4,77 +4,61 @@
 
 #include <cmath>
 #include <initializer_list>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "exo/support/format.hpp"
+#include "exo/support/yaml_reader.hpp"
 
 namespace exo::controller {
 namespace {
 
 constexpr std::array<const char*, kCuffs> kCuffKeys = {"ua", "fa", "ha"};
 
-std::string Format(double value) {
-  std::ostringstream out;
-  out.precision(6);
-  out << value;
-  return out.str();
-}
+using support::FormatNumber;
+using support::YamlReader;
 
-/// Reads YAML with messages "<file>: <key>: <what was expected>".
-class Reader {
+/// The control-law file's shapes on top of the shared reader: required mappings, numbers and
+/// lists ("missing (expected ...)" at the parent's line), per-joint lists and cuff force pairs.
+class LawReader {
  public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
+  explicit LawReader(const YamlReader& r) : r_(r) {}
 
-  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
-    throw std::runtime_error(source_ + ": " + key + ": " + what);
+  [[noreturn]] void Fail(const YAML::Node& node, const std::string& key,
+                         const std::string& what) const {
+    r_.Fail(node, key, what);
   }
 
   /// `parent[field]` as a mapping whose keys are all in `allowed`.
   YAML::Node Map(const YAML::Node& parent, const std::string& field, const std::string& key,
-                 std::initializer_list<const char*> allowed) const {
+                 std::initializer_list<std::string_view> allowed) const {
     const YAML::Node node = parent[field];
-    if (!node) Fail(key, "missing (expected a mapping with " + Join(allowed) + ")");
-    if (!node.IsMap()) Fail(key, "expected a mapping with " + Join(allowed));
-    CheckKeys(node, key, allowed);
+    if (!node) r_.Fail(parent, key, "missing (expected a mapping with " + Join(allowed) + ")");
+    r_.CheckKeys(node, key, allowed);
     return node;
-  }
-
-  void CheckKeys(const YAML::Node& node, const std::string& key,
-                 std::initializer_list<const char*> allowed) const {
-    for (const auto& entry : node) {
-      const std::string name = entry.first.as<std::string>();
-      bool known = false;
-      for (const char* a : allowed) known = known || name == a;
-      if (!known) {
-        Fail(key.empty() ? name : std::string(key).append(".").append(name),
-             "unknown key (expected " + Join(allowed) + ")");
-      }
-    }
   }
 
   double Number(const YAML::Node& parent, const std::string& field, const std::string& key,
                 const std::string& what) const {
     const YAML::Node node = parent[field];
-    if (!node) Fail(key, "missing (expected " + what + ")");
-    return Scalar(node, key, what);
+    if (!node) r_.Fail(parent, key, "missing (expected " + what + ")");
+    try {
+      return r_.Number(node, key);
+    } catch (const support::ConfigError& e) {
+      throw support::ConfigError(std::string(e.what()) + " (" + what + ")");
+    }
   }
 
   /// A list of exactly `n` numbers.
   std::vector<double> List(const YAML::Node& parent, const std::string& field,
                            const std::string& key, std::size_t n, const std::string& what) const {
     const YAML::Node node = parent[field];
-    const std::string expected = "a list of " + std::to_string(n) + " numbers (" + what + ")";
-    if (!node) Fail(key, "missing (expected " + expected + ")");
-    if (!node.IsSequence()) Fail(key, "expected " + expected);
-    if (node.size() != n) {
-      Fail(key, "expected " + expected + ", got " + std::to_string(node.size()) + " entries");
+    if (!node) {
+      r_.Fail(parent, key,
+              "missing (expected a list of " + std::to_string(n) + " numbers (" + what + "))");
     }
-    std::vector<double> values;
-    for (std::size_t i = 0; i < n; ++i) {
-      values.push_back(Scalar(node[i], key + "[" + std::to_string(i) + "]", what));
-    }
-    return values;
+    return r_.Numbers(node, key, n, what);
   }
 
   JointVector Joints(const YAML::Node& parent, const std::string& field, const std::string& key,
@@ -100,25 +84,13 @@ class Reader {
   }
 
  private:
-  static std::string Join(std::initializer_list<const char*> names) {
+  static std::string Join(std::initializer_list<std::string_view> names) {
     std::string s;
-    for (const char* n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+    for (const std::string_view n : names) s.append(s.empty() ? "" : ", ").append(n);
     return s;
   }
 
-  double Scalar(const YAML::Node& node, const std::string& key, const std::string& what) const {
-    if (!node.IsScalar()) Fail(key, "expected a number (" + what + ")");
-    double value = 0.0;
-    try {
-      value = node.as<double>();
-    } catch (const YAML::Exception&) {
-      Fail(key, "expected a number (" + what + "), got '" + node.Scalar() + "'");
-    }
-    if (!std::isfinite(value)) Fail(key, "expected a finite number (" + what + ")");
-    return value;
-  }
-
-  std::string source_;
+  const YamlReader& r_;
 };
 
 /// Range checks, shared by the loader and ValidateControlLawConfig().
@@ -129,18 +101,18 @@ class Checker {
   void InRange(double v, double lo, double hi, const std::string& key,
                const std::string& unit) const {
     if (!(v >= lo && v <= hi)) {
-      Fail(key, "expected a value in [" + Format(lo) + ", " + Format(hi) + "]" + unit + ", got " +
-                    Format(v));
+      Fail(key, "expected a value in [" + FormatNumber(lo) + ", " + FormatNumber(hi) + "]" + unit +
+                    ", got " + FormatNumber(v));
     }
   }
   void Positive(double v, const std::string& key, const std::string& unit) const {
     if (!(v > 0.0) || !std::isfinite(v)) {
-      Fail(key, "expected a value > 0" + unit + ", got " + Format(v));
+      Fail(key, "expected a value > 0" + unit + ", got " + FormatNumber(v));
     }
   }
   void NonNegative(double v, const std::string& key, const std::string& unit) const {
     if (!(v >= 0.0) || !std::isfinite(v)) {
-      Fail(key, "expected a value >= 0" + unit + ", got " + Format(v));
+      Fail(key, "expected a value >= 0" + unit + ", got " + FormatNumber(v));
     }
   }
   void Joints(const JointVector& v, const std::string& key, const std::string& unit,
@@ -162,7 +134,7 @@ class Checker {
     }
   }
   [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
-    throw std::runtime_error(source_ + ": " + key + ": " + what);
+    throw support::ConfigError(source_ + ": " + key + ": " + what);
   }
 
  private:
@@ -204,7 +176,8 @@ void ValidateControlLawConfig(const ControlLawConfig& config) {
     c.NonNegative(p.coulomb, "friction.coulomb" + n, " N m");
     if (!(p.stiction >= p.coulomb) || !std::isfinite(p.stiction)) {
       c.Fail("friction.stiction" + n, "expected a value >= friction.coulomb" + n + " (" +
-                                          Format(p.coulomb) + " N m), got " + Format(p.stiction));
+                                          FormatNumber(p.coulomb) + " N m), got " +
+                                          FormatNumber(p.stiction));
     }
     c.Positive(p.stribeck_velocity, "friction.stribeck_velocity" + n, " rad/s");
     c.Positive(p.smoothing_velocity, "friction.smoothing_velocity" + n, " rad/s");
@@ -226,18 +199,13 @@ void ValidateControlLawConfig(const ControlLawConfig& config) {
 }
 
 ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
+  const YamlReader yaml = YamlReader::FromFile(path);
+  const LawReader r(yaml);
+  const YAML::Node& root = yaml.root();
+  if (!root.IsMap()) r.Fail(root, "(file)", "expected a mapping");
+  yaml.CheckKeys(root, "",
+                 {"classification", "feedforward", "friction", "ff", "bas", "fcm", "vmc"});
   const std::string source = path.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(source);
-  } catch (const YAML::BadFile&) {
-    throw std::runtime_error(source + ": cannot open the configuration file");
-  } catch (const YAML::Exception& e) {
-    throw std::runtime_error(source + ": not valid YAML: " + e.what());
-  }
-  const Reader r(source);
-  if (!root.IsMap()) r.Fail("(top level)", "expected a mapping");
-  r.CheckKeys(root, "", {"classification", "feedforward", "friction", "ff", "bas", "fcm", "vmc"});
   ControlLawConfig config;
   config.source = source;
 

@@ -8,6 +8,7 @@
 #include <string_view>
 
 #include "exo/controller/law/law_config.hpp"
+#include "exo/support/yaml_reader.hpp"
 
 namespace exo::controller {
 
@@ -21,97 +22,23 @@ std::string_view ToString(Pacing p) noexcept {
 
 namespace {
 
-class Reader {
- public:
-  explicit Reader(std::filesystem::path file) : file_(std::move(file)) {}
+using support::YamlReader;
+using Handlers = YamlReader::KeyHandlers;
 
-  [[noreturn]] void Fail(const YAML::Node& node, const std::string& key,
-                         const std::string& problem) const {
-    const int line = node.IsDefined() ? node.Mark().line + 1 : 0;
-    throw ControllerConfigError(file_.string() + ":" + std::to_string(line) + ": " + key + ": " +
-                                problem);
-  }
-
-  template <typename T>
-  T Integer(const YAML::Node& node, const std::string& key, T lo, T hi) const {
-    long long v = 0;
-    try {
-      if (!node.IsScalar()) throw YAML::Exception(node.Mark(), "not a scalar");
-      v = node.as<long long>();
-    } catch (const YAML::Exception&) {
-      Fail(node, key,
-           "expected an integer " + std::to_string(lo) + ".." + std::to_string(hi) + ", got '" +
-               (node.IsScalar() ? node.Scalar() : std::string("(not a scalar)")) + "'");
-    }
-    if (v < static_cast<long long>(lo) || v > static_cast<long long>(hi)) {
-      Fail(node, key,
-           "expected " + std::to_string(lo) + ".." + std::to_string(hi) + ", got " +
-               std::to_string(v));
-    }
-    return static_cast<T>(v);
-  }
-
-  bool Bool(const YAML::Node& node, const std::string& key) const {
-    try {
-      if (!node.IsScalar()) throw YAML::Exception(node.Mark(), "not a scalar");
-      return node.as<bool>();
-    } catch (const YAML::Exception&) {
-      Fail(node, key, "expected true or false");
-    }
-  }
-
-  std::string Text(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar()) Fail(node, key, "expected a string");
-    return node.Scalar();
-  }
-
-  std::filesystem::path Path(const YAML::Node& node, const std::string& key) const {
-    const std::string t = Text(node, key);
-    if (t.empty()) Fail(node, key, "expected a path, got an empty string");
-    const std::filesystem::path p(t);
-    return p.is_absolute() ? p : file_.parent_path() / p;
-  }
-
-  /// Calls `on(key, value)` for each entry of mapping `node`; keys not in `known` are errors.
-  void Section(
-      const YAML::Node& node, const std::string& prefix,
-      const std::map<std::string, std::function<void(const YAML::Node&, const std::string&)>>&
-          known) const {
-    if (!node.IsMap()) Fail(node, prefix, "expected a mapping");
-    for (const auto& kv : node) {
-      const std::string k = kv.first.as<std::string>();
-      const std::string full = prefix.empty() ? k : std::string(prefix).append(".").append(k);
-      const auto it = known.find(k);
-      if (it == known.end()) {
-        std::string list;
-        for (const auto& [name, fn] : known) list += (list.empty() ? "" : ", ") + name;
-        Fail(kv.first, full, "unknown key (expected one of: " + list + ")");
-      }
-      it->second(kv.second, full);
-    }
-  }
-
- private:
-  std::filesystem::path file_;
-};
-
-using Handlers = std::map<std::string, std::function<void(const YAML::Node&, const std::string&)>>;
+/// An integer in [lo, hi] as T.
+template <typename T>
+T Integer(const YamlReader& r, const YAML::Node& node, const std::string& key, T lo, T hi) {
+  return static_cast<T>(
+      r.Integer(node, key, static_cast<std::int64_t>(lo), static_cast<std::int64_t>(hi)));
+}
 
 }  // namespace
 
 ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
   ControllerConfig c;
   c.source = path;
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::BadFile&) {
-    throw ControllerConfigError(path.string() + ":0: (file): cannot be read");
-  } catch (const YAML::Exception& e) {
-    throw ControllerConfigError(path.string() + ":" + std::to_string(e.mark.line + 1) +
-                                ": (file): not valid YAML: " + e.msg);
-  }
-  const Reader r(path);
+  const YamlReader r = YamlReader::FromFile(path);
+  const YAML::Node& root = r.root();
   if (!root.IsMap()) r.Fail(root, "(file)", "expected a mapping of keys");
   const std::filesystem::path dir = path.parent_path();
   c.bus_map = dir / "can/bus_map.yaml";
@@ -122,11 +49,11 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
   const Handlers cycle = {
       {"period_us",
        [&](const YAML::Node& n, const std::string& k) {
-         c.period_us = r.Integer<std::uint32_t>(n, k, 100, 255'000);
+         c.period_us = Integer<std::uint32_t>(r, n, k, 100, 255'000);
        }},
       {"pacing",
        [&](const YAML::Node& n, const std::string& k) {
-         const std::string t = r.Text(n, k);
+         const std::string t = r.String(n, k);
          if (t == "lock-step") {
            c.pacing = Pacing::kLockStep;
          } else if (t == "real-time") {
@@ -137,17 +64,17 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
        }},
       {"frame_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.frame_timeout_ms = r.Integer<std::uint32_t>(n, k, 1, 60'000);
+         c.frame_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 60'000);
        }},
   };
   const Handlers master = {
       {"node_id",
        [&](const YAML::Node& n, const std::string& k) {
-         c.master_node_id = r.Integer<std::uint8_t>(n, k, 1, 127);
+         c.master_node_id = Integer<std::uint8_t>(r, n, k, 1, 127);
        }},
       {"heartbeat_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.master_heartbeat_ms = r.Integer<std::uint16_t>(n, k, 0, kU16);
+         c.master_heartbeat_ms = Integer<std::uint16_t>(r, n, k, 0, kU16);
        }},
   };
   const Handlers bringup = {
@@ -155,58 +82,58 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
        [&](const YAML::Node& n, const std::string& k) { c.reset_communication = r.Bool(n, k); }},
       {"boot_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.boot_timeout_ms = r.Integer<std::uint32_t>(n, k, 1, 600'000);
+         c.boot_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 600'000);
        }},
       {"configure_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.configure_timeout_ms = r.Integer<std::uint32_t>(n, k, 1, 600'000);
+         c.configure_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 600'000);
        }},
       {"start_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.start_timeout_ms = r.Integer<std::uint32_t>(n, k, 1, 600'000);
+         c.start_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 600'000);
        }},
       {"enable_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.enable_timeout_ms = r.Integer<std::uint32_t>(n, k, 1, 600'000);
+         c.enable_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 600'000);
        }},
       {"drive_heartbeat_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.drive_heartbeat_ms = r.Integer<std::uint16_t>(n, k, 1, kU16);
+         c.drive_heartbeat_ms = Integer<std::uint16_t>(r, n, k, 1, kU16);
        }},
       {"heartbeat_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.heartbeat_timeout_ms = r.Integer<std::uint16_t>(n, k, 0, kU16);
+         c.heartbeat_timeout_ms = Integer<std::uint16_t>(r, n, k, 0, kU16);
        }},
       {"sdo_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.sdo_timeout_ms = r.Integer<std::uint32_t>(n, k, 1, 60'000);
+         c.sdo_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 60'000);
        }},
       {"allow_fault_reset",
        [&](const YAML::Node& n, const std::string& k) { c.allow_fault_reset = r.Bool(n, k); }},
       {"sensor_start_cycles",
        [&](const YAML::Node& n, const std::string& k) {
-         c.sensor_start_cycles = r.Integer<int>(n, k, 1, 100'000);
+         c.sensor_start_cycles = Integer<int>(r, n, k, 1, 100'000);
        }},
   };
   const Handlers shutdown = {
       {"quick_stop_cycles",
        [&](const YAML::Node& n, const std::string& k) {
-         c.quick_stop_cycles = r.Integer<int>(n, k, 0, 100'000);
+         c.quick_stop_cycles = Integer<int>(r, n, k, 0, 100'000);
        }},
       {"disable_cycles",
        [&](const YAML::Node& n, const std::string& k) {
-         c.disable_cycles = r.Integer<int>(n, k, 1, 100'000);
+         c.disable_cycles = Integer<int>(r, n, k, 1, 100'000);
        }},
   };
   const Handlers log = {
       {"path",
        [&](const YAML::Node& n, const std::string& k) {
-         const std::string t = r.Text(n, k);
+         const std::string t = r.String(n, k);
          c.log_path = t.empty() ? std::filesystem::path() : std::filesystem::path(t);
        }},
       {"capacity",
        [&](const YAML::Node& n, const std::string& k) {
-         c.log_capacity = r.Integer<int>(n, k, 16, 1'000'000);
+         c.log_capacity = Integer<int>(r, n, k, 16, 1'000'000);
        }},
   };
   const auto ignore = [](const YAML::Node&, const std::string&) {};
@@ -221,7 +148,7 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
          const std::string where =
              path.string() + ":" + std::to_string(n.Mark().line + 1) + ": " + k;
          try {
-           c.method = ParseMethod(r.Text(n, k), where);
+           c.method = ParseMethod(r.String(n, k), where);
          } catch (const ControllerConfigError&) {
            throw;
          } catch (const std::exception& e) {

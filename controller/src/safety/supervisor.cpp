@@ -6,25 +6,23 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
-#include <sstream>
 #include <string>
+#include <vector>
+
+#include "exo/support/format.hpp"
+#include "exo/support/yaml_reader.hpp"
 
 namespace exo::controller {
 namespace {
 
-std::string Format(double value) {
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
+using support::FormatNumber;
 
 [[noreturn]] void Fail(const std::string& key, const std::string& value, std::string_view what) {
   throw SafetyConfigError(key + ": " + value + ": expected " + std::string(what));
 }
 
 void CheckPositive(const std::string& key, double v, std::string_view what) {
-  if (!std::isfinite(v) || !(v > 0.0)) Fail(key, Format(v), what);
+  if (!std::isfinite(v) || !(v > 0.0)) Fail(key, FormatNumber(v), what);
 }
 
 void CheckJoints(const std::string& key, const JointVector& v, bool allow_zero,
@@ -32,18 +30,14 @@ void CheckJoints(const std::string& key, const JointVector& v, bool allow_zero,
   for (int j = 0; j < kJoints; ++j) {
     const bool ok = std::isfinite(v(j)) && (allow_zero ? v(j) >= 0.0 : v(j) > 0.0);
     if (!ok) {
-      Fail(key + "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]", Format(v(j)),
-           what);
+      Fail(key + "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]",
+           FormatNumber(v(j)), what);
     }
   }
 }
 
 void CheckCount(const std::string& key, int v, int min, std::string_view what) {
   if (v < min || v > 1000000) Fail(key, std::to_string(v), what);
-}
-
-[[noreturn]] void FailAt(const std::string& file, const std::string& key, const std::string& what) {
-  throw SafetyConfigError(file + ": " + key + ": " + what);
 }
 
 /// The same bits on every axis (as memcmp: +0.0 and -0.0 differ; the callers pass finite ones).
@@ -165,7 +159,7 @@ void ValidateSafetyConfig(const SafetyConfig& c) {
   CheckJoints(p + "hold_damping_nm_s_per_rad", c.hold_damping_nm_s_per_rad, true,
               "a damping >= 0 N m s/rad");
   if (!std::isfinite(c.position_limit_tolerance_rad) || c.position_limit_tolerance_rad < 0.0) {
-    Fail(p + "position_limit_tolerance_rad", Format(c.position_limit_tolerance_rad),
+    Fail(p + "position_limit_tolerance_rad", FormatNumber(c.position_limit_tolerance_rad),
          "a tolerance >= 0 rad");
   }
   CheckPositive(p + "velocity_limit_rad_s", c.velocity_limit_rad_s, "a velocity > 0 rad/s");
@@ -184,18 +178,19 @@ void ValidateSafetyLimits(const SafetyLimits& l, const SafetyConfig& c) {
   for (int j = 0; j < kJoints; ++j) {
     const std::string at = "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]";
     if (!std::isfinite(l.lower(j)) || !std::isfinite(l.upper(j)) || !(l.lower(j) < l.upper(j))) {
-      Fail("limits.position" + at, Format(l.lower(j)) + " .. " + Format(l.upper(j)),
+      Fail("limits.position" + at, FormatNumber(l.lower(j)) + " .. " + FormatNumber(l.upper(j)),
            "finite lower < upper [rad]");
     }
     if (!(l.upper(j) - l.lower(j) > 2.0 * c.wall_margin_rad)) {
-      Fail("safety.wall_margin_rad", Format(c.wall_margin_rad),
+      Fail("safety.wall_margin_rad", FormatNumber(c.wall_margin_rad),
            "less than half the range of " + std::string(kJointNames[j]) + " (" +
-               Format(l.upper(j) - l.lower(j)) + " rad)");
+               FormatNumber(l.upper(j) - l.lower(j)) + " rad)");
     }
     CheckPositive("limits.velocity" + at, l.velocity(j), "a velocity limit > 0 rad/s");
     CheckPositive("limits.torque" + at, l.torque(j), "a torque limit > 0 N m");
     if (!std::isfinite(l.inertia(j)) || l.inertia(j) < 0.0) {
-      Fail("limits.inertia" + at, Format(l.inertia(j)), "an inertia >= 0 kg m^2 (0 = unknown)");
+      Fail("limits.inertia" + at, FormatNumber(l.inertia(j)),
+           "an inertia >= 0 kg m^2 (0 = unknown)");
     }
   }
 }
@@ -207,111 +202,75 @@ void CheckStability(const SafetyConfig& c, const SafetyLimits& l, double t) {
     const double inertia = l.inertia(j);
     if (!(inertia > 0.0)) continue;
     const std::string at = "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]";
-    const std::string why = " (unstable: D T / I >= 1 with the one-cycle delay, T = " + Format(t) +
-                            " s, I = " + Format(inertia) + " kg m^2)";
+    const std::string why =
+        " (unstable: D T / I >= 1 with the one-cycle delay, T = " + FormatNumber(t) +
+        " s, I = " + FormatNumber(inertia) + " kg m^2)";
     if (c.hold_damping_nm_s_per_rad(j) * t / inertia >= 1.0) {
-      Fail("safety.hold_damping_nm_s_per_rad" + at, Format(c.hold_damping_nm_s_per_rad(j)),
-           "less than " + Format(inertia / t) + " N m s/rad" + why);
+      Fail("safety.hold_damping_nm_s_per_rad" + at, FormatNumber(c.hold_damping_nm_s_per_rad(j)),
+           "less than " + FormatNumber(inertia / t) + " N m s/rad" + why);
     }
     const double wall =
         (c.wall_damping_nm_s_per_rad(j) * t + c.wall_stiffness_nm_per_rad(j) * t * t) / inertia;
     if (wall >= 1.0) {
       Fail("safety.wall_stiffness_nm_per_rad" + at,
-           Format(c.wall_stiffness_nm_per_rad(j)) + " with wall_damping_nm_s_per_rad " +
-               Format(c.wall_damping_nm_s_per_rad(j)),
-           "(D T + K T^2) / I < 1 (it is " + Format(wall) + ", T = " + Format(t) +
-               " s, I = " + Format(inertia) + " kg m^2)");
+           FormatNumber(c.wall_stiffness_nm_per_rad(j)) + " with wall_damping_nm_s_per_rad " +
+               FormatNumber(c.wall_damping_nm_s_per_rad(j)),
+           "(D T + K T^2) / I < 1 (it is " + FormatNumber(wall) + ", T = " + FormatNumber(t) +
+               " s, I = " + FormatNumber(inertia) + " kg m^2)");
     }
   }
 }
 }  // namespace
 
 SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_view section) {
-  const std::string where = file.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(where);
-  } catch (const YAML::BadFile&) {
-    throw SafetyConfigError(where + ": cannot open the configuration file");
-  } catch (const YAML::Exception& e) {
-    throw SafetyConfigError(where + ": not valid YAML: " + e.what());
-  }
+  const support::YamlReader r = support::YamlReader::FromFile(file);
   SafetyConfig c;
-  if (!root.IsMap()) throw SafetyConfigError(where + ": expected a mapping at the top level");
+  if (!r.root().IsMap()) r.Fail(r.root(), "(file)", "expected a mapping");
   const std::string sec(section);
-  const YAML::Node node = root[sec];
+  const YAML::Node node = r.root()[sec];
   if (!node || node.IsNull()) return c;
-  if (!node.IsMap()) FailAt(where, sec, "expected a mapping");
-  auto number = [&](const std::string& key, const YAML::Node& v) {
-    try {
-      return v.as<double>();
-    } catch (const YAML::Exception&) {
-      FailAt(where, key, "expected a number, got '" + v.Scalar() + "'");
-    }
+  using Node = const YAML::Node&;
+  using Key = const std::string&;
+  const auto number = [&](double& out) { return [&](Node n, Key k) { out = r.Number(n, k); }; };
+  const auto count = [&](int& out) {
+    return [&](Node n, Key k) { out = static_cast<int>(r.Integer(n, k, 0, 1'000'000)); };
   };
-  auto integer = [&](const std::string& key, const YAML::Node& v) {
-    try {
-      return v.as<int>();
-    } catch (const YAML::Exception&) {
-      FailAt(where, key, "expected an integer, got '" + v.Scalar() + "'");
-    }
+  // One number for every joint, or a list of nine (SC1 .. WR3).
+  const auto joints = [&](JointVector& out) {
+    return [&](Node n, Key k) {
+      if (n.IsScalar()) {
+        out.setConstant(r.Number(n, k));
+        return;
+      }
+      if (!n.IsSequence() || n.size() != kJoints) {
+        r.Fail(n, k,
+               "expected a number or a list of 9 numbers (SC1 SC2 SH1 SH2 EL1 EL2 WR1 WR2 WR3), "
+               "got " +
+                   (n.IsSequence() ? std::to_string(n.size()) + " entries" : "a mapping"));
+      }
+      const std::vector<double> v = r.Numbers(n, k, kJoints);
+      for (int j = 0; j < kJoints; ++j) out(j) = v[static_cast<std::size_t>(j)];
+    };
   };
-  auto joints = [&](const std::string& key, const YAML::Node& v) {
-    JointVector out;
-    if (v.IsScalar()) {
-      out.setConstant(number(key, v));
-    } else if (v.IsSequence() && v.size() == kJoints) {
-      for (int j = 0; j < kJoints; ++j) out(j) = number(key + "[" + std::to_string(j) + "]", v[j]);
-    } else {
-      FailAt(where, key, "expected a number or a list of 9 numbers (SC1 .. WR3)");
-    }
-    return out;
-  };
-  for (const auto& entry : node) {
-    const std::string name = entry.first.as<std::string>();
-    const std::string key = std::string(sec).append(".").append(name);
-    const YAML::Node& v = entry.second;
-    if (name == "wall_margin_rad") {
-      c.wall_margin_rad = number(key, v);
-    } else if (name == "wall_stiffness_nm_per_rad") {
-      c.wall_stiffness_nm_per_rad = joints(key, v);
-    } else if (name == "wall_damping_nm_s_per_rad") {
-      c.wall_damping_nm_s_per_rad = joints(key, v);
-    } else if (name == "hold_damping_nm_s_per_rad") {
-      c.hold_damping_nm_s_per_rad = joints(key, v);
-    } else if (name == "position_limit_tolerance_rad") {
-      c.position_limit_tolerance_rad = number(key, v);
-    } else if (name == "velocity_limit_rad_s") {
-      c.velocity_limit_rad_s = number(key, v);
-    } else if (name == "torque_limit_nm") {
-      c.torque_limit_nm = joints(key, v);
-    } else if (name == "torque_rate_limit_nm_per_s") {
-      c.torque_rate_limit_nm_per_s = number(key, v);
-    } else if (name == "max_missed_cycles") {
-      c.max_missed_cycles = integer(key, v);
-    } else if (name == "stuck_cycles") {
-      c.stuck_cycles = integer(key, v);
-    } else if (name == "force_range_n") {
-      c.force_range_n = number(key, v);
-    } else if (name == "torque_range_nm") {
-      c.torque_range_nm = number(key, v);
-    } else if (name == "hold_velocity_cycles") {
-      c.hold_velocity_cycles = integer(key, v);
-    } else if (name == "quick_stop_cycles") {
-      c.quick_stop_cycles = integer(key, v);
-    } else {
-      FailAt(where, key,
-             "unknown key (expected wall_margin_rad, wall_stiffness_nm_per_rad, "
-             "wall_damping_nm_s_per_rad, hold_damping_nm_s_per_rad, position_limit_tolerance_rad, "
-             "velocity_limit_rad_s, "
-             "torque_limit_nm, torque_rate_limit_nm_per_s, max_missed_cycles, stuck_cycles, "
-             "force_range_n, torque_range_nm, hold_velocity_cycles, quick_stop_cycles)");
-    }
-  }
+  r.Section(node, sec,
+            {{"wall_margin_rad", number(c.wall_margin_rad)},
+             {"wall_stiffness_nm_per_rad", joints(c.wall_stiffness_nm_per_rad)},
+             {"wall_damping_nm_s_per_rad", joints(c.wall_damping_nm_s_per_rad)},
+             {"hold_damping_nm_s_per_rad", joints(c.hold_damping_nm_s_per_rad)},
+             {"position_limit_tolerance_rad", number(c.position_limit_tolerance_rad)},
+             {"velocity_limit_rad_s", number(c.velocity_limit_rad_s)},
+             {"torque_limit_nm", joints(c.torque_limit_nm)},
+             {"torque_rate_limit_nm_per_s", number(c.torque_rate_limit_nm_per_s)},
+             {"max_missed_cycles", count(c.max_missed_cycles)},
+             {"stuck_cycles", count(c.stuck_cycles)},
+             {"force_range_n", number(c.force_range_n)},
+             {"torque_range_nm", number(c.torque_range_nm)},
+             {"hold_velocity_cycles", count(c.hold_velocity_cycles)},
+             {"quick_stop_cycles", count(c.quick_stop_cycles)}});
   try {
     ValidateSafetyConfig(c);
   } catch (const SafetyConfigError& e) {
-    throw SafetyConfigError(where + ": " + e.what());
+    throw SafetyConfigError(r.source() + ": " + e.what());
   }
   return c;
 }
@@ -325,7 +284,7 @@ SafetySupervisor::SafetySupervisor(const SafetyConfig& config, const SafetyLimit
   ValidateSafetyConfig(config);
   ValidateSafetyLimits(limits, config);
   if (!std::isfinite(period_s) || !(period_s > 0.0)) {
-    Fail("cycle period", Format(period_s), "a period > 0 s");
+    Fail("cycle period", FormatNumber(period_s), "a period > 0 s");
   }
   CheckStability(config, limits, period_s);
   torque_limit_ = limits.torque;

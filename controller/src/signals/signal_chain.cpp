@@ -3,18 +3,15 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <sstream>
 #include <string>
+
+#include "exo/support/format.hpp"
+#include "exo/support/yaml_reader.hpp"
 
 namespace exo::controller {
 namespace {
 
-std::string Format(double value) {
-  std::ostringstream out;
-  out.precision(9);
-  out << value;
-  return out.str();
-}
+using support::FormatNumber;
 
 [[noreturn]] void Fail(std::string_view key, const std::string& value, std::string_view what) {
   throw SignalConfigError("signals." + std::string(key) + ": " + value + ": expected " +
@@ -23,22 +20,18 @@ std::string Format(double value) {
 
 void CheckPositive(std::string_view key, double v, std::string_view unit) {
   if (!std::isfinite(v) || !(v > 0.0)) {
-    Fail(key, Format(v), std::string("a finite number > 0 ") + std::string(unit));
+    Fail(key, FormatNumber(v), std::string("a finite number > 0 ") + std::string(unit));
   }
 }
 
 void CheckCutoff(std::string_view key, double hz, double period_s) {
   const double nyquist = 0.5 / period_s;
   if (!std::isfinite(hz) || hz < 0.0 || !(hz < nyquist)) {
-    Fail(key, Format(hz),
-         "a cutoff in [0, " + Format(nyquist) + ") Hz (0 = off; below the Nyquist frequency of " +
-             "the " + Format(period_s) + " s cycle)");
+    Fail(key, FormatNumber(hz),
+         "a cutoff in [0, " + FormatNumber(nyquist) +
+             ") Hz (0 = off; below the Nyquist frequency of " + "the " + FormatNumber(period_s) +
+             " s cycle)");
   }
-}
-
-[[noreturn]] void FailAt(const std::string& file, const std::string& section,
-                         const std::string& key, const std::string& what) {
-  throw SignalConfigError(file + ": " + section + "." + key + ": " + what);
 }
 
 bool IsFinite(const Wrench& w) noexcept { return w.allFinite(); }
@@ -82,7 +75,8 @@ std::string_view ToString(SignalStatus s) noexcept {
 
 void ValidateSignalConfig(const SignalConfig& c, double period_s) {
   if (!std::isfinite(period_s) || !(period_s > 0.0)) {
-    throw SignalConfigError("cycle period: " + Format(period_s) + ": expected a period > 0 s");
+    throw SignalConfigError("cycle period: " + FormatNumber(period_s) +
+                            ": expected a period > 0 s");
   }
   CheckCutoff("ft_cutoff_hz", c.ft_cutoff_hz, period_s);
   if (c.velocity_source != VelocitySource::kDifferentiated &&
@@ -103,76 +97,38 @@ void ValidateSignalConfig(const SignalConfig& c, double period_s) {
 }
 
 SignalConfig LoadSignalConfig(const std::filesystem::path& file, std::string_view section) {
-  const std::string where = file.string();
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(where);
-  } catch (const YAML::BadFile&) {
-    throw SignalConfigError(where + ": cannot open the configuration file");
-  } catch (const YAML::Exception& e) {
-    throw SignalConfigError(where + ": not valid YAML: " + e.what());
-  }
+  const support::YamlReader r = support::YamlReader::FromFile(file);
   SignalConfig c;
-  if (!root.IsMap()) throw SignalConfigError(where + ": expected a mapping at the top level");
+  if (!r.root().IsMap()) r.Fail(r.root(), "(file)", "expected a mapping");
   const std::string sec(section);
-  const YAML::Node node = root[sec];
+  const YAML::Node node = r.root()[sec];
   if (!node || node.IsNull()) return c;
-  if (!node.IsMap()) throw SignalConfigError(where + ": " + sec + ": expected a mapping");
-  auto fail = [&](const std::string& key, const std::string& what) {
-    FailAt(where, sec, key, what);
+  using Node = const YAML::Node&;
+  using Key = const std::string&;
+  const auto number = [&](double& out) { return [&](Node n, Key k) { out = r.Number(n, k); }; };
+  const auto integer = [&](int& out) {
+    return [&](Node n, Key k) { out = static_cast<int>(r.Integer(n, k, 1, 1'000'000)); };
   };
-  auto number = [&](const std::string& key, const YAML::Node& v) {
-    try {
-      return v.as<double>();
-    } catch (const YAML::Exception&) {
-      FailAt(where, sec, key, "expected a number, got '" + v.Scalar() + "'");
-    }
-  };
-  auto integer = [&](const std::string& key, const YAML::Node& v) {
-    try {
-      return v.as<int>();
-    } catch (const YAML::Exception&) {
-      FailAt(where, sec, key, "expected an integer, got '" + v.Scalar() + "'");
-    }
-  };
-  for (const auto& entry : node) {
-    const std::string key = entry.first.as<std::string>();
-    const YAML::Node& v = entry.second;
-    if (key == "ft_cutoff_hz") {
-      c.ft_cutoff_hz = number(key, v);
-    } else if (key == "velocity_cutoff_hz") {
-      c.velocity_cutoff_hz = number(key, v);
-    } else if (key == "acceleration_cutoff_hz") {
-      c.acceleration_cutoff_hz = number(key, v);
-    } else if (key == "tare_samples") {
-      c.tare_samples = integer(key, v);
-    } else if (key == "tare_max_force_spread_n") {
-      c.tare_max_force_spread_n = number(key, v);
-    } else if (key == "tare_max_torque_spread_nm") {
-      c.tare_max_torque_spread_nm = number(key, v);
-    } else if (key == "tare_max_joint_motion_rad") {
-      c.tare_max_joint_motion_rad = number(key, v);
-    } else if (key == "force_range_n") {
-      c.force_range_n = number(key, v);
-    } else if (key == "torque_range_nm") {
-      c.torque_range_nm = number(key, v);
-    } else if (key == "velocity_source") {
-      const std::string s = v.IsScalar() ? v.Scalar() : std::string();
-      if (s == "differentiated") {
-        c.velocity_source = VelocitySource::kDifferentiated;
-      } else if (s == "drive") {
-        c.velocity_source = VelocitySource::kDrive;
-      } else {
-        fail(key, "'" + s + "': expected differentiated or drive");
-      }
-    } else {
-      fail(key,
-           "unknown key (expected ft_cutoff_hz, velocity_source, velocity_cutoff_hz, "
-           "acceleration_cutoff_hz, tare_samples, tare_max_force_spread_n, "
-           "tare_max_torque_spread_nm, tare_max_joint_motion_rad, force_range_n, "
-           "torque_range_nm)");
-    }
-  }
+  r.Section(node, sec,
+            {{"ft_cutoff_hz", number(c.ft_cutoff_hz)},
+             {"velocity_cutoff_hz", number(c.velocity_cutoff_hz)},
+             {"acceleration_cutoff_hz", number(c.acceleration_cutoff_hz)},
+             {"tare_samples", integer(c.tare_samples)},
+             {"tare_max_force_spread_n", number(c.tare_max_force_spread_n)},
+             {"tare_max_torque_spread_nm", number(c.tare_max_torque_spread_nm)},
+             {"tare_max_joint_motion_rad", number(c.tare_max_joint_motion_rad)},
+             {"force_range_n", number(c.force_range_n)},
+             {"torque_range_nm", number(c.torque_range_nm)},
+             {"velocity_source", [&](Node n, Key k) {
+                const std::string t = r.String(n, k);
+                if (t == "differentiated") {
+                  c.velocity_source = VelocitySource::kDifferentiated;
+                } else if (t == "drive") {
+                  c.velocity_source = VelocitySource::kDrive;
+                } else {
+                  r.Fail(n, k, "expected differentiated or drive, got '" + t + "'");
+                }
+              }}});
   return c;
 }
 

@@ -22,19 +22,13 @@
 #include <functional>
 #include <initializer_list>
 #include <map>
-#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
-namespace exo::support {
+#include "exo/support/config_error.hpp"
 
-/// A configuration file that cannot be read or that holds a bad value; what() is
-/// "FILE:LINE: KEY: what was expected" (see the file comment).
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace exo::support {
 
 /// Reads one YAML document; see the file comment. Copyable (YAML::Node is a handle).
 class YamlReader {
@@ -71,8 +65,9 @@ class YamlReader {
                  const std::vector<std::string>& allowed) const;
 
   /// The handler of each known key of a mapping: called with the entry's value and full key.
-  using KeyHandlers = std::map<std::string, std::function<void(const YAML::Node&, const std::string&)>,
-                               std::less<>>;
+  using KeyHandlers =
+      std::map<std::string, std::function<void(const YAML::Node&, const std::string&)>,
+               std::less<>>;
   /// Calls the handler of every entry of mapping `node` (at `key`), in file order; a key without
   /// a handler is an error as in CheckKeys().
   void Section(const YAML::Node& node, std::string_view key, const KeyHandlers& handlers) const;

@@ -19,14 +19,12 @@
 #include <string>
 
 #include "exo/controller/law/control_law.hpp"
+#include "exo/support/config_error.hpp"
 
 namespace exo::controller {
 
 /// A configuration error; what() is "<file>:<line>: <key>: <problem>".
-class ControllerConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using ControllerConfigError = support::ConfigError;
 
 /// How SYNCs are paced.
 enum class Pacing : std::uint8_t {

@@ -49,6 +49,7 @@
 #include "exo/controller/vocabulary.hpp"
 #include "exo/model/dynamics.hpp"
 #include "exo/model/model.hpp"
+#include "exo/support/config_error.hpp"
 
 namespace exo::controller {
 
@@ -59,10 +60,7 @@ enum class BusCondition : std::uint8_t { kErrorActive, kErrorWarning, kErrorPass
 
 /// A supervisor configuration value is invalid; the message names the file (when loaded), the
 /// key, the value and what was expected.
-class SafetyConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using SafetyConfigError = support::ConfigError;
 
 /// Parameters of the supervisor (keys and defaults in the file comment).
 struct SafetyConfig {

@@ -36,15 +36,13 @@
 
 #include "exo/controller/law/control_law.hpp"
 #include "exo/controller/signals/filters.hpp"
+#include "exo/support/config_error.hpp"
 
 namespace exo::controller {
 
 /// A configuration value of the signal chain or the supervisor is invalid; the message names
 /// the file (when loaded from one), the key, the value and what was expected.
-class SignalConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using SignalConfigError = support::ConfigError;
 
 /// Where qd comes from.
 enum class VelocitySource : std::uint8_t {

@@ -26,14 +26,12 @@
 #include <vector>
 
 #include "exo/sim/devices/fault_injection.hpp"
+#include "exo/support/config_error.hpp"
 
 namespace exo::sim::devices {
 
-/// A configuration error; what() names the file, the line and the key.
-class SimConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+/// A configuration error; what() names the file, the line and the key (exo::support's reader).
+using SimConfigError = support::ConfigError;
 
 /// The parsed configuration (paths absolute or relative to the working directory).
 struct SimConfig {
