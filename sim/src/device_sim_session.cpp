@@ -1,5 +1,6 @@
 #include <numbers>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "exo/model/exoskeleton_config.hpp"
@@ -112,6 +113,52 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
 SimSession::~SimSession() {
   if (bus_) bus_->SetObserver(nullptr);
   if (world_) world_->SetArmTorqueSource(nullptr);
+}
+
+SimState SimSession::State() const {
+  SimState s;
+  s.scenario = scenario_.name;
+  s.subject = subject_;
+  s.seed = seed_;
+  s.world = world_->State();
+  if (human_) s.human = human_->State();
+  for (std::size_t i = 0; i < bus_->num_sensors(); ++i) {
+    s.sensor_names.push_back(bus_->sensor(i).entry().name);
+    s.sensors.push_back(bus_->sensor(i).model().State());
+  }
+  return s;
+}
+
+void SimSession::SetState(const SimState& s) {
+  const auto refuse = [](const std::string& what) {
+    throw std::runtime_error("saved state: " + what);
+  };
+  if (s.scenario != scenario_.name) {
+    refuse("saved from scenario '" + s.scenario + "', this run is '" + scenario_.name + "'");
+  }
+  if (s.subject != subject_) {
+    refuse("saved with subject " + std::to_string(s.subject) + ", this run has " +
+           std::to_string(subject_));
+  }
+  if (s.seed != seed_) {
+    refuse("saved with seed " + std::to_string(s.seed) + ", this run has " + std::to_string(seed_));
+  }
+  if (s.human.has_value() != (human_ != nullptr)) {
+    refuse(human_ ? "has no person, this run simulates one" : "has a person, this run none");
+  }
+  if (s.sensors.size() != bus_->num_sensors() || s.sensor_names.size() != s.sensors.size()) {
+    refuse(std::to_string(s.sensors.size()) + " sensors, the bus map has " +
+           std::to_string(bus_->num_sensors()));
+  }
+  for (std::size_t i = 0; i < s.sensors.size(); ++i) {
+    if (s.sensor_names[i] != bus_->sensor(i).entry().name) {
+      refuse("sensor " + std::to_string(i) + " is '" + s.sensor_names[i] + "', the bus map's is '" +
+             bus_->sensor(i).entry().name + "'");
+    }
+  }
+  world_->SetState(s.world);  // checks its sizes before it changes anything
+  if (human_) human_->SetState(*s.human);
+  for (std::size_t i = 0; i < s.sensors.size(); ++i) bus_->sensor(i).model().SetState(s.sensors[i]);
 }
 
 void SimSession::Flush() noexcept {

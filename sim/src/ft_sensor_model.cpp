@@ -1,6 +1,7 @@
 #include "exo/sim/ft_sensor_model.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 namespace exo::sim {
@@ -58,6 +59,32 @@ bool FtSensorModel::Update(double time_s, const Wrench& true_wrench) noexcept {
   // Next instant after time_s on the k / rate grid (a late Update() skips missed instants).
   next_sample_s_ = (std::floor((time_s + 5e-10) / period_s_) + 1.0) * period_s_;
   return true;
+}
+
+FtSensorState FtSensorModel::State() const {
+  FtSensorState s;
+  std::ostringstream rng;
+  rng << rng_ << ' ' << normal_;
+  s.rng = rng.str();
+  s.next_sample_s = next_sample_s_;
+  s.output = output_;
+  return s;
+}
+
+void FtSensorModel::SetState(const FtSensorState& state) {
+  std::istringstream rng(state.rng);
+  std::mt19937_64 engine;
+  std::normal_distribution<double> normal;
+  rng >> engine >> normal;
+  if (rng.fail()) {
+    throw std::runtime_error("sensor " + params_.name +
+                             ": rng: expected the text of a mt19937_64 engine and a normal "
+                             "distribution");
+  }
+  rng_ = engine;
+  normal_ = normal;
+  next_sample_s_ = state.next_sample_s;
+  output_ = state.output;
 }
 
 }  // namespace exo::sim

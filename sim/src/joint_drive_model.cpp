@@ -66,83 +66,86 @@ JointDriveModel::JointDriveModel(btMultiBody& body, int link, const std::string&
 
 bool JointDriveModel::SetTorqueCommand(double torque_nm) noexcept {
   if (std::isnan(torque_nm)) {
-    command_nm_ = 0.0;
+    state_.command_nm = 0.0;
     return true;
   }
   const double limit = params_.torque_limit_nm;
-  command_nm_ = std::clamp(torque_nm, -limit, limit);
-  return command_nm_ != torque_nm;
+  state_.command_nm = std::clamp(torque_nm, -limit, limit);
+  return state_.command_nm != torque_nm;
 }
 
 void JointDriveModel::SetBrake(double max_torque_nm) noexcept {
   if (!(max_torque_nm > 0.0)) {  // also NaN
-    brake_nm_ = 0.0;
+    state_.brake_nm = 0.0;
     return;
   }
-  brake_nm_ = std::min(max_torque_nm, params_.torque_limit_nm);
-  command_nm_ = 0.0;
+  state_.brake_nm = std::min(max_torque_nm, params_.torque_limit_nm);
+  state_.command_nm = 0.0;
 }
 
 void JointDriveModel::BeforeSubStep(double dt) noexcept {
   const FrictionParams& f = params_.friction;
   const double v = body_->getJointVel(link_);
-  const bool braking = brake_nm_ > 0.0;
-  if (braking) command_nm_ = 0.0;
-  double torque = command_nm_ - f.viscous_nm_s * v;
-  last_dt_ = dt;
-  last_dry_nm_ = f.static_nm > 0.0 ? DryFriction(f, v) : 0.0;
+  const bool braking = state_.brake_nm > 0.0;
+  if (braking) state_.command_nm = 0.0;
+  double torque = state_.command_nm - f.viscous_nm_s * v;
+  state_.last_dt_s = dt;
+  state_.last_dry_nm = f.static_nm > 0.0 ? DryFriction(f, v) : 0.0;
   // Braking, the constraint is used at every speed and with friction disabled alike.
   if (!braking && f.static_nm <= 0.0) {  // frictionless: no constraint, no dry torque
-    motor_active_ = false;
-    explicit_dry_nm_ = 0.0;
-    anchor_rad_ = body_->getJointPos(link_);
-    impulse_limit_ = 0.0;
-    applied_impulse_ = 0.0;
+    state_.motor_active = false;
+    state_.explicit_dry_nm = 0.0;
+    state_.anchor_rad = body_->getJointPos(link_);
+    state_.impulse_limit = 0.0;
+    state_.applied_impulse = 0.0;
     body_->addJointTorque(link_, torque);
     return;
   }
   const double speed = std::abs(v) / f.stribeck_velocity;
-  if (!sliding_ && speed > kSlideEnter) sliding_ = true;
-  if (braking || (sliding_ && speed < kSlideExit)) sliding_ = false;
-  if (sliding_) {
-    explicit_dry_nm_ = -std::copysign(last_dry_nm_, v);
-    torque += explicit_dry_nm_;
-    anchor_rad_ = body_->getJointPos(link_);
-    impulse_limit_ = 0.0;
-    applied_impulse_ = 0.0;
-    motor_active_ = false;
+  if (!state_.sliding && speed > kSlideEnter) state_.sliding = true;
+  if (braking || (state_.sliding && speed < kSlideExit)) state_.sliding = false;
+  if (state_.sliding) {
+    state_.explicit_dry_nm = -std::copysign(state_.last_dry_nm, v);
+    torque += state_.explicit_dry_nm;
+    state_.anchor_rad = body_->getJointPos(link_);
+    state_.impulse_limit = 0.0;
+    state_.applied_impulse = 0.0;
+    state_.motor_active = false;
     body_->addJointTorque(link_, torque);
     return;
   }
   body_->addJointTorque(link_, torque);
-  explicit_dry_nm_ = 0.0;
+  state_.explicit_dry_nm = 0.0;
   // Stick anchor: while the constraint held the joint (its impulse stayed inside the bound) the
   // anchor stays where the joint stuck and the target velocity pulls back any creep; once it
   // saturated (slipping, or a brake still slowing the joint), the anchor follows the joint.
   const double q = body_->getJointPos(link_);
-  if (!motor_active_ || impulse_limit_ == 0.0 ||
-      std::abs(applied_impulse_) >= 0.999 * impulse_limit_) {
-    anchor_rad_ = q;
+  if (!state_.motor_active || state_.impulse_limit == 0.0 ||
+      std::abs(state_.applied_impulse) >= 0.999 * state_.impulse_limit) {
+    state_.anchor_rad = q;
   }
-  target_velocity_ = kAnchorGain * (anchor_rad_ - q) / dt;
-  impulse_limit_ = (last_dry_nm_ + brake_nm_) * dt;  // brake_nm_ = 0 unless braking
-  motor_active_ = true;
+  state_.target_velocity = kAnchorGain * (state_.anchor_rad - q) / dt;
+  state_.impulse_limit =
+      (state_.last_dry_nm + state_.brake_nm) * dt;  // state_.brake_nm = 0 unless braking
+  state_.motor_active = true;
 }
 
 double JointDriveModel::dry_friction_nm() const noexcept {
-  if (sliding_) return explicit_dry_nm_;
-  if (last_dt_ <= 0.0 || !motor_active_ || impulse_limit_ == 0.0) return 0.0;
-  const double total = applied_impulse_ / last_dt_;
-  if (brake_nm_ > 0.0) return std::clamp(total, -last_dry_nm_, last_dry_nm_);  // friction first
+  if (state_.sliding) return state_.explicit_dry_nm;
+  if (state_.last_dt_s <= 0.0 || !state_.motor_active || state_.impulse_limit == 0.0) return 0.0;
+  const double total = state_.applied_impulse / state_.last_dt_s;
+  if (state_.brake_nm > 0.0)
+    return std::clamp(total, -state_.last_dry_nm, state_.last_dry_nm);  // friction first
   return total;
 }
 
 double JointDriveModel::motor_torque_nm() const noexcept {
-  if (brake_nm_ <= 0.0) return command_nm_;
-  if (last_dt_ <= 0.0 || !motor_active_) return 0.0;
+  if (state_.brake_nm <= 0.0) return state_.command_nm;
+  if (state_.last_dt_s <= 0.0 || !state_.motor_active) return 0.0;
   // The brake constraint's torque less the friction's share (friction first, up to F(v)).
-  const double total = applied_impulse_ / last_dt_;
-  return std::clamp(total - std::clamp(total, -last_dry_nm_, last_dry_nm_), -brake_nm_, brake_nm_);
+  const double total = state_.applied_impulse / state_.last_dt_s;
+  return std::clamp(total - std::clamp(total, -state_.last_dry_nm, state_.last_dry_nm),
+                    -state_.brake_nm, state_.brake_nm);
 }
 
 double JointDriveModel::position_rad() const noexcept { return body_->getJointPos(link_); }

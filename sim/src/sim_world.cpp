@@ -201,6 +201,72 @@ void SimWorld::SetArmState(std::span<const double> q, std::span<const double> qd
   Refresh();
 }
 
+namespace {
+
+void ReadJoints(const UrdfMultiBody& body, std::vector<double>& q, std::vector<double>& qd) {
+  const btMultiBody& mb = body.multibody();
+  q.resize(static_cast<std::size_t>(body.num_joints()));
+  qd.resize(q.size());
+  for (int j = 0; j < body.num_joints(); ++j) {
+    q[static_cast<std::size_t>(j)] = mb.getJointPos(body.joint_link(j));
+    qd[static_cast<std::size_t>(j)] = mb.getJointVel(body.joint_link(j));
+  }
+}
+
+void CheckSize(std::string_view key, std::size_t size, std::size_t expected) {
+  if (size != expected) {
+    throw std::runtime_error("world state: " + std::string(key) + ": " + std::to_string(size) +
+                             " entries (expected " + std::to_string(expected) + " for this world)");
+  }
+}
+
+}  // namespace
+
+WorldState SimWorld::State() const {
+  WorldState s;
+  s.time_s = time_s_;
+  s.sub_steps = sub_steps_;
+  ReadJoints(*exo_, s.exo_q, s.exo_qd);
+  if (arm_) ReadJoints(*arm_, s.arm_q, s.arm_qd);
+  for (const auto& d : drives_) s.drives.push_back(d->state());
+  s.exo_drive_warm_start = exo_solver_->drive_warm_start();
+  s.exo_stop_warm_start = exo_solver_->stop_warm_start();
+  if (arm_solver_) s.arm_stop_warm_start = arm_solver_->stop_warm_start();
+  return s;
+}
+
+void SimWorld::SetState(const WorldState& s) {
+  // Check everything first, so that a state that does not fit leaves the world as it was.
+  const auto n_exo = static_cast<std::size_t>(exo_->num_joints());
+  const std::size_t n_arm = arm_ ? static_cast<std::size_t>(arm_->num_joints()) : 0;
+  CheckSize("exo_q", s.exo_q.size(), n_exo);
+  CheckSize("exo_qd", s.exo_qd.size(), n_exo);
+  CheckSize("arm_q", s.arm_q.size(), n_arm);
+  CheckSize("arm_qd", s.arm_qd.size(), n_arm);
+  CheckSize("drives", s.drives.size(), drives_.size());
+  CheckSize("exo_drive_warm_start", s.exo_drive_warm_start.size(),
+            exo_solver_->drive_warm_start().size());
+  CheckSize("exo_stop_warm_start", s.exo_stop_warm_start.size(),
+            exo_solver_->stop_warm_start().size());
+  CheckSize("arm_stop_warm_start", s.arm_stop_warm_start.size(),
+            arm_solver_ ? arm_solver_->stop_warm_start().size() : 0);
+  if (!(std::isfinite(s.time_s) && s.time_s >= 0.0)) {
+    throw std::runtime_error("world state: time_s: expected a finite time >= 0 s");
+  }
+  time_s_ = s.time_s;
+  sub_steps_ = s.sub_steps;
+  exo_->SetJointPositions(s.exo_q);
+  exo_->SetJointVelocities(s.exo_qd);
+  if (arm_) {
+    arm_->SetJointPositions(s.arm_q);
+    arm_->SetJointVelocities(s.arm_qd);
+    (void)arm_solver_->SetWarmStart({}, s.arm_stop_warm_start);
+  }
+  for (std::size_t j = 0; j < drives_.size(); ++j) drives_[j]->SetState(s.drives[j]);
+  (void)exo_solver_->SetWarmStart(s.exo_drive_warm_start, s.exo_stop_warm_start);
+  Refresh();
+}
+
 void SimWorld::Step(int sub_steps) noexcept {
   const double dt = params_.world.sub_step_s;
   for (int k = 0; k < sub_steps; ++k) {

@@ -53,6 +53,15 @@ struct FtSample {
   std::uint64_t count = 0;         ///< samples taken so far
 };
 
+/// What a sensor model carries from one update to the next (part of the simulator's SimState).
+struct FtSensorState {
+  /// The noise generator: the engine and the normal distribution (which keeps a spare
+  /// variate) as their standard text (operator<<).
+  std::string rng;
+  double next_sample_s = 0.0;  ///< simulated time of the next sample [s]
+  FtSample output;             ///< the sample held
+};
+
 /// The strap wrench (force F and torque T about `point`, world axes) in a sensor frame whose
 /// world pose is `sensor` (see the file comment).
 Wrench WrenchInSensorFrame(const btTransform& sensor, const btVector3& point,
@@ -71,6 +80,11 @@ class FtSensorModel {
 
   [[nodiscard]] const FtSample& output() const noexcept { return output_; }
   [[nodiscard]] const FtSensorParams& params() const noexcept { return params_; }
+  /// The model's state (SimState; allocates: not for the real-time path).
+  [[nodiscard]] FtSensorState State() const;
+  /// Restores a State() of a model with the same parameters.
+  /// @throws std::runtime_error when state.rng is not a generator's text
+  void SetState(const FtSensorState& state);
 
  private:
   FtSensorParams params_;

@@ -53,9 +53,11 @@
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -113,6 +115,22 @@ class JointConstraintSolver {
   /// comment) and hands each drive its friction impulse (JointDriveModel::SetStickImpulse).
   /// With no row (no joint near rest, none at a stop) it costs a loop over drives and stops.
   void Solve(double dt) noexcept;
+
+  /// The warm starts carried from one sub-step to the next (part of the simulator's SimState):
+  /// the last solved impulse [N m s] of each drive's row and of each stop's row (constructor
+  /// order; 0: no row then).
+  [[nodiscard]] const std::vector<double>& drive_warm_start() const noexcept { return drive_warm_; }
+  [[nodiscard]] const std::vector<double>& stop_warm_start() const noexcept {
+    return stop_impulse_;
+  }
+  /// Restores warm starts taken from a solver over the same drives and stops (a span of
+  /// another length leaves the solver's as they are). @returns false then
+  bool SetWarmStart(std::span<const double> drives, std::span<const double> stops) noexcept {
+    if (drives.size() != drive_warm_.size() || stops.size() != stop_impulse_.size()) return false;
+    std::copy(drives.begin(), drives.end(), drive_warm_.begin());
+    std::copy(stops.begin(), stops.end(), stop_impulse_.begin());
+    return true;
+  }
 
   /// Rows of the last Solve() (friction + stops).
   [[nodiscard]] int last_rows() const noexcept { return num_rows_; }

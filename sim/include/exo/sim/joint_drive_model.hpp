@@ -68,6 +68,22 @@ struct JointDriveParams {
   double gear_ratio = 100.0;            ///< motor revolutions per joint revolution, > 0
 };
 
+/// What a drive carries from one sub-step to the next (everything but the joint's q and qd,
+/// which Bullet holds); part of the simulator's SimState.
+struct JointDriveState {
+  double command_nm = 0.0;       ///< torque command after the limit [N m at the joint]
+  double brake_nm = 0.0;         ///< quick-stop brake bound [N m], 0 = off
+  double last_dry_nm = 0.0;      ///< F(v) of the last sub-step [N m]
+  double last_dt_s = 0.0;        ///< length of the last sub-step [s]
+  double anchor_rad = 0.0;       ///< stick anchor: where the joint stuck [rad]
+  bool sliding = false;          ///< explicit dry friction (fast sliding)
+  bool motor_active = false;     ///< the friction or brake constraint is set
+  double explicit_dry_nm = 0.0;  ///< explicit dry torque of the last sub-step [N m]
+  double impulse_limit = 0.0;    ///< constraint bound of the coming sub-step [N m s]
+  double target_velocity = 0.0;  ///< constraint target [rad/s]
+  double applied_impulse = 0.0;  ///< solved impulse of the last constrained sub-step [N m s]
+};
+
 /// Default drive of an exoskeleton joint with URDF effort limit `effort_nm`: torque limit =
 /// effort, friction f_s = 3 %, f_c = 2 % of it, b = 0.2 % of it per rad/s, v_s = 0.05 rad/s
 /// (harmonic-drive units of this size start at a few per cent of their rated torque; an
@@ -100,9 +116,11 @@ class JointDriveModel {
   /// limit F(v) dt, stick target) for JointConstraintSolver; braking, the brake's constraint.
   void BeforeSubStep(double dt) noexcept;
 
-  [[nodiscard]] double command_nm() const noexcept { return command_nm_; }  ///< after the limit
+  [[nodiscard]] double command_nm() const noexcept {
+    return state_.command_nm;
+  }  ///< after the limit
   /// Brake torque bound [N m] (0: not braking).
-  [[nodiscard]] double brake_nm() const noexcept { return brake_nm_; }
+  [[nodiscard]] double brake_nm() const noexcept { return state_.brake_nm; }
   /// Torque the motor produced in the last sub-step [N m at the joint]: the command after the
   /// limit, or while braking the motor's share of the brake constraint's torque.
   [[nodiscard]] double motor_torque_nm() const noexcept;
@@ -111,12 +129,12 @@ class JointDriveModel {
   [[nodiscard]] double dry_friction_nm() const noexcept;
   /// Whether the dry friction is a constraint in the coming sub-step (set by BeforeSubStep();
   /// false while sliding fast or with friction disabled).
-  [[nodiscard]] bool motor_active() const noexcept { return motor_active_; }
+  [[nodiscard]] bool motor_active() const noexcept { return state_.motor_active; }
   /// The constraint for JointConstraintSolver: impulse bound F(v) dt [N m s] (0: none) and the
   /// joint velocity it aims at [rad/s]; SetStickImpulse() stores the solved impulse [N m s].
-  [[nodiscard]] double stick_impulse_limit() const noexcept { return impulse_limit_; }
-  [[nodiscard]] double stick_target_velocity() const noexcept { return target_velocity_; }
-  void SetStickImpulse(double impulse) noexcept { applied_impulse_ = impulse; }
+  [[nodiscard]] double stick_impulse_limit() const noexcept { return state_.impulse_limit; }
+  [[nodiscard]] double stick_target_velocity() const noexcept { return state_.target_velocity; }
+  void SetStickImpulse(double impulse) noexcept { state_.applied_impulse = impulse; }
   [[nodiscard]] int link() const noexcept { return link_; }           ///< Bullet link index
   [[nodiscard]] double position_rad() const noexcept;                 ///< true joint angle [rad]
   [[nodiscard]] double velocity_rad_s() const noexcept;               ///< true joint speed [rad/s]
@@ -125,23 +143,17 @@ class JointDriveModel {
   /// Joint angle [rad] per encoder count.
   [[nodiscard]] double rad_per_count() const noexcept { return rad_per_count_; }
   [[nodiscard]] const JointDriveParams& params() const noexcept { return params_; }
+  /// What the drive carries between sub-steps (SimState).
+  [[nodiscard]] const JointDriveState& state() const noexcept { return state_; }
+  /// Restores a state() taken from a drive with the same parameters.
+  void SetState(const JointDriveState& state) noexcept { state_ = state; }
 
  private:
   btMultiBody* body_;
   int link_;
   JointDriveParams params_;
   double rad_per_count_;
-  double command_nm_ = 0.0;
-  double brake_nm_ = 0.0;     // quick-stop brake bound [N m], 0 = off
-  double last_dry_nm_ = 0.0;  // F(v) of the last sub-step [N m]
-  double last_dt_ = 0.0;
-  double anchor_rad_ = 0.0;  // where the joint stuck [rad]
-  bool sliding_ = false;     // explicit dry friction (fast sliding)
-  bool motor_active_ = false;
-  double explicit_dry_nm_ = 0.0;  // explicit dry torque of the last sub-step [N m]
-  double impulse_limit_ = 0.0;    // constraint bound of the coming sub-step [N m s]
-  double target_velocity_ = 0.0;  // constraint target [rad/s]
-  double applied_impulse_ = 0.0;  // solved impulse of the last constrained sub-step [N m s]
+  JointDriveState state_;
   /// Sliding speeds, in Stribeck velocities: explicit above kSlideEnter, motor below kSlideExit.
   static constexpr double kSlideEnter = 4.0;
   static constexpr double kSlideExit = 2.0;

@@ -125,6 +125,24 @@ class CollisionFreeMultiBodyWorld : public btMultiBodyDynamicsWorld {
 
 class SimWorld;
 
+/// The physics part of the simulator's state (SimState, exo/sim/devices/sim_state.hpp): what
+/// SimWorld carries from one sub-step to the next. With it, a world built from the same
+/// configuration continues bit for bit as the one it was taken from.
+struct WorldState {
+  double time_s = 0.0;          ///< simulated time [s]
+  std::uint64_t sub_steps = 0;  ///< sub-steps taken
+  std::vector<double> exo_q;    ///< exoskeleton joint positions [rad], exo().joint_name() order
+  std::vector<double> exo_qd;   ///< and velocities [rad/s]
+  std::vector<double>
+      arm_q;  ///< arm joint positions [rad], arm().joint_name() order (no arm: empty)
+  std::vector<double> arm_qd;           ///< and velocities [rad/s]
+  std::vector<JointDriveState> drives;  ///< per exoskeleton joint
+  /// Joint constraint solvers' warm starts [N m s] (JointConstraintSolver::drive_warm_start()).
+  std::vector<double> exo_drive_warm_start;
+  std::vector<double> exo_stop_warm_start;
+  std::vector<double> arm_stop_warm_start;
+};
+
 /// The hook through which a human motor model drives the arm: called once per sub-step (step
 /// 1 of the order in the file comment). Real-time path: noexcept, no allocation.
 class ArmTorqueSource {
@@ -169,6 +187,14 @@ class SimWorld {
   /// Refreshes both bodies' kinematics and recomputes the straps (after editing Bullet state
   /// directly).
   void Refresh() noexcept;
+
+  /// The state of the world (allocates: not for the real-time path).
+  [[nodiscard]] WorldState State() const;
+  /// Sets the world to a State() of a world built from the same configuration, so that it
+  /// continues bit for bit as that one did; kinematics and straps are refreshed.
+  /// @throws std::runtime_error naming the entry whose size does not fit this world (the world
+  ///         is left unchanged then)
+  void SetState(const WorldState& state);
 
   [[nodiscard]] double time_s() const noexcept { return time_s_; }  ///< simulated time [s]
   [[nodiscard]] std::uint64_t sub_steps() const noexcept { return sub_steps_; }

@@ -36,6 +36,14 @@ struct HumanTimeline {
   double lead_in_s = 1.0;  ///< move to the task's start pose [s], >= 0
 };
 
+/// What the simulated person carries from one sub-step to the next (part of SimState): the
+/// effort integrals and the counters. The reference itself is a function of simulated time.
+struct HumanState {
+  human::HumanEffort effort;
+  human::MotorStats motor;
+  human::TaskStats task;
+};
+
 /// See the file comment. Not copyable (the world holds a pointer to it).
 class HumanArmDriver final : public ArmTorqueSource {
  public:
@@ -70,6 +78,16 @@ class HumanArmDriver final : public ArmTorqueSource {
   [[nodiscard]] const human::Task& task() const noexcept { return task_; }
   [[nodiscard]] const human::HumanMotorModel& motor() const noexcept { return motor_; }
   [[nodiscard]] const human::HumanEffort& effort() const noexcept { return effort_; }
+  /// The person's state (SimState).
+  [[nodiscard]] HumanState State() const noexcept {
+    return {effort_, motor_.stats(), task_.stats()};
+  }
+  /// Restores a State().
+  void SetState(const HumanState& state) noexcept {
+    effort_ = state.effort;
+    motor_.SetStats(state.motor);
+    task_.SetStats(state.task);
+  }
   [[nodiscard]] const human::Model9& model() const noexcept { return *model_; }
   /// Bullet arm joint index of model joint i.
   [[nodiscard]] int ArmJoint(int i) const noexcept {

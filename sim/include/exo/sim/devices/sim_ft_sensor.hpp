@@ -80,6 +80,8 @@ class SimFtSensor {
   [[nodiscard]] bool streaming() const noexcept { return streaming_; }
   [[nodiscard]] const hil::SensorEntry& entry() const noexcept { return entry_; }
   [[nodiscard]] const FtSensorModel& model() const noexcept { return model_; }
+  /// The sensor model, to restore a saved simulator state (FtSensorModel::SetState).
+  [[nodiscard]] FtSensorModel& model() noexcept { return model_; }
   [[nodiscard]] const hil::rft::FtSensorProfile& profile() const noexcept { return *profile_; }
   /// The true wrench of the last Update() (sensor frame) [N, N m].
   [[nodiscard]] const Wrench& true_wrench() const noexcept { return true_wrench_; }

@@ -29,6 +29,7 @@
 #include "exo/sim/devices/human_driver.hpp"
 #include "exo/sim/devices/sim_bus.hpp"
 #include "exo/sim/devices/sim_config.hpp"
+#include "exo/sim/devices/sim_state.hpp"
 #include "exo/sim/human/scenario.hpp"
 #include "exo/sim/sim_world.hpp"
 
@@ -75,6 +76,16 @@ class SimSession {
   [[nodiscard]] std::uint64_t seed() const noexcept { return seed_; }
   /// Flushes the ground truth (if any).
   void Flush() noexcept;
+
+  /// The simulator's state: the world's, the person's and the sensor models' (allocates: between
+  /// cycles, not inside one).
+  [[nodiscard]] SimState State() const;
+  /// Sets the simulator to a State() saved by a session of the same configuration, scenario,
+  /// subject and seed, so that its physics, person and sensor noise continue bit for bit from
+  /// there. The CANopen devices are not part of it: they are as at power-on (the master brings
+  /// them up again), see docs/simulator.md "Saved states".
+  /// @throws std::runtime_error naming what does not fit (nothing is changed then)
+  void SetState(const SimState& state);
 
  private:
   SimConfig config_;

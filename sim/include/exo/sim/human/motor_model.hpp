@@ -67,6 +67,8 @@ class HumanMotorModel {
   [[nodiscard]] const Vector9& torque() const noexcept { return tau_; }  ///< last output
   [[nodiscard]] const TaskSample& reference() const noexcept { return sample_; }
   [[nodiscard]] const MotorStats& stats() const noexcept { return stats_; }
+  /// Restores the counters (a saved simulator state).
+  void SetStats(const MotorStats& stats) noexcept { stats_ = stats; }
 
  private:
   std::shared_ptr<const Model9> model_;

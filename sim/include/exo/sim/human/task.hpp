@@ -152,6 +152,8 @@ class Task {
   [[nodiscard]] double duration() const noexcept { return parameters_.duration; }
   [[nodiscard]] int hand_frame() const noexcept { return ik_.frame(); }
   [[nodiscard]] const TaskStats& stats() const noexcept { return stats_; }
+  /// Restores the counters (a saved simulator state).
+  void SetStats(const TaskStats& stats) noexcept { stats_ = stats; }
 
  private:
   bool SolveAt(double t, const Vector9& seed, Vector9& q, double& residual) noexcept;
