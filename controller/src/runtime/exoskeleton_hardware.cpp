@@ -64,27 +64,41 @@ struct ExoskeletonHardware::Bus {
 };
 
 // One drive, in chain order.
+// One drive, by joint: its layout, fixed by Configure(), apart from what changes every cycle.
 struct ExoskeletonHardware::Joint {
-  const hil::DriveEntry* entry = nullptr;
-  int bus = 0;
-  hil::canopen::ObjectDictionary* image = nullptr;
-  bool has_tpdo2 = false;
-  int max_per_mille = 1000;
-  double per_mille_per_nm = 0.0;                 // 1000 / (rated [N m] x gear)
-  std::uint64_t tpdo1_seen = 0, tpdo2_seen = 0;  // TpdoStatus().received at StartCycle()
-  std::uint64_t emcy_seen = 0;
-  DriveState state;
+  struct Layout {
+    const hil::DriveEntry* entry = nullptr;
+    int bus = 0;
+    hil::canopen::ObjectDictionary* image = nullptr;  // the master's mirror of the drive
+    bool has_tpdo2 = false;
+    int max_per_mille = 1000;       // 0x6072 [per mille of rated torque]
+    double per_mille_per_nm = 0.0;  // 1000 / (rated [N m] x gear)
+  };
+  struct Cycle {
+    std::uint64_t tpdo1_seen = 0, tpdo2_seen = 0;  // TpdoStatus().received at StartCycle()
+    std::uint64_t emcy_seen = 0;
+    DriveState state;
+  };
+  Layout layout;
+  Cycle cycle;
 };
 
 // One F/T sensor, by cuff.
+// (its layout, fixed by Configure(), apart from what changes every cycle)
 struct ExoskeletonHardware::Sensor {
-  const hil::SensorEntry* entry = nullptr;
-  int bus = 0;
-  std::unique_ptr<hil::rft::FtSensorProfile> profile;
-  hil::rft::FtDecodeState decode;
-  hil::rft::FtReading reading;
-  std::uint64_t readings_seen = 0;  // decode.readings at StartCycle()
-  SensorState state;
+  struct Layout {
+    const hil::SensorEntry* entry = nullptr;
+    int bus = 0;
+    std::unique_ptr<hil::rft::FtSensorProfile> profile;
+  };
+  struct Cycle {
+    hil::rft::FtDecodeState decode;
+    hil::rft::FtReading reading;
+    std::uint64_t readings_seen = 0;  // decode.readings at StartCycle()
+    SensorState state;
+  };
+  Layout layout;
+  Cycle cycle;
 };
 
 std::int64_t MonotonicClock::Now() noexcept { return hil::tool::MonotonicNs(); }
@@ -122,7 +136,7 @@ void ExoskeletonHardware::Configure() {
     }
     const auto j = static_cast<std::size_t>(it - hil::kDefaultJoints.begin());
     joints_[j] = std::make_unique<Joint>();
-    joints_[j]->entry = &d;
+    joints_[j]->layout.entry = &d;
   }
   for (std::size_t j = 0; j < joints_.size(); ++j) {
     if (!joints_[j]) {
@@ -143,8 +157,8 @@ void ExoskeletonHardware::Configure() {
     }
     const auto c = static_cast<std::size_t>(it - kCuffNames.begin());
     sensors_[c] = std::make_unique<Sensor>();
-    sensors_[c]->entry = &s;
-    sensors_[c]->profile = std::make_unique<hil::rft::RobotousRft>(s.rft);
+    sensors_[c]->layout.entry = &s;
+    sensors_[c]->layout.profile = std::make_unique<hil::rft::RobotousRft>(s.rft);
   }
   for (std::size_t c = 0; c < sensors_.size(); ++c) {
     if (!sensors_[c]) {
@@ -182,22 +196,22 @@ void ExoskeletonHardware::Configure() {
   }
   for (auto& j : joints_) {
     for (std::size_t b = 0; b < buses_.size(); ++b) {
-      if (buses_[b]->name == j->entry->bus) j->bus = static_cast<int>(b);
+      if (buses_[b]->name == j->layout.entry->bus) j->layout.bus = static_cast<int>(b);
     }
-    Bus& bus = *buses_[static_cast<std::size_t>(j->bus)];
-    j->image = bus.bringup->Image(j->entry->node);
-    j->has_tpdo2 = j->entry->pdos.tpdo[1].has_value();
-    j->max_per_mille = j->image->Get<std::uint16_t>(kMaxTorque, 0).value_or(1000);
-    j->per_mille_per_nm =
-        1e6 / (static_cast<double>(j->entry->rated_torque_mnm) * j->entry->gear_ratio);
-    j->state.node = j->entry->node;
-    j->state.bus = static_cast<std::uint8_t>(j->bus);
+    Bus& bus = *buses_[static_cast<std::size_t>(j->layout.bus)];
+    j->layout.image = bus.bringup->Image(j->layout.entry->node);
+    j->layout.has_tpdo2 = j->layout.entry->pdos.tpdo[1].has_value();
+    j->layout.max_per_mille = j->layout.image->Get<std::uint16_t>(kMaxTorque, 0).value_or(1000);
+    j->layout.per_mille_per_nm = 1e6 / (static_cast<double>(j->layout.entry->rated_torque_mnm) *
+                                        j->layout.entry->gear_ratio);
+    j->cycle.state.node = j->layout.entry->node;
+    j->cycle.state.bus = static_cast<std::uint8_t>(j->layout.bus);
   }
   for (std::size_t c = 0; c < sensors_.size(); ++c) {
     Sensor& s = *sensors_[c];
     for (std::size_t b = 0; b < buses_.size(); ++b) {
-      if (buses_[b]->name == s.entry->bus) {
-        s.bus = static_cast<int>(b);
+      if (buses_[b]->name == s.layout.entry->bus) {
+        s.layout.bus = static_cast<int>(b);
         buses_[b]->sensors.push_back(static_cast<int>(c));
       }
     }
@@ -223,9 +237,9 @@ void ExoskeletonHardware::NoteBusCycle(Bus& bus) {
   bus.tpdo1_at_cycle.clear();
   bus.tpdo1_at_cycle.reserve(joints_.size());
   for (const auto& j : joints_) {
-    if (buses_[static_cast<std::size_t>(j->bus)].get() == &bus) {
-      bus.tpdo1_at_cycle.emplace_back(j->entry->node,
-                                      bus.master->TpdoStatus(j->entry->node, 1).received);
+    if (buses_[static_cast<std::size_t>(j->layout.bus)].get() == &bus) {
+      bus.tpdo1_at_cycle.emplace_back(j->layout.entry->node,
+                                      bus.master->TpdoStatus(j->layout.entry->node, 1).received);
     }
   }
 }
@@ -262,11 +276,12 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
   // a cycle the exoskeleton hangs on the person unsupported, so the sensors' first readings
   // should come with the SYNCs of the walk, not after it.
   for (auto& s : sensors_) {
-    Bus& bus = *buses_[static_cast<std::size_t>(s->bus)];
-    (void)bus.sink->Send(s->profile->StartCommand());
+    Bus& bus = *buses_[static_cast<std::size_t>(s->layout.bus)];
+    (void)bus.sink->Send(s->layout.profile->StartCommand());
     if (bus.sink->Flush() != 0) {
-      Fail(0, "sensor " + s->entry->name + ": start command 0x0B on " +
-                  hil::HexText(s->profile->CommandId(), 3) + " could not be sent on " + bus.iface);
+      Fail(0, "sensor " + s->layout.entry->name + ": start command 0x0B on " +
+                  hil::HexText(s->layout.profile->CommandId(), 3) + " could not be sent on " +
+                  bus.iface);
     }
   }
   // 1. Drives: every bus's bring-up in parallel.
@@ -289,20 +304,21 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
         // torque (a drive applies it only once enabled).
         JointVector q = JointVector::Zero();
         for (std::size_t i = 0; i < joints_.size(); ++i) {
-          q(static_cast<int>(i)) = joints_[i]->entry->CountsToRad(
-              joints_[i]->image->Get<std::int32_t>(kPosition, 0).value_or(0));
+          q(static_cast<int>(i)) = joints_[i]->layout.entry->CountsToRad(
+              joints_[i]->layout.image->Get<std::int32_t>(kPosition, 0).value_or(0));
         }
         JointVector tau = JointVector::Zero();
         hold_torque(q, tau);
         for (std::size_t i = 0; i < joints_.size(); ++i) {
           Joint& j = *joints_[i];
-          if (buses_[static_cast<std::size_t>(j.bus)].get() != bus.get()) continue;
-          const double lim = j.max_per_mille;
-          const double pm =
-              std::clamp(std::round(tau(static_cast<int>(i)) * j.per_mille_per_nm), -lim, lim);
-          (void)j.image->Set<std::int16_t>(kTargetTorque, 0,
-                                           std::isfinite(pm) ? static_cast<std::int16_t>(pm) : 0);
-          last_torque_(static_cast<int>(i)) = std::isfinite(pm) ? pm / j.per_mille_per_nm : 0.0;
+          if (buses_[static_cast<std::size_t>(j.layout.bus)].get() != bus.get()) continue;
+          const double lim = j.layout.max_per_mille;
+          const double pm = std::clamp(
+              std::round(tau(static_cast<int>(i)) * j.layout.per_mille_per_nm), -lim, lim);
+          (void)j.layout.image->Set<std::int16_t>(
+              kTargetTorque, 0, std::isfinite(pm) ? static_cast<std::int16_t>(pm) : 0);
+          last_torque_(static_cast<int>(i)) =
+              std::isfinite(pm) ? pm / j.layout.per_mille_per_nm : 0.0;
         }
       }
       // DriveBringup paces the walk's cycles by the period even in lock-step (a cycle is due
@@ -348,7 +364,7 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
   int cycles = 0;
   const auto sensors_streaming = [&] {
     return std::all_of(sensors_.begin(), sensors_.end(),
-                       [](const auto& s) { return s->decode.readings > 0; });
+                       [](const auto& s) { return s->cycle.decode.readings > 0; });
   };
   while (failure_.empty() && !sensors_streaming()) {
     if (clock.StopRequested()) {
@@ -357,13 +373,13 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
     }
     if (cycles >= options_.sensor_start_cycles) {
       for (const auto& s : sensors_) {
-        if (s->decode.readings == 0) {
-          Fail(0, "sensor " + s->entry->name + " (command id " +
-                      hil::HexText(s->profile->CommandId(), 3) + ", responses " +
-                      hil::HexText(s->profile->ResponseIds()[0], 3) + "/" +
-                      hil::HexText(s->profile->ResponseIds()[1], 3) + " on " +
-                      buses_[static_cast<std::size_t>(s->bus)]->iface + "): no reading within " +
-                      std::to_string(options_.sensor_start_cycles) +
+        if (s->cycle.decode.readings == 0) {
+          Fail(0, "sensor " + s->layout.entry->name + " (command id " +
+                      hil::HexText(s->layout.profile->CommandId(), 3) + ", responses " +
+                      hil::HexText(s->layout.profile->ResponseIds()[0], 3) + "/" +
+                      hil::HexText(s->layout.profile->ResponseIds()[1], 3) + " on " +
+                      buses_[static_cast<std::size_t>(s->layout.bus)]->iface +
+                      "): no reading within " + std::to_string(options_.sensor_start_cycles) +
                       " cycles after the drives were enabled (start command 0x0B sent before "
                       "the bring-up)");
           break;
@@ -396,23 +412,23 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
   // Counting starts now: the run's first cycle is cycle 1.
   cycle_ = 0;
   for (auto& j : joints_) {
-    j->state.tpdo1_missed = j->state.tpdo2_missed = 0;
-    j->state.tpdo1_missed_in_row = 0;
+    j->cycle.state.tpdo1_missed = j->cycle.state.tpdo2_missed = 0;
+    j->cycle.state.tpdo1_missed_in_row = 0;
   }
   for (auto& s : sensors_) {
-    s->state.missed = 0;
-    s->state.missed_in_row = 0;
+    s->cycle.state.missed = 0;
+    s->cycle.state.missed_in_row = 0;
   }
   return true;
 }
 
 void ExoskeletonHardware::StartCycle(std::int64_t now_ns) noexcept {
   for (auto& j : joints_) {
-    const hil::canopen::Master& m = *buses_[static_cast<std::size_t>(j->bus)]->master;
-    j->tpdo1_seen = m.TpdoStatus(j->entry->node, 1).received;
-    j->tpdo2_seen = m.TpdoStatus(j->entry->node, 2).received;
+    const hil::canopen::Master& m = *buses_[static_cast<std::size_t>(j->layout.bus)]->master;
+    j->cycle.tpdo1_seen = m.TpdoStatus(j->layout.entry->node, 1).received;
+    j->cycle.tpdo2_seen = m.TpdoStatus(j->layout.entry->node, 2).received;
   }
-  for (auto& s : sensors_) s->readings_seen = s->decode.readings;
+  for (auto& s : sensors_) s->cycle.readings_seen = s->cycle.decode.readings;
   for (auto& b : buses_) b->master->SendSync(now_ns);
   // In lock-step the previous cycle's RPDOs are still queued (Write()): they go out with this
   // SYNC in one batch, RPDOs first.
@@ -441,8 +457,9 @@ void ExoskeletonHardware::Spin(std::int64_t now_ns) noexcept {
         for (const int c : b->sensors) {
           Sensor& s = *sensors_[static_cast<std::size_t>(c)];
           hil::rft::FtReading r;
-          if (s.profile->Decode(rf.frame, s.decode, r) == hil::rft::DecodeStatus::kReading) {
-            s.reading = r;
+          if (s.layout.profile->Decode(rf.frame, s.cycle.decode, r) ==
+              hil::rft::DecodeStatus::kReading) {
+            s.cycle.reading = r;
           }
         }
       }
@@ -454,12 +471,14 @@ void ExoskeletonHardware::Spin(std::int64_t now_ns) noexcept {
 
 bool ExoskeletonHardware::CycleComplete() const noexcept {
   for (const auto& j : joints_) {
-    const hil::canopen::Master& m = *buses_[static_cast<std::size_t>(j->bus)]->master;
-    if (m.TpdoStatus(j->entry->node, 1).received == j->tpdo1_seen) return false;
-    if (j->has_tpdo2 && m.TpdoStatus(j->entry->node, 2).received == j->tpdo2_seen) return false;
+    const hil::canopen::Master& m = *buses_[static_cast<std::size_t>(j->layout.bus)]->master;
+    if (m.TpdoStatus(j->layout.entry->node, 1).received == j->cycle.tpdo1_seen) return false;
+    if (j->layout.has_tpdo2 &&
+        m.TpdoStatus(j->layout.entry->node, 2).received == j->cycle.tpdo2_seen)
+      return false;
   }
   for (const auto& s : sensors_) {
-    if (s->decode.readings == s->readings_seen) return false;
+    if (s->cycle.decode.readings == s->cycle.readings_seen) return false;
   }
   return true;
 }
@@ -470,35 +489,37 @@ void ExoskeletonHardware::Read(HardwareState& out) noexcept {
   bool complete = true;
   for (std::size_t i = 0; i < joints_.size(); ++i) {
     Joint& j = *joints_[i];
-    const hil::canopen::Master& m = *buses_[static_cast<std::size_t>(j.bus)]->master;
-    DriveState& d = j.state;
-    d.tpdo1_fresh = m.TpdoStatus(j.entry->node, 1).received != j.tpdo1_seen;
-    d.tpdo2_fresh = !j.has_tpdo2 || m.TpdoStatus(j.entry->node, 2).received != j.tpdo2_seen;
+    const hil::canopen::Master& m = *buses_[static_cast<std::size_t>(j.layout.bus)]->master;
+    DriveState& d = j.cycle.state;
+    d.tpdo1_fresh = m.TpdoStatus(j.layout.entry->node, 1).received != j.cycle.tpdo1_seen;
+    d.tpdo2_fresh =
+        !j.layout.has_tpdo2 || m.TpdoStatus(j.layout.entry->node, 2).received != j.cycle.tpdo2_seen;
     if (d.tpdo1_fresh) {
-      d.statusword = j.image->Get<std::uint16_t>(kStatusword, 0).value_or(0);
-      d.position_rad = j.entry->CountsToRad(j.image->Get<std::int32_t>(kPosition, 0).value_or(0));
-      d.torque_nm =
-          j.entry->PerMilleToJointNm(j.image->Get<std::int16_t>(kTorqueActual, 0).value_or(0));
+      d.statusword = j.layout.image->Get<std::uint16_t>(kStatusword, 0).value_or(0);
+      d.position_rad =
+          j.layout.entry->CountsToRad(j.layout.image->Get<std::int32_t>(kPosition, 0).value_or(0));
+      d.torque_nm = j.layout.entry->PerMilleToJointNm(
+          j.layout.image->Get<std::int16_t>(kTorqueActual, 0).value_or(0));
       d.tpdo1_missed_in_row = 0;
     } else {
       ++d.tpdo1_missed;
       ++d.tpdo1_missed_in_row;
       complete = false;
     }
-    if (j.has_tpdo2 && d.tpdo2_fresh) {
+    if (j.layout.has_tpdo2 && d.tpdo2_fresh) {
       // Counts/s scale as counts: rad/s = value x 2 pi / (counts_per_rev x gear).
-      d.velocity_rad_s = static_cast<double>(j.image->Get<std::int32_t>(kVelocity, 0).value_or(0)) *
-                         2.0 * 3.14159265358979323846 /
-                         (j.entry->counts_per_rev * j.entry->gear_ratio);
-    } else if (j.has_tpdo2) {
+      d.velocity_rad_s =
+          static_cast<double>(j.layout.image->Get<std::int32_t>(kVelocity, 0).value_or(0)) * 2.0 *
+          3.14159265358979323846 / (j.layout.entry->counts_per_rev * j.layout.entry->gear_ratio);
+    } else if (j.layout.has_tpdo2) {
       ++d.tpdo2_missed;
       complete = false;
     }
-    const hil::canopen::MasterNodeStatus& ns = m.Node(j.entry->node);
+    const hil::canopen::MasterNodeStatus& ns = m.Node(j.layout.entry->node);
     d.heartbeat_lost = ns.heartbeat_lost;
     d.nmt = ns.state;
-    d.new_emcy = static_cast<std::uint32_t>(ns.emcy_count - j.emcy_seen);
-    j.emcy_seen = ns.emcy_count;
+    d.new_emcy = static_cast<std::uint32_t>(ns.emcy_count - j.cycle.emcy_seen);
+    j.cycle.emcy_seen = ns.emcy_count;
     d.emcy_count = ns.emcy_count;
     d.last_emcy = ns.last_emcy;
     const std::size_t n_new = std::min<std::size_t>(d.new_emcy, ns.emcy_history.size());
@@ -507,18 +528,20 @@ void ExoskeletonHardware::Read(HardwareState& out) noexcept {
   }
   for (std::size_t c = 0; c < sensors_.size(); ++c) {
     Sensor& s = *sensors_[c];
-    SensorState& st = s.state;
-    st.fresh = s.decode.readings != s.readings_seen;
+    SensorState& st = s.cycle.state;
+    st.fresh = s.cycle.decode.readings != s.cycle.readings_seen;
     if (st.fresh) {
-      for (int a = 0; a < 6; ++a) st.wrench(a) = s.reading.wrench[static_cast<std::size_t>(a)];
-      st.overload_mask = s.reading.overload_mask;
+      for (int a = 0; a < 6; ++a)
+        st.wrench(a) = s.cycle.reading.wrench[static_cast<std::size_t>(a)];
+      st.overload_mask = s.cycle.reading.overload_mask;
       st.missed_in_row = 0;
     } else {
       ++st.missed;
       ++st.missed_in_row;
       complete = false;
     }
-    st.dropped = s.decode.dropped_orphan + s.decode.dropped_unpaired + s.decode.dropped_malformed;
+    st.dropped = s.cycle.decode.dropped_orphan + s.cycle.decode.dropped_unpaired +
+                 s.cycle.decode.dropped_malformed;
     out.sensors[c] = st;
   }
   out.num_buses = static_cast<int>(buses_.size());
@@ -534,11 +557,11 @@ void ExoskeletonHardware::Read(HardwareState& out) noexcept {
 }
 
 double ExoskeletonHardware::PerMille(int joint, double torque_nm) const noexcept {
-  return torque_nm * joints_[static_cast<std::size_t>(joint)]->per_mille_per_nm;
+  return torque_nm * joints_[static_cast<std::size_t>(joint)]->layout.per_mille_per_nm;
 }
 
 int ExoskeletonHardware::MaxPerMille(int joint) const noexcept {
-  return joints_[static_cast<std::size_t>(joint)]->max_per_mille;
+  return joints_[static_cast<std::size_t>(joint)]->layout.max_per_mille;
 }
 
 void ExoskeletonHardware::Write(const HardwareCommand& command) noexcept {
@@ -547,19 +570,19 @@ void ExoskeletonHardware::Write(const HardwareCommand& command) noexcept {
     const double tau = command.torque_nm(static_cast<int>(i));
     double pm = 0.0;
     if (std::isfinite(tau)) {
-      pm = std::round(tau * j.per_mille_per_nm);
+      pm = std::round(tau * j.layout.per_mille_per_nm);
     } else {
       ++write_stats_.non_finite;
     }
     const double limit =
-        std::min<double>(j.max_per_mille, std::numeric_limits<std::int16_t>::max());
+        std::min<double>(j.layout.max_per_mille, std::numeric_limits<std::int16_t>::max());
     if (pm > limit || pm < -limit) {
       pm = std::clamp(pm, -limit, limit);
       ++write_stats_.clamped[i];
     }
-    (void)j.image->Set<std::uint16_t>(kControlword, 0, command.controlword[i]);
-    (void)j.image->Set<std::int16_t>(kTargetTorque, 0, static_cast<std::int16_t>(pm));
-    last_torque_(static_cast<int>(i)) = pm / j.per_mille_per_nm;
+    (void)j.layout.image->Set<std::uint16_t>(kControlword, 0, command.controlword[i]);
+    (void)j.layout.image->Set<std::int16_t>(kTargetTorque, 0, static_cast<std::int16_t>(pm));
+    last_torque_(static_cast<int>(i)) = pm / j.layout.per_mille_per_nm;
   }
   for (auto& b : buses_) b->master->SendRpdos();
   // Real time: the RPDOs go out now, as early as the cycle allows. Lock-step: with the next
@@ -581,12 +604,12 @@ const hil::canopen::MasterStats& ExoskeletonHardware::MasterStatsOf(int bus) con
 }
 
 const hil::DriveEntry& ExoskeletonHardware::DriveOf(int joint) const noexcept {
-  return *joints_[static_cast<std::size_t>(joint)]->entry;
+  return *joints_[static_cast<std::size_t>(joint)]->layout.entry;
 }
 
 bool ExoskeletonHardware::AllEnabled() const noexcept {
   return std::all_of(joints_.begin(), joints_.end(),
-                     [](const auto& j) { return (j->state.statusword & 0x6F) == 0x27; });
+                     [](const auto& j) { return (j->cycle.state.statusword & 0x6F) == 0x27; });
 }
 
 void ExoskeletonHardware::SafeCycles(RuntimeClock& clock, int max_cycles,
@@ -624,7 +647,7 @@ DeactivateResult ExoskeletonHardware::Deactivate(RuntimeClock& clock) noexcept {
       SafeCycles(clock, options_.quick_stop_cycles, [&] {
         Write(cmd);
         return std::none_of(joints_.begin(), joints_.end(), [](const auto& j) {
-          return (j->state.statusword & 0x6F) == 0x27;  // Operation enabled
+          return (j->cycle.state.statusword & 0x6F) == 0x27;  // Operation enabled
         });
       });
     }
@@ -633,14 +656,15 @@ DeactivateResult ExoskeletonHardware::Deactivate(RuntimeClock& clock) noexcept {
     SafeCycles(clock, options_.disable_cycles, [&] {
       Write(cmd);
       return std::none_of(joints_.begin(), joints_.end(),
-                          [](const auto& j) { return PowerStageOn(j->state.statusword); });
+                          [](const auto& j) { return PowerStageOn(j->cycle.state.statusword); });
     });
     for (auto& s : sensors_) {
-      (void)buses_[static_cast<std::size_t>(s->bus)]->sink->Send(s->profile->StopCommand());
+      (void)buses_[static_cast<std::size_t>(s->layout.bus)]->sink->Send(
+          s->layout.profile->StopCommand());
     }
     for (auto& j : joints_) {
-      (void)buses_[static_cast<std::size_t>(j->bus)]->master->SendNmt(
-          hil::canopen::NmtCommand::kEnterPreOperational, j->entry->node);
+      (void)buses_[static_cast<std::size_t>(j->layout.bus)]->master->SendNmt(
+          hil::canopen::NmtCommand::kEnterPreOperational, j->layout.entry->node);
     }
     FlushAll();
     if (bus_log_) {
@@ -661,12 +685,13 @@ DeactivateResult ExoskeletonHardware::Deactivate(RuntimeClock& clock) noexcept {
     for (std::size_t i = 0; i < joints_.size(); ++i) {
       const Joint& j = *joints_[i];
       // A drive never heard from (no boot-up) cannot have been enabled by this master.
-      const bool heard = buses_[static_cast<std::size_t>(j.bus)]->master->Node(j.entry->node).heard;
-      if (heard && j.state.statusword != 0 && PowerStageOn(j.state.statusword)) {
+      const bool heard =
+          buses_[static_cast<std::size_t>(j.layout.bus)]->master->Node(j.layout.entry->node).heard;
+      if (heard && j.cycle.state.statusword != 0 && PowerStageOn(j.cycle.state.statusword)) {
         r.confirmed = false;
         if (!r.detail.empty()) r.detail += "; ";
-        r.detail += "node " + std::to_string(j.entry->node) + " (" + j.entry->joint + ") still " +
-                    StateText(j.state.statusword);
+        r.detail += "node " + std::to_string(j.layout.entry->node) + " (" + j.layout.entry->joint +
+                    ") still " + StateText(j.cycle.state.statusword);
       }
     }
   } catch (...) {

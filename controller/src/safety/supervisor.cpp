@@ -278,58 +278,66 @@ SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_vie
 // ---------------------------------------------------------------------------------------------
 // SafetySupervisor
 
-SafetySupervisor::SafetySupervisor(const SafetyConfig& config, const SafetyLimits& limits,
-                                   double period_s)
-    : config_(config), limits_(limits), period_s_(period_s) {
+SafetySupervisor::Fixed SafetySupervisor::MakeFixed(const SafetyConfig& config,
+                                                    const SafetyLimits& limits, double period_s) {
   ValidateSafetyConfig(config);
   ValidateSafetyLimits(limits, config);
   if (!std::isfinite(period_s) || !(period_s > 0.0)) {
     Fail("cycle period", FormatNumber(period_s), "a period > 0 s");
   }
   CheckStability(config, limits, period_s);
-  torque_limit_ = limits.torque;
+  Fixed f;
+  f.config = config;
+  f.limits = limits;
+  f.period_s = period_s;
+  f.torque_limit = limits.torque;
   for (int j = 0; j < kJoints; ++j) {
     if (config.torque_limit_nm(j) > 0.0) {
-      torque_limit_(j) = std::min(torque_limit_(j), config.torque_limit_nm(j));
+      f.torque_limit(j) = std::min(f.torque_limit(j), config.torque_limit_nm(j));
     }
   }
-  velocity_limit_ = limits.velocity.cwiseMin(config.velocity_limit_rad_s);
-  wall_lo_ = limits.lower.array() + config.wall_margin_rad;
-  wall_hi_ = limits.upper.array() - config.wall_margin_rad;
-  rate_step_ = config.torque_rate_limit_nm_per_s * period_s;
+  f.velocity_limit = limits.velocity.cwiseMin(config.velocity_limit_rad_s);
+  f.wall_lo = limits.lower.array() + config.wall_margin_rad;
+  f.wall_hi = limits.upper.array() - config.wall_margin_rad;
+  f.rate_step = config.torque_rate_limit_nm_per_s * period_s;
+  return f;
 }
 
+SafetySupervisor::SafetySupervisor(const SafetyConfig& config, const SafetyLimits& limits,
+                                   double period_s)
+    : fixed_(MakeFixed(config, limits, period_s)) {}
+
 void SafetySupervisor::Reset(const JointVector& tau_now) noexcept {
-  state_ = SupervisorState::kRunning;
-  cause_ = FaultKind::kNone;
-  shutdown_requested_ = false;
-  quick_stop_elapsed_ = 0;
-  hold_velocity_elapsed_ = 0;
-  for (int j = 0; j < kJoints; ++j) tau_prev_(j) = std::isfinite(tau_now(j)) ? tau_now(j) : 0.0;
-  drive_misses_.fill(0);
-  velocity_misses_.fill(0);
-  sensor_misses_.fill(0);
-  identical_.fill(0);
-  since_change_.fill(0);
-  have_reading_.fill(false);
-  for (auto& row : was_active_) row.fill(false);
+  now_.state = SupervisorState::kRunning;
+  now_.cause = FaultKind::kNone;
+  now_.shutdown_requested = false;
+  now_.quick_stop_elapsed = 0;
+  now_.hold_velocity_elapsed = 0;
+  for (int j = 0; j < kJoints; ++j) now_.tau_prev(j) = std::isfinite(tau_now(j)) ? tau_now(j) : 0.0;
+  now_.drive_misses.fill(0);
+  now_.velocity_misses.fill(0);
+  now_.sensor_misses.fill(0);
+  now_.identical.fill(0);
+  now_.since_change.fill(0);
+  now_.have_reading.fill(false);
+  for (auto& row : now_.was_active) row.fill(false);
 }
 
 void SafetySupervisor::Raise(FaultKind kind, FaultSource source, int index, int axis,
                              double value) noexcept {
   FaultRecord r;
-  r.cycle = cycle_;
+  r.cycle = now_.cycle;
   r.kind = kind;
   r.source = source;
   r.index = static_cast<std::uint16_t>(index);
   r.axis = static_cast<std::uint8_t>(axis);
   r.value = value;
   log_.Push(r);
-  ++faults_this_cycle_;
+  ++now_.faults_this_cycle;
   const SupervisorState s = SafeState(kind);
-  if (s > requested_) {
-    requested_ = s;
-    requested_cause_ = kind;
+  if (s > now_.requested) {
+    now_.requested = s;
+    now_.requested_cause = kind;
   }
 }
 
@@ -340,21 +348,21 @@ void SafetySupervisor::Condition(bool active, FaultKind kind, FaultSource source
   // Sensors share kinds with joints (missed frame): their edge slots lie above the joints'.
   const int slot = source == FaultSource::kSensor ? index + kJoints : index;
   const int i = std::clamp(slot, 0, kMaxIndex - 1);
-  active_[k][i] = true;
-  if (!was_active_[k][i]) {
+  now_.active[k][i] = true;
+  if (!now_.was_active[k][i]) {
     // Logged on the rising edge only; the state request stands every cycle it is active.
     Raise(kind, source, index, axis, value);
   } else {
     const SupervisorState s = SafeState(kind);
-    if (s > requested_) {
-      requested_ = s;
-      requested_cause_ = kind;
+    if (s > now_.requested) {
+      now_.requested = s;
+      now_.requested_cause = kind;
     }
   }
 }
 
 void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
-  const int n = config_.max_missed_cycles;
+  const int n = fixed_.config.max_missed_cycles;
   // Buses.
   for (std::size_t b = 0; b < in.buses.size() && b < kMaxIndex; ++b) {
     const BusCondition bs = in.buses[b];
@@ -373,21 +381,22 @@ void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
     }
   }
   // Drives.
-  const bool armed = state_ == SupervisorState::kRunning || state_ == SupervisorState::kHold;
+  const bool armed =
+      now_.state == SupervisorState::kRunning || now_.state == SupervisorState::kHold;
   for (int j = 0; j < kJoints; ++j) {
     const DriveFeedback& d = in.drives[j];
     if (d.tpdo1_fresh) {
-      drive_misses_[j] = 0;
+      now_.drive_misses[j] = 0;
     } else {
-      ++drive_misses_[j];
+      ++now_.drive_misses[j];
       ++stats_.drive_missed[j];
     }
     if (in.supervise_drive_velocity) {
-      velocity_misses_[j] = d.tpdo2_fresh ? 0 : velocity_misses_[j] + 1;
+      now_.velocity_misses[j] = d.tpdo2_fresh ? 0 : now_.velocity_misses[j] + 1;
     } else {
-      velocity_misses_[j] = 0;
+      now_.velocity_misses[j] = 0;
     }
-    const int misses = std::max(drive_misses_[j], velocity_misses_[j]);
+    const int misses = std::max(now_.drive_misses[j], now_.velocity_misses[j]);
     Condition(misses > n, FaultKind::kDriveTimeout, FaultSource::kJoint, j, 0, misses);
     Condition(misses > 0 && misses <= n, FaultKind::kMissedFrame, FaultSource::kJoint, j, 0,
               misses);
@@ -401,10 +410,10 @@ void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
     Condition(!finite, FaultKind::kJointNonFinite, FaultSource::kJoint, j, 0,
               std::isfinite(in.q(j)) ? in.qd(j) : in.q(j));
     if (finite) {
-      Condition(std::abs(in.qd(j)) > velocity_limit_(j), FaultKind::kVelocityLimit,
+      Condition(std::abs(in.qd(j)) > fixed_.velocity_limit(j), FaultKind::kVelocityLimit,
                 FaultSource::kJoint, j, 0, in.qd(j));
-      const double tol = config_.position_limit_tolerance_rad;
-      Condition(in.q(j) < limits_.lower(j) - tol || in.q(j) > limits_.upper(j) + tol,
+      const double tol = fixed_.config.position_limit_tolerance_rad;
+      Condition(in.q(j) < fixed_.limits.lower(j) - tol || in.q(j) > fixed_.limits.upper(j) + tol,
                 FaultKind::kPositionLimit, FaultSource::kJoint, j, 0, in.q(j));
     }
     Condition(!std::isfinite(in.tau_cmd(j)), FaultKind::kCommandNonFinite, FaultSource::kJoint, j,
@@ -415,16 +424,16 @@ void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
   for (int s = 0; s < kCuffs; ++s) {
     const SensorSample& ss = in.sensors[s];
     if (ss.fresh) {
-      sensor_misses_[s] = 0;
+      now_.sensor_misses[s] = 0;
     } else {
-      ++sensor_misses_[s];
+      ++now_.sensor_misses[s];
       ++stats_.sensor_missed[s];
     }
-    Condition(sensor_misses_[s] > n, FaultKind::kSensorTimeout, FaultSource::kSensor, s, 0,
-              sensor_misses_[s]);
-    Condition(sensor_misses_[s] > 0 && sensor_misses_[s] <= n, FaultKind::kMissedFrame,
-              FaultSource::kSensor, s, 0, sensor_misses_[s]);
-    ++since_change_[s];
+    Condition(now_.sensor_misses[s] > n, FaultKind::kSensorTimeout, FaultSource::kSensor, s, 0,
+              now_.sensor_misses[s]);
+    Condition(now_.sensor_misses[s] > 0 && now_.sensor_misses[s] <= n, FaultKind::kMissedFrame,
+              FaultSource::kSensor, s, 0, now_.sensor_misses[s]);
+    ++now_.since_change[s];
     if (!ss.fresh) continue;
     int bad_axis = -1;
     int range_axis = -1;
@@ -434,7 +443,7 @@ void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
         if (bad_axis < 0) bad_axis = a;
         continue;
       }
-      const double range = a < 3 ? config_.force_range_n : config_.torque_range_nm;
+      const double range = a < 3 ? fixed_.config.force_range_n : fixed_.config.torque_range_nm;
       if (range_axis < 0 && (std::abs(v) >= range || (ss.overload_mask & (1U << a)) != 0)) {
         range_axis = a;
       }
@@ -445,28 +454,28 @@ void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
               std::max(range_axis, 0), range_axis >= 0 ? ss.wrench(range_axis) : 0.0);
     if (bad_axis >= 0) continue;
     fresh_ok[s] = true;
-    if (have_reading_[s] && BitIdentical(ss.wrench, last_reading_[s])) {
-      ++identical_[s];
+    if (now_.have_reading[s] && BitIdentical(ss.wrench, now_.last_reading[s])) {
+      ++now_.identical[s];
     } else {
-      identical_[s] = 0;
-      since_change_[s] = 0;
+      now_.identical[s] = 0;
+      now_.since_change[s] = 0;
     }
-    last_reading_[s] = ss.wrench;
-    have_reading_[s] = true;
+    now_.last_reading[s] = ss.wrench;
+    now_.have_reading[s] = true;
   }
-  if (config_.stuck_cycles > 0) {
-    const int k = config_.stuck_cycles;
+  if (fixed_.config.stuck_cycles > 0) {
+    const int k = fixed_.config.stuck_cycles;
     for (int s = 0; s < kCuffs; ++s) {
       bool other_changed = false;
       for (int o = 0; o < kCuffs; ++o) {
-        if (o != s && have_reading_[o] && since_change_[o] < k) other_changed = true;
+        if (o != s && now_.have_reading[o] && now_.since_change[o] < k) other_changed = true;
       }
-      Condition(fresh_ok[s] && identical_[s] >= k && other_changed, FaultKind::kSensorStuck,
-                FaultSource::kSensor, s, 0, identical_[s]);
+      Condition(fresh_ok[s] && now_.identical[s] >= k && other_changed, FaultKind::kSensorStuck,
+                FaultSource::kSensor, s, 0, now_.identical[s]);
     }
   }
   // Hold needs the law's gravity term: if it is not finite there is nothing safe to hold with.
-  if (requested_ >= SupervisorState::kHold || state_ == SupervisorState::kHold) {
+  if (now_.requested >= SupervisorState::kHold || now_.state == SupervisorState::kHold) {
     for (int j = 0; j < kJoints; ++j) {
       Condition(!std::isfinite(in.tau_gravity(j)), FaultKind::kGravityNonFinite,
                 FaultSource::kJoint, j, 0, in.tau_gravity(j));
@@ -475,74 +484,74 @@ void SafetySupervisor::Detect(const SafetyInput& in) noexcept {
 }
 
 SupervisorState SafetySupervisor::Step(const SafetyInput& in, SafetyOutput& out) noexcept {
-  ++cycle_;
+  ++now_.cycle;
   ++stats_.cycles;
-  faults_this_cycle_ = 0;
-  requested_ = SupervisorState::kRunning;
-  requested_cause_ = FaultKind::kNone;
-  for (auto& row : active_) row.fill(false);
+  now_.faults_this_cycle = 0;
+  now_.requested = SupervisorState::kRunning;
+  now_.requested_cause = FaultKind::kNone;
+  for (auto& row : now_.active) row.fill(false);
 
   Detect(in);
-  if (shutdown_requested_) {
-    shutdown_requested_ = false;
+  if (now_.shutdown_requested) {
+    now_.shutdown_requested = false;
     Raise(FaultKind::kShutdownRequest, FaultSource::kNone, 0, 0, 0.0);
   }
-  was_active_ = active_;
+  now_.was_active = now_.active;
 
   // Latch: the state only rises until Reset().
-  const SupervisorState before = state_;
-  if (requested_ > state_) {
-    state_ = requested_;
-    cause_ = requested_cause_;
+  const SupervisorState before = now_.state;
+  if (now_.requested > now_.state) {
+    now_.state = now_.requested;
+    now_.cause = now_.requested_cause;
   }
-  if (state_ == SupervisorState::kHold) {
-    if (before != SupervisorState::kHold) hold_velocity_elapsed_ = 0;
+  if (now_.state == SupervisorState::kHold) {
+    if (before != SupervisorState::kHold) now_.hold_velocity_elapsed = 0;
     bool fast = false;
     for (int j = 0; j < kJoints; ++j) {
-      if (std::abs(in.qd(j)) > velocity_limit_(j)) fast = true;
+      if (std::abs(in.qd(j)) > fixed_.velocity_limit(j)) fast = true;
     }
-    hold_velocity_elapsed_ = fast ? hold_velocity_elapsed_ + 1 : 0;
-    if (hold_velocity_elapsed_ >= config_.hold_velocity_cycles) {
-      Raise(FaultKind::kHoldVelocity, FaultSource::kNone, 0, 0, hold_velocity_elapsed_);
-      state_ = SupervisorState::kQuickStop;
-      cause_ = FaultKind::kHoldVelocity;
+    now_.hold_velocity_elapsed = fast ? now_.hold_velocity_elapsed + 1 : 0;
+    if (now_.hold_velocity_elapsed >= fixed_.config.hold_velocity_cycles) {
+      Raise(FaultKind::kHoldVelocity, FaultSource::kNone, 0, 0, now_.hold_velocity_elapsed);
+      now_.state = SupervisorState::kQuickStop;
+      now_.cause = FaultKind::kHoldVelocity;
     }
   }
-  if (state_ == SupervisorState::kQuickStop) {
+  if (now_.state == SupervisorState::kQuickStop) {
     if (before != SupervisorState::kQuickStop) {
-      quick_stop_elapsed_ = 0;
-    } else if (++quick_stop_elapsed_ >= config_.quick_stop_cycles) {
-      Raise(FaultKind::kQuickStopTimeout, FaultSource::kNone, 0, 0, quick_stop_elapsed_);
-      state_ = SupervisorState::kDisabled;
-      cause_ = FaultKind::kQuickStopTimeout;
+      now_.quick_stop_elapsed = 0;
+    } else if (++now_.quick_stop_elapsed >= fixed_.config.quick_stop_cycles) {
+      Raise(FaultKind::kQuickStopTimeout, FaultSource::kNone, 0, 0, now_.quick_stop_elapsed);
+      now_.state = SupervisorState::kDisabled;
+      now_.cause = FaultKind::kQuickStopTimeout;
     }
   }
 
   ComputeTorque(in, out);
-  out.state = state_;
-  out.cause = cause_;
-  out.faults_logged = faults_this_cycle_;
-  return state_;
+  out.state = now_.state;
+  out.cause = now_.cause;
+  out.faults_logged = now_.faults_this_cycle;
+  return now_.state;
 }
 
 void SafetySupervisor::ComputeTorque(const SafetyInput& in, SafetyOutput& out) noexcept {
   DriveCommand command = DriveCommand::kEnable;
-  if (state_ == SupervisorState::kQuickStop) command = DriveCommand::kQuickStop;
-  if (state_ == SupervisorState::kDisabled) command = DriveCommand::kDisableVoltage;
+  if (now_.state == SupervisorState::kQuickStop) command = DriveCommand::kQuickStop;
+  if (now_.state == SupervisorState::kDisabled) command = DriveCommand::kDisableVoltage;
   out.drive_command.fill(command);
 
-  if (state_ == SupervisorState::kQuickStop || state_ == SupervisorState::kDisabled) {
+  if (now_.state == SupervisorState::kQuickStop || now_.state == SupervisorState::kDisabled) {
     // The drives brake (quick stop) or are off: torque zero at once, not rate-limited.
     out.tau.setZero();
-    tau_prev_.setZero();
+    now_.tau_prev.setZero();
     return;
   }
-  const bool hold = state_ == SupervisorState::kHold;
+  const bool hold = now_.state == SupervisorState::kHold;
   for (int j = 0; j < kJoints; ++j) {
     const double q = in.q(j);
     const double qd = in.qd(j);
     double tau =
-        hold ? in.tau_gravity(j) - config_.hold_damping_nm_s_per_rad(j) * qd : in.tau_cmd(j);
+        hold ? in.tau_gravity(j) - fixed_.config.hold_damping_nm_s_per_rad(j) * qd : in.tau_cmd(j);
     if (!std::isfinite(tau)) tau = hold ? 0.0 : in.tau_gravity(j);
     if (!std::isfinite(tau)) tau = 0.0;
     // Virtual walls: a spring from the wall position and a damper, both only inside the wall
@@ -550,20 +559,20 @@ void SafetySupervisor::ComputeTorque(const SafetyInput& in, SafetyOutput& out) n
     // cycle, pump energy into a bouncing joint (docs/safety.md, 3.2).
     if (std::isfinite(q) && std::isfinite(qd)) {
       double wall = 0.0;
-      if (q > wall_hi_(j)) {
-        wall = -config_.wall_stiffness_nm_per_rad(j) * (q - wall_hi_(j)) -
-               config_.wall_damping_nm_s_per_rad(j) * qd;
-      } else if (q < wall_lo_(j)) {
-        wall = -config_.wall_stiffness_nm_per_rad(j) * (q - wall_lo_(j)) -
-               config_.wall_damping_nm_s_per_rad(j) * qd;
+      if (q > fixed_.wall_hi(j)) {
+        wall = -fixed_.config.wall_stiffness_nm_per_rad(j) * (q - fixed_.wall_hi(j)) -
+               fixed_.config.wall_damping_nm_s_per_rad(j) * qd;
+      } else if (q < fixed_.wall_lo(j)) {
+        wall = -fixed_.config.wall_stiffness_nm_per_rad(j) * (q - fixed_.wall_lo(j)) -
+               fixed_.config.wall_damping_nm_s_per_rad(j) * qd;
       }
       if (wall != 0.0) ++stats_.wall_active;
       tau += wall;
     }
-    const double limited = std::clamp(tau, -torque_limit_(j), torque_limit_(j));
+    const double limited = std::clamp(tau, -fixed_.torque_limit(j), fixed_.torque_limit(j));
     if (limited != tau) ++stats_.torque_clamped;
-    const double lo = tau_prev_(j) - rate_step_;
-    const double hi = tau_prev_(j) + rate_step_;
+    const double lo = now_.tau_prev(j) - fixed_.rate_step;
+    const double hi = now_.tau_prev(j) + fixed_.rate_step;
     double rated = std::clamp(limited, lo, hi);
     if (rated != limited) ++stats_.rate_limited;
     if (!std::isfinite(rated)) {
@@ -571,7 +580,7 @@ void SafetySupervisor::ComputeTorque(const SafetyInput& in, SafetyOutput& out) n
       rated = 0.0;
     }
     out.tau(j) = rated;
-    tau_prev_(j) = rated;
+    now_.tau_prev(j) = rated;
   }
 }
 

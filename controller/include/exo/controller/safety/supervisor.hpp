@@ -192,23 +192,23 @@ class SafetySupervisor {
   void Reset(const JointVector& tau_now = JointVector::Zero()) noexcept;
   /// Latches kQuickStop (cause kShutdownRequest) at the next Step(); kDisabled after
   /// quick_stop_cycles as for any quick stop.
-  void RequestShutdown() noexcept { shutdown_requested_ = true; }
+  void RequestShutdown() noexcept { now_.shutdown_requested = true; }
 
-  [[nodiscard]] SupervisorState state() const noexcept { return state_; }
-  [[nodiscard]] FaultKind cause() const noexcept { return cause_; }
+  [[nodiscard]] SupervisorState state() const noexcept { return now_.state; }
+  [[nodiscard]] FaultKind cause() const noexcept { return now_.cause; }
   [[nodiscard]] const FaultLog& log() const noexcept { return log_; }
   /// The runtime drains the log with log().Pop() through this.
   [[nodiscard]] FaultLog& log() noexcept { return log_; }
   [[nodiscard]] const SafetyStats& stats() const noexcept { return stats_; }
-  [[nodiscard]] const SafetyConfig& config() const noexcept { return config_; }
-  [[nodiscard]] const SafetyLimits& limits() const noexcept { return limits_; }
+  [[nodiscard]] const SafetyConfig& config() const noexcept { return fixed_.config; }
+  [[nodiscard]] const SafetyLimits& limits() const noexcept { return fixed_.limits; }
   /// Effective per-joint torque limit [N m] and per-cycle rate step [N m].
-  [[nodiscard]] const JointVector& torque_limit() const noexcept { return torque_limit_; }
-  [[nodiscard]] double rate_step_nm() const noexcept { return rate_step_; }
-  [[nodiscard]] const JointVector& velocity_limit() const noexcept { return velocity_limit_; }
+  [[nodiscard]] const JointVector& torque_limit() const noexcept { return fixed_.torque_limit; }
+  [[nodiscard]] double rate_step_nm() const noexcept { return fixed_.rate_step; }
+  [[nodiscard]] const JointVector& velocity_limit() const noexcept { return fixed_.velocity_limit; }
   /// Wall positions [rad]: lower + margin, upper - margin.
-  [[nodiscard]] const JointVector& wall_lower() const noexcept { return wall_lo_; }
-  [[nodiscard]] const JointVector& wall_upper() const noexcept { return wall_hi_; }
+  [[nodiscard]] const JointVector& wall_lower() const noexcept { return fixed_.wall_lo; }
+  [[nodiscard]] const JointVector& wall_upper() const noexcept { return fixed_.wall_hi; }
 
  private:
   void Raise(FaultKind kind, FaultSource source, int index, int axis, double value) noexcept;
@@ -219,34 +219,45 @@ class SafetySupervisor {
 
   static constexpr int kMaxIndex = 128;  ///< node ids 0..127 for edge tracking
 
-  SafetyConfig config_;
-  SafetyLimits limits_;
-  double period_s_;
-  JointVector torque_limit_, velocity_limit_, wall_lo_, wall_hi_;
-  double rate_step_;
+  /// Fixed at construction: the configuration and the limits derived from it.
+  struct Fixed {
+    SafetyConfig config;
+    SafetyLimits limits;
+    double period_s = 0.0;  ///< cycle period [s]
+    /// Effective torque limit [N m] (the smaller of the joint's and the configuration's), speed
+    /// limit [rad/s], soft walls [rad].
+    JointVector torque_limit, velocity_limit, wall_lo, wall_hi;
+    double rate_step = 0.0;  ///< largest torque change per cycle [N m]
+  };
+  /// What changes from cycle to cycle (Reset() starts it over).
+  struct CycleState {
+    SupervisorState state = SupervisorState::kDisabled;
+    FaultKind cause = FaultKind::kNone;
+    SupervisorState requested = SupervisorState::kRunning;  ///< this cycle's worst
+    FaultKind requested_cause = FaultKind::kNone;
+    bool shutdown_requested = false;
+    bool any_active = false;
+    int faults_this_cycle = 0;
+    std::uint64_t cycle = 0;
+    int quick_stop_elapsed = 0;
+    int hold_velocity_elapsed = 0;
+    JointVector tau_prev = JointVector::Zero();  ///< last output torque [N m]
+    std::array<int, kJoints> drive_misses{};
+    std::array<int, kJoints> velocity_misses{};
+    std::array<int, kCuffs> sensor_misses{};
+    std::array<int, kCuffs> identical{};     ///< consecutive fresh bit-identical readings
+    std::array<int, kCuffs> since_change{};  ///< cycles since the reading last changed
+    std::array<Wrench, kCuffs> last_reading{};
+    std::array<bool, kCuffs> have_reading{};
+    /// Edge detection: was (kind, index) active in the previous cycle.
+    std::array<std::array<bool, kMaxIndex>, kFaultKinds> was_active{};
+    std::array<std::array<bool, kMaxIndex>, kFaultKinds> active{};
+  };
 
-  SupervisorState state_ = SupervisorState::kDisabled;
-  FaultKind cause_ = FaultKind::kNone;
-  SupervisorState requested_ = SupervisorState::kRunning;  ///< this cycle's worst
-  FaultKind requested_cause_ = FaultKind::kNone;
-  bool shutdown_requested_ = false;
-  bool any_active_ = false;
-  int faults_this_cycle_ = 0;
-  std::uint64_t cycle_ = 0;
-  int quick_stop_elapsed_ = 0;
-  int hold_velocity_elapsed_ = 0;
-  JointVector tau_prev_ = JointVector::Zero();
+  static Fixed MakeFixed(const SafetyConfig& config, const SafetyLimits& limits, double period_s);
 
-  std::array<int, kJoints> drive_misses_{};
-  std::array<int, kJoints> velocity_misses_{};
-  std::array<int, kCuffs> sensor_misses_{};
-  std::array<int, kCuffs> identical_{};     ///< consecutive fresh bit-identical readings
-  std::array<int, kCuffs> since_change_{};  ///< cycles since the reading last changed
-  std::array<Wrench, kCuffs> last_reading_{};
-  std::array<bool, kCuffs> have_reading_{};
-  /// Edge detection: was (kind, index) active in the previous cycle.
-  std::array<std::array<bool, kMaxIndex>, kFaultKinds> was_active_{};
-  std::array<std::array<bool, kMaxIndex>, kFaultKinds> active_{};
+  const Fixed fixed_;
+  CycleState now_;
 
   FaultLog log_;
   SafetyStats stats_;
