@@ -277,6 +277,13 @@ const SensorEntry* BusMap::FindSensorById(std::uint32_t id, std::string_view bus
   return nullptr;
 }
 
+namespace {
+/// The joint names of the default map, in node order 1..9 (the wire layer knows them only as the
+/// labels of this example map; the controller's vocabulary is exo::model's kJointNames).
+constexpr std::array<std::string_view, 9> kDefaultJoints = {"SC1", "SC2", "SH1", "SH2", "EL1",
+                                                            "EL2", "WR1", "WR2", "WR3"};
+}  // namespace
+
 BusMap DefaultBusMap() {
   BusMap m;
   m.buses.push_back({"vcan0", 1000000});

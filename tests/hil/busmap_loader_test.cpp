@@ -56,6 +56,8 @@ TEST(BusMapTest, ShippedYamlEqualsDefaultBusMap) {
 
 TEST(BusMapTest, DefaultMapIsTheBriefsLayout) {
   const BusMap m = DefaultBusMap();
+  constexpr std::array<std::string_view, 9> kDefaultJoints = {"SC1", "SC2", "SH1", "SH2", "EL1",
+                                                              "EL2", "WR1", "WR2", "WR3"};
   ASSERT_EQ(m.drives.size(), kDefaultJoints.size());
   for (std::size_t i = 0; i < m.drives.size(); ++i) {
     EXPECT_EQ(m.drives[i].joint, kDefaultJoints[i]);

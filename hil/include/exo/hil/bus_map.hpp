@@ -109,10 +109,6 @@ struct BusMap {
   friend bool operator==(const BusMap&, const BusMap&) = default;
 };
 
-/// Joint names of the default map, in node order 1..9.
-inline constexpr std::array<std::string_view, 9> kDefaultJoints = {
-    "SC1", "SC2", "SH1", "SH2", "EL1", "EL2", "WR1", "WR2", "WR3"};
-
 /// The default bus map of the design brief (equal to config/can/bus_map.yaml).
 BusMap DefaultBusMap();
 

@@ -44,6 +44,7 @@
 #include <vector>
 
 #include "exo/controller/law/control_law.hpp"
+#include "exo/controller/runtime/bus_map_layout.hpp"
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/can_channel.hpp"
 #include "exo/hil/candump_log.hpp"
@@ -55,11 +56,7 @@
 namespace exo::hil {
 class SocketCanPoller;
 }  // namespace exo::hil
-
 namespace exo::controller {
-
-/// Most buses one hardware interface drives.
-inline constexpr int kMaxBuses = 8;
 
 /// One drive's state as read this cycle (joint side, chain order).
 struct DriveState {
