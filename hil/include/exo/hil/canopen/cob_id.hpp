@@ -105,5 +105,12 @@ inline constexpr std::uint32_t kCobIdNoRtr = 0x40000000U;     ///< PDO: no RTR a
 inline constexpr std::uint32_t kCobIdGenerate = 0x40000000U;  ///< SYNC 0x1005: node produces SYNC
 inline constexpr std::uint32_t kCobIdFrame29 = 0x20000000U;   ///< 29-bit identifier
 inline constexpr std::uint32_t kCobIdMask11 = 0x7FFU;         ///< the 11-bit identifier
+inline constexpr std::uint32_t kCobIdHighBits = 0x1FFFF800U;  ///< bits 11..28 (29-bit ids only)
+
+/// True when a COB-ID entry names an 11-bit identifier: bit 29 and bits 11..28 clear (exohil
+/// supports no 29-bit identifiers).
+constexpr bool Is11BitCobIdEntry(std::uint32_t entry) noexcept {
+  return (entry & kCobIdFrame29) == 0 && (entry & kCobIdHighBits) == 0;
+}
 
 }  // namespace exo::hil::canopen
