@@ -1,27 +1,24 @@
+// The CiA 306 rules of the EDS/DCF loader: which sections describe objects and sub-objects,
+// how data types, access types, values and limits are written. The INI syntax (sections, keys,
+// their lines, duplicates) is IniFile's (ini_file.hpp); the file is read once.
 #include <algorithm>
-#include <boost/property_tree/ini_parser.hpp>
-#include <boost/property_tree/ptree.hpp>
 #include <cctype>
 #include <charconv>
 #include <cstdio>
-#include <fstream>
 #include <limits>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <tuple>
 #include <utility>
 #include <vector>
 
 #include "exo/hil/canopen/eds.hpp"
+#include "exo/hil/canopen/ini_file.hpp"
 #include "exo/hil/hex_text.hpp"
 
 namespace exo::hil::canopen {
 namespace {
-
-namespace pt = boost::property_tree;
 
 std::string Lower(std::string_view s) {
   std::string out(s);
@@ -52,13 +49,7 @@ struct Integer {
   bool hex = false;
 };
 
-/// One section of the file, with case-insensitive key lookup and line numbers.
-struct Section {
-  std::string name;  // as spelled in the file
-  const pt::ptree* tree = nullptr;
-  int line = 0;
-  std::vector<std::pair<std::string, int>> key_lines;  // lower-case key -> line
-};
+using Section = IniSection;
 
 class Loader {
  public:
@@ -74,29 +65,24 @@ class Loader {
   [[noreturn]] void FailFile(const std::string& msg, int line = 0) const {
     throw EdsError(path_, "", "", line, msg);
   }
+  /// Line of `key` in `s`, or of the section header when the key is missing.
   static int KeyLine(const Section& s, const std::string& key) {
-    const std::string k = Lower(key);
-    for (const auto& [name, line] : s.key_lines) {
-      if (name == k) return line;
-    }
-    return s.line;
+    const IniKey* k = s.Find(key);
+    return k != nullptr ? k->line : s.line;
   }
   /// Value of `key` (case-insensitive) in `s`, or nullopt.
-  std::optional<std::string> Get(const Section& s, std::string_view key) const;
+  static std::optional<std::string> Get(const Section& s, std::string_view key) {
+    const IniKey* k = s.Find(key);
+    if (k == nullptr) return std::nullopt;
+    return k->value;
+  }
   std::string Require(const Section& s, const std::string& key) const {
     auto v = Get(s, key);
     if (!v) Fail(s, key, "missing; expected this mandatory key");
     return *v;
   }
-  const Section* FindSection(const std::string& lower_name) const {
-    for (const Section& s : sections_) {
-      if (Lower(s.name) == lower_name) return &s;
-    }
-    return nullptr;
-  }
+  const Section* FindSection(std::string_view name) const { return ini_.Find(name); }
 
-  void ReadFile();
-  void ScanLines();
   std::optional<Integer> ParseInteger(std::string_view text) const;
   std::uint64_t ParseUnsigned(const Section& s, const std::string& key, const std::string& text,
                               std::uint64_t max, const std::string& expected) const;
@@ -113,98 +99,8 @@ class Loader {
 
   std::filesystem::path path_;
   std::uint8_t node_id_;
-  pt::ptree tree_;
-  std::vector<Section> sections_;
+  IniFile ini_;
 };
-
-std::optional<std::string> Loader::Get(const Section& s, std::string_view key) const {
-  const std::string k = Lower(key);
-  for (const auto& [name, child] : *s.tree) {
-    if (Lower(name) == k) return std::string(Trim(child.data()));
-  }
-  return std::nullopt;
-}
-
-void Loader::ReadFile() {
-  std::ifstream in(path_);
-  if (!in) FailFile("cannot open the file; expected a readable CiA 306 EDS/DCF file");
-  try {
-    pt::read_ini(in, tree_);
-  } catch (const pt::ini_parser_error& e) {
-    FailFile(e.message() + " (INI syntax)", static_cast<int>(e.line()));
-  }
-}
-
-void Loader::ScanLines() {
-  // Boost's ptree keeps no line numbers: find them with a light scan of the same file, using the
-  // same rules as read_ini (trimmed lines, ';' and '#' comments, '[' starts a section).
-  std::ifstream in(path_);
-  std::string line;
-  int line_no = 0;
-  std::string current;
-  std::vector<std::pair<std::string, int>> section_lines;
-  std::vector<std::tuple<std::string, std::string, int>> key_lines;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string_view t = Trim(line);
-    if (t.empty() || t[0] == ';' || t[0] == '#') continue;
-    if (t[0] == '[') {
-      const auto end = t.find(']');
-      current = std::string(Trim(t.substr(1, end - 1)));
-      section_lines.emplace_back(current, line_no);
-      continue;
-    }
-    const auto eq = t.find('=');
-    if (eq == std::string_view::npos) continue;
-    key_lines.emplace_back(current, Lower(Trim(t.substr(0, eq))), line_no);
-  }
-  for (const auto& [name, child] : tree_) {
-    if (child.empty()) {
-      FailFile("key '" + name + "' outside of any section; expected every key below a [section]");
-    }
-    Section s;
-    s.name = name;
-    s.tree = &child;
-    for (const auto& [sname, sline] : section_lines) {
-      if (sname == name) s.line = sline;
-    }
-    for (const auto& [sname, key, kline] : key_lines) {
-      if (sname == name) s.key_lines.emplace_back(key, kline);
-    }
-    // CiA 306 keys are case-insensitive: the same key in two spellings is a duplicate, which
-    // read_ini (case-sensitive) cannot see.
-    std::vector<std::string> seen;
-    for (const auto& [key, value] : child) {
-      const std::string k = Lower(key);
-      if (std::find(seen.begin(), seen.end(), k) != seen.end()) {
-        int first = 0;
-        int second = s.line;
-        for (const auto& [name_lower, key_line] : s.key_lines) {
-          if (name_lower != k) continue;
-          if (first == 0) {
-            first = key_line;
-          } else {
-            second = key_line;
-            break;
-          }
-        }
-        throw EdsError(path_, s.name, key, second,
-                       "given twice (also on line " + std::to_string(first) +
-                           "; keys are case-insensitive); expected each key once");
-      }
-      seen.push_back(k);
-    }
-    for (const Section& other : sections_) {
-      if (Lower(other.name) == Lower(name)) {
-        throw EdsError(path_, name, "", s.line,
-                       "section given twice (also as [" + other.name + "] on line " +
-                           std::to_string(other.line) +
-                           "; section names are case-insensitive); expected each section once");
-      }
-    }
-    sections_.push_back(std::move(s));
-  }
-}
 
 std::optional<Integer> Loader::ParseInteger(std::string_view text) const {
   // [sign] literal | $NODEID | literal + $NODEID | $NODEID + literal
@@ -393,14 +289,15 @@ std::vector<std::uint16_t> Loader::ReadObjectLists() {
   std::vector<std::pair<std::string, std::string>> where;  // section, key of each index
   bool any = false;
   for (const char* list : {"MandatoryObjects", "OptionalObjects", "ManufacturerObjects"}) {
-    const Section* s = FindSection(Lower(list));
+    const Section* s = FindSection(list);
     if (s == nullptr) continue;
     any = true;
     const auto count_text = Require(*s, "SupportedObjects");
     const auto count = ParseUnsigned(*s, "SupportedObjects", count_text, 0xFFFF,
                                      "the number of objects listed (0..65535)");
-    for (const auto& [key, value] : *s->tree) {
-      if (Lower(key) == "supportedobjects") continue;
+    for (const IniKey& entry : s->keys) {
+      const std::string& key = entry.name;
+      if (EqualsIgnoreCase(key, "SupportedObjects")) continue;
       const auto k = ParseInteger(key);
       if (!k || k->hex || k->negative || k->magnitude < 1 || k->magnitude > count) {
         Fail(*s, key,
@@ -435,7 +332,7 @@ std::vector<std::uint16_t> Loader::ReadObjectLists() {
         "[ManufacturerObjects]) naming the objects");
   }
   // Every object section must be listed (and every sub-section must have its object).
-  for (const Section& s : sections_) {
+  for (const Section& s : ini_.Sections()) {
     const std::string n = Lower(s.name);
     if (n.size() < 4 ||
         !std::all_of(n.begin(), n.begin() + 4, [](char c) { return std::isxdigit(c) != 0; })) {
@@ -511,7 +408,7 @@ void Loader::AddEntry(ObjectDictionary& od, const Section& s, const EntrySpec& s
 void Loader::LoadCompact(const Section& s, std::uint16_t index, ObjectType type,
                          const std::string& name, std::uint64_t count, ObjectDictionary& od) const {
   const std::string base = Lower(s.name);
-  for (const Section& other : sections_) {
+  for (const Section& other : ini_.Sections()) {
     const std::string n = Lower(other.name);
     if (n.rfind(base + "sub", 0) == 0) {
       throw EdsError(path_, other.name, "", other.line,
@@ -578,7 +475,7 @@ void Loader::LoadObject(std::uint16_t index, ObjectDictionary& od) const {
   }
   // Sub-sections [IIIIsubS], sorted by sub-index.
   std::vector<std::pair<std::uint8_t, const Section*>> subs;
-  for (const Section& other : sections_) {
+  for (const Section& other : ini_.Sections()) {
     const std::string n = Lower(other.name);
     if (n.rfind(base + "sub", 0) != 0) continue;
     const std::string digits = n.substr(base.size() + 3);
@@ -634,11 +531,10 @@ void Loader::LoadObject(std::uint16_t index, ObjectDictionary& od) const {
 }
 
 EdsDevice Loader::Load() {
-  ReadFile();
-  ScanLines();
+  ini_ = IniFile::Read(path_);
   EdsDevice dev;
-  if (const Section* info = FindSection("deviceinfo")) {
-    for (const auto& [key, value] : *info->tree) dev.device_info[key] = value.data();
+  if (const Section* info = FindSection("DeviceInfo")) {
+    for (const IniKey& key : info->keys) dev.device_info[key.name] = key.value;
   }
   for (const std::uint16_t index : ReadObjectLists()) LoadObject(index, dev.od);
   return dev;

@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// CiA 306 electronic data sheet (EDS / DCF) loader: builds an ObjectDictionary from an INI file.
+/// CiA 306 electronic data sheet (EDS / DCF) loader: builds an ObjectDictionary from an INI file
+/// read by IniFile (ini_file.hpp); this layer applies the CiA 306 rules to its sections and keys.
 ///
 /// What is read:
 /// - [MandatoryObjects], [OptionalObjects], [ManufacturerObjects]: SupportedObjects=N and keys
@@ -31,8 +32,9 @@
 /// Every error throws EdsError whose what() reads
 /// `<file>:<line>: [<section>] <key>: <what was found>; expected <what>` where <line> is the line
 /// of the key (or of the section header when the key is missing); parts that do not apply are
-/// left out. Errors Boost.PropertyTree's INI parser reports (a line without '=', an unmatched
-/// '[', a duplicate key or section of identical spelling) read `<file>:<line>: <parser message>`.
+/// left out. That holds for the INI syntax errors too (a line without '=', an unmatched '[', a key
+/// before any section, a duplicate key or section in any spelling), which IniFile (ini_file.hpp)
+/// reports while reading the file, once, before the CiA 306 rules here are applied.
 
 #include <cstdint>
 #include <filesystem>
