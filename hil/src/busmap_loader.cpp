@@ -9,6 +9,8 @@
 #include <sstream>
 
 #include "exo/hil/bus_map.hpp"
+#include "exo/hil/canopen/pdo.hpp"
+#include "exo/hil/cia402/objects.hpp"
 #include "exo/hil/hex_text.hpp"
 
 namespace exo::hil {
@@ -281,9 +283,15 @@ BusMap DefaultBusMap() {
   BusMap m;
   m.buses.push_back({"vcan0", 1000000});
   DrivePdos pdos;
-  pdos.rpdo[0] = PdoLayout{1, {0x60400010U, 0x60710010U}};
-  pdos.tpdo[0] = PdoLayout{1, {0x60410010U, 0x60640020U, 0x60770010U}};
-  pdos.tpdo[1] = PdoLayout{1, {0x606C0020U}};
+  using canopen::MappingWord;
+  namespace idx = cia402::idx;
+  pdos.rpdo[0] =
+      PdoLayout{1, {MappingWord(idx::kControlword, 0, 16), MappingWord(idx::kTargetTorque, 0, 16)}};
+  pdos.tpdo[0] =
+      PdoLayout{1,
+                {MappingWord(idx::kStatusword, 0, 16), MappingWord(idx::kPositionActual, 0, 32),
+                 MappingWord(idx::kTorqueActual, 0, 16)}};
+  pdos.tpdo[1] = PdoLayout{1, {MappingWord(idx::kVelocityActual, 0, 32)}};
   // Shoulder joints carry the arm: larger motors; wrist joints small ones (see bus_map.yaml).
   constexpr std::array<std::uint32_t, 9> kRated = {300, 300, 300, 300, 200, 200, 50, 50, 50};
   for (std::size_t i = 0; i < kDefaultJoints.size(); ++i) {

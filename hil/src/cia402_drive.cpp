@@ -5,6 +5,8 @@
 
 #include "exo/hil/canopen/eds.hpp"
 #include "exo/hil/canopen/emcy.hpp"
+#include "exo/hil/canopen/objects.hpp"
+#include "exo/hil/canopen/pdo.hpp"
 #include "exo/hil/cia402/drive.hpp"
 #include "exo/hil/cia402/objects.hpp"
 
@@ -60,7 +62,10 @@ void Cia402Drive::Init() {
   if (od_.Find(idx::kTorqueOffset, 0) != nullptr) {
     torque_offset_ = od_.Ref<std::int16_t>(idx::kTorqueOffset, 0);
   }
-  if (od_.Find(0x1400, 5) != nullptr) rpdo1_event_timer_ = od_.Ref<std::uint16_t>(0x1400, 5);
+  const std::uint16_t rpdo1 = canopen::PdoCommIndex(canopen::PdoDirection::kRpdo, 1);
+  if (od_.Find(rpdo1, canopen::pdo_comm_sub::kEventTimer) != nullptr) {
+    rpdo1_event_timer_ = od_.Ref<std::uint16_t>(rpdo1, canopen::pdo_comm_sub::kEventTimer);
+  }
 
   od_.SetWriteHook(idx::kControlword, 0, [this](const canopen::WriteRequest& r) {
     AfterTransitions(sm_.ApplyControlword(canopen::DecodeValue<std::uint16_t>(r.data)));

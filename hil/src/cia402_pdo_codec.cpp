@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "exo/hil/canopen/objects.hpp"
 #include "exo/hil/cia402/pdo_codec.hpp"
 
 namespace exo::hil::cia402 {
@@ -61,10 +62,11 @@ constexpr std::array kKnown = {
 
 // Collapses the PDO parameter ranges onto their first index.
 std::uint16_t Canonical(std::uint16_t index) noexcept {
-  if (index >= 0x1400 && index <= 0x15FF) return 0x1400;
-  if (index >= 0x1600 && index <= 0x17FF) return 0x1600;
-  if (index >= 0x1800 && index <= 0x19FF) return 0x1800;
-  if (index >= 0x1A00 && index <= 0x1BFF) return 0x1A00;
+  namespace co = canopen;
+  if (co::IsRpdoComm(index)) return co::idx::kRpdoCommFirst;
+  if (co::IsRpdoMap(index)) return co::idx::kRpdoMapFirst;
+  if (co::IsTpdoComm(index)) return co::idx::kTpdoCommFirst;
+  if (co::IsTpdoMap(index)) return co::idx::kTpdoMapFirst;
   return index;
 }
 
@@ -122,8 +124,7 @@ std::string DescribeObject(std::uint16_t index, std::uint8_t sub) {
   const KnownObject* k = FindKnownObject(index);
   if (k == nullptr) {
     s += " (unknown object)";
-  } else if (Canonical(index) != index || index == 0x1400 || index == 0x1600 || index == 0x1800 ||
-             index == 0x1A00) {
+  } else if (canopen::IsPdoParameter(index)) {
     const std::uint16_t c = Canonical(index);
     const unsigned n = index - c + 1U;
     const std::string_view name = k->name;  // "RPDO communication parameter"

@@ -6,8 +6,11 @@
 #include <stdexcept>
 #include <utility>
 
+#include "exo/hil/canopen/cob_id.hpp"
 #include "exo/hil/canopen/eds.hpp"
+#include "exo/hil/canopen/objects.hpp"
 #include "exo/hil/canopen/pdo.hpp"
+#include "exo/hil/cia402/objects.hpp"
 #include "exo/hil/cia402/state_machine.hpp"
 #include "exo/hil/hex_text.hpp"
 
@@ -19,8 +22,6 @@ using canopen::SdoAbortCode;
 using canopen::SdoClientState;
 
 constexpr std::uint32_t kCia402Profile = 0x0192;
-constexpr std::int8_t kModeCst = 10;
-constexpr std::uint32_t kPdoInvalid = 0x80000000U;
 
 std::string Ms(std::int64_t ns) { return std::to_string(ns / 1'000'000) + " ms"; }
 
@@ -30,12 +31,13 @@ struct Upload {
   std::uint8_t sub;
   bool optional;  // an abort is tolerated (the object is not mandatory)
 };
-constexpr std::array<Upload, 6> kIdentify = {{{0x1000, 0, false},
-                                              {0x1018, 1, false},
-                                              {0x1018, 2, false},
-                                              {0x1018, 3, true},
-                                              {0x1008, 0, true},
-                                              {0x6076, 0, false}}};
+constexpr std::array<Upload, 6> kIdentify = {
+    {{canopen::idx::kDeviceType, 0, false},
+     {canopen::idx::kIdentity, canopen::identity_sub::kVendorId, false},
+     {canopen::idx::kIdentity, canopen::identity_sub::kProductCode, false},
+     {canopen::idx::kIdentity, canopen::identity_sub::kRevision, true},
+     {canopen::idx::kDeviceName, 0, true},
+     {cia402::idx::kRatedTorque, 0, false}}};
 
 /// 0x60C2: mantissa (u8) and power-of-ten exponent of the cycle period, e.g. 12 500 us ->
 /// 125 x 10^-4 s, 1 000 us -> 1 x 10^-3 s. A period whose mantissa needs more than 8 bits and has
@@ -89,13 +91,15 @@ void CheckPdoLayouts(const DriveEntry& d, const canopen::ObjectDictionary& image
         throw std::invalid_argument(msg);
       }
       for (const std::uint32_t w : layout->mapping) {
-        controlword = controlword || (rx && w == 0x60400010U);
+        controlword =
+            controlword || (rx && w == canopen::MappingWord(cia402::idx::kControlword, 0, 16));
       }
     }
   }
   const auto& tpdo1 = d.pdos.tpdo[0];
   const bool statusword = tpdo1 && std::find(tpdo1->mapping.begin(), tpdo1->mapping.end(),
-                                             0x60410010U) != tpdo1->mapping.end();
+                                             canopen::MappingWord(cia402::idx::kStatusword, 0,
+                                                                  16)) != tpdo1->mapping.end();
   if (!statusword || !controlword) {
     throw std::invalid_argument(
         who +
@@ -214,8 +218,8 @@ void DriveBringup::Fail(std::uint8_t node, std::string reason) {
 
 void DriveBringup::CommandSafeState() noexcept {
   for (auto& n : nodes_) {
-    n->image->Set<std::uint16_t>(0x6040, 0, 0x0000);
-    n->image->Set<std::int16_t>(0x6071, 0, 0);
+    n->image->Set<std::uint16_t>(cia402::idx::kControlword, 0, 0x0000);
+    n->image->Set<std::int16_t>(cia402::idx::kTargetTorque, 0, 0);
     n->last_cw = 0;
   }
 }
@@ -244,7 +248,7 @@ void DriveBringup::StepIdentify(NodeRun& n, std::int64_t now_ns) {
       ++n.upload;
       continue;
     }
-    if (u.index == 0x1008) {
+    if (u.index == canopen::idx::kDeviceName) {
       const auto d = sdo->Data();
       id.device_name.assign(d.begin(), d.end());
       while (!id.device_name.empty() && id.device_name.back() == '\0') id.device_name.pop_back();
@@ -256,18 +260,22 @@ void DriveBringup::StepIdentify(NodeRun& n, std::int64_t now_ns) {
                          " did not answer with 4 bytes (UNSIGNED32 expected)");
         return;
       }
-      if (u.index == 0x1000) id.device_type = *v;
-      if (u.index == 0x1018 && u.sub == 1) id.vendor_id = *v;
-      if (u.index == 0x1018 && u.sub == 2) id.product_code = *v;
-      if (u.index == 0x1018 && u.sub == 3) id.revision = *v;
-      if (u.index == 0x6076) id.rated_torque_mnm = *v;
+      using canopen::identity_sub::kProductCode;
+      using canopen::identity_sub::kRevision;
+      using canopen::identity_sub::kVendorId;
+      const bool identity = u.index == canopen::idx::kIdentity;
+      if (u.index == canopen::idx::kDeviceType) id.device_type = *v;
+      if (identity && u.sub == kVendorId) id.vendor_id = *v;
+      if (identity && u.sub == kProductCode) id.product_code = *v;
+      if (identity && u.sub == kRevision) id.revision = *v;
+      if (u.index == cia402::idx::kRatedTorque) id.rated_torque_mnm = *v;
     }
     sdo->Reset();
     ++n.upload;
   }
 
   // Every upload is in: check what the drive says it is against its EDS.
-  const auto eds_type = n.image->Get<std::uint32_t>(0x1000, 0).value_or(0);
+  const auto eds_type = n.image->Get<std::uint32_t>(canopen::idx::kDeviceType, 0).value_or(0);
   if ((id.device_type & 0xFFFFU) != kCia402Profile) {
     Fail(n.node, "device type " + HexText(id.device_type, 8) +
                      " is not a CiA 402 drive (expected profile 0x0192 in the low 16 bits)");
@@ -278,8 +286,12 @@ void DriveBringup::StepIdentify(NodeRun& n, std::int64_t now_ns) {
                      HexText(eds_type, 8) + ", " + n.entry.eds + ")");
     return;
   }
-  const auto eds_vendor = n.image->Get<std::uint32_t>(0x1018, 1).value_or(0);
-  const auto eds_product = n.image->Get<std::uint32_t>(0x1018, 2).value_or(0);
+  const auto eds_vendor =
+      n.image->Get<std::uint32_t>(canopen::idx::kIdentity, canopen::identity_sub::kVendorId)
+          .value_or(0);
+  const auto eds_product =
+      n.image->Get<std::uint32_t>(canopen::idx::kIdentity, canopen::identity_sub::kProductCode)
+          .value_or(0);
   if (eds_vendor != 0 && id.vendor_id != eds_vendor) {
     Fail(n.node, "vendor id " + HexText(id.vendor_id, 8) + " differs from its EDS (" +
                      HexText(eds_vendor, 8) + ")");
@@ -310,11 +322,12 @@ void DriveBringup::QueueConfiguration(NodeRun& n) {
   // 0x1017 first: the master's consumer (3 periods) runs from the boot-up on, and a drive whose
   // EDS default is 0 sends no heartbeat until told to.
   std::vector<SdoWriteItem> writes = {
-      {0x1017, 0, options_.drive_heartbeat_ms, 2},
-      {0x6060, 0, static_cast<std::uint8_t>(kModeCst), 1},
-      {0x60C2, 1, period_value, 1},
-      {0x60C2, 2, static_cast<std::uint8_t>(period_exp), 1},
-      {0x6007, 0, static_cast<std::uint16_t>(options_.abort_connection_option), 2},
+      {canopen::idx::kProducerHeartbeat, 0, options_.drive_heartbeat_ms, 2},
+      {cia402::idx::kModesOfOperation, 0, static_cast<std::uint8_t>(cia402::mode::kCst), 1},
+      {cia402::idx::kInterpolationPeriod, 1, period_value, 1},
+      {cia402::idx::kInterpolationPeriod, 2, static_cast<std::uint8_t>(period_exp), 1},
+      {cia402::idx::kAbortConnectionOption, 0,
+       static_cast<std::uint16_t>(options_.abort_connection_option), 2},
   };
   if (options_.master_node_id != 0 && options_.master_heartbeat_ms != 0) {
     const std::uint32_t timeout_ms = options_.heartbeat_timeout_ms != 0
@@ -322,16 +335,19 @@ void DriveBringup::QueueConfiguration(NodeRun& n) {
                                          : 3U * options_.master_heartbeat_ms;
     const std::uint32_t consumer =
         static_cast<std::uint32_t>(options_.master_node_id) << 16U | timeout_ms;  // <= 0xFFFF
-    writes.push_back({0x1016, 1, consumer, 4});
+    writes.push_back({canopen::idx::kConsumerHeartbeat, 1, consumer, 4});
   }
   // PDOs the EDS has on but the bus map does not use are switched off (COB-ID bit 31).
   for (unsigned i = 0; i < 4; ++i) {
     for (const bool rx : {true, false}) {
       const auto& layout = rx ? n.entry.pdos.rpdo[i] : n.entry.pdos.tpdo[i];
-      const auto comm = static_cast<std::uint16_t>((rx ? 0x1400 : 0x1800) + i);
+      const std::uint16_t comm =
+          canopen::PdoCommIndex(rx ? PdoDirection::kRpdo : PdoDirection::kTpdo, i + 1);
       if (layout) continue;
-      const auto cob = n.image->Get<std::uint32_t>(comm, 1);
-      if (cob && (*cob & kPdoInvalid) == 0U) writes.push_back({comm, 1, *cob | kPdoInvalid, 4});
+      const auto cob = n.image->Get<std::uint32_t>(comm, canopen::pdo_comm_sub::kCobId);
+      if (cob && (*cob & canopen::kCobIdInvalid) == 0U) {
+        writes.push_back({comm, canopen::pdo_comm_sub::kCobId, *cob | canopen::kCobIdInvalid, 4});
+      }
     }
   }
   for (const SdoWriteItem& w : writes) {
@@ -425,7 +441,7 @@ BringupPhase DriveBringup::Step(std::int64_t now_ns) {
         if (n->step == NodeRun::Step::kVerify) {
           canopen::SdoClient* sdo = master_.Sdo(n->node);
           if (!n->upload_started) {
-            n->upload_started = sdo->StartUpload(0x6061, 0, now_ns);
+            n->upload_started = sdo->StartUpload(cia402::idx::kModesDisplay, 0, now_ns);
           } else if (sdo->State() != SdoClientState::kBusy) {
             n->upload_started = false;
             const auto mode = sdo->Value<std::int8_t>();
@@ -436,7 +452,7 @@ BringupPhase DriveBringup::Step(std::int64_t now_ns) {
               Fail(n->node, "SDO upload of 0x6061 failed: " + std::string(canopen::ToString(code)));
               return phase_;
             }
-            if (!mode || *mode != kModeCst) {
+            if (!mode || *mode != cia402::mode::kCst) {
               Fail(n->node, "modes of operation display 0x6061 = " +
                                 (mode ? std::to_string(*mode) : std::string("?")) +
                                 " after writing 0x6060 = 10 (cyclic synchronous torque)");
@@ -471,7 +487,7 @@ BringupPhase DriveBringup::Step(std::int64_t now_ns) {
         phase_ = BringupPhase::kEnabling;
         phase_start_ns_ = now_ns;
         for (auto& n : nodes_) {
-          n->image->Set<std::int16_t>(0x6071, 0, 0);
+          n->image->Set<std::int16_t>(cia402::idx::kTargetTorque, 0, 0);
           n->tpdo1_at_cycle = master_.TpdoStatus(n->node, 1).received;
         }
         return Step(now_ns);
@@ -500,7 +516,8 @@ BringupPhase DriveBringup::Step(std::int64_t now_ns) {
           return phase_;
         }
         const bool have_status = master_.TpdoStatus(n->node, 1).received > 0;
-        const std::uint16_t sw = n->image->Get<std::uint16_t>(0x6041, 0).value_or(0);
+        const std::uint16_t sw =
+            n->image->Get<std::uint16_t>(cia402::idx::kStatusword, 0).value_or(0);
         identities_[n->identity_index].statusword = sw;
         const auto state = cia402::StateFromStatusword(sw);
         if (have_status && state == cia402::State::kFault && !options_.allow_fault_reset) {
@@ -515,7 +532,7 @@ BringupPhase DriveBringup::Step(std::int64_t now_ns) {
         const std::uint16_t cw =
             have_status ? cia402::NextControlword(sw, n->last_cw, {options_.allow_fault_reset})
                         : std::uint16_t{0x0000};
-        n->image->Set<std::uint16_t>(0x6040, 0, cw);
+        n->image->Set<std::uint16_t>(cia402::idx::kControlword, 0, cw);
         n->last_cw = cw;
       }
       if (all) {
@@ -524,7 +541,8 @@ BringupPhase DriveBringup::Step(std::int64_t now_ns) {
       }
       if (in_phase > options_.enable_timeout_ns) {
         for (auto& n : nodes_) {
-          const std::uint16_t sw = n->image->Get<std::uint16_t>(0x6041, 0).value_or(0);
+          const std::uint16_t sw =
+              n->image->Get<std::uint16_t>(cia402::idx::kStatusword, 0).value_or(0);
           const auto state = cia402::StateFromStatusword(sw);
           if (state != cia402::State::kOperationEnabled) {
             Fail(n->node, "not in Operation enabled within " + Ms(options_.enable_timeout_ns) +

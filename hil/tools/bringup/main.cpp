@@ -9,6 +9,7 @@
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
 #include "exo/hil/canopen/master.hpp"
+#include "exo/hil/cia402/objects.hpp"
 #include "exo/hil/cia402/state_machine.hpp"
 #include "exo/hil/drive_bringup.hpp"
 #include "exo/hil/hex_text.hpp"
@@ -207,7 +208,8 @@ int main(int argc, char** argv) {
   bringup->CommandSafeState();
   const auto all_disabled = [&] {
     for (const DriveIdentity& d : bringup->Drives()) {
-      const auto sw = bringup->Image(d.node)->Get<std::uint16_t>(0x6041, 0).value_or(0);
+      const auto sw =
+          bringup->Image(d.node)->Get<std::uint16_t>(cia402::idx::kStatusword, 0).value_or(0);
       const auto s = cia402::StateFromStatusword(sw);
       if (s == cia402::State::kOperationEnabled || s == cia402::State::kQuickStopActive) {
         return false;

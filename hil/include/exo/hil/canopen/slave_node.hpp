@@ -3,6 +3,15 @@
 /// A CANopen CiA 301 slave (NMT slave, SDO server, PDOs, SYNC, EMCY, heartbeat producer and
 /// consumer) over an ObjectDictionary. The CiA 402 drive and the F/T emulators build on it.
 ///
+/// Structure: SlaveNode composes one part per service, each with its own header and tests:
+/// NmtSlave (nmt_slave.hpp: the NMT state and commands), HeartbeatProducer
+/// (heartbeat_producer.hpp: boot-up and heartbeat frames), EmcyProducer (emcy_producer.hpp:
+/// 0x1001, 0x1003, 0x603F and the EMCY frames), PdoService (pdo_service.hpp: RPDOs and TPDOs
+/// and the writes to their parameters), SdoServer (sdo.hpp) and HeartbeatConsumer (nmt.hpp).
+/// SlaveNode itself routes frames and SDO writes to them, carries out NMT transitions across
+/// them, and serves SYNC (0x1005, 0x1006, 0x1019), 0x1016 with 0x1029 and the communication
+/// error bit of 0x1001 that heartbeat, SYNC and PDO errors share.
+///
 /// Threading and time: single-threaded. The owner feeds every received frame to HandleFrame() and
 /// calls Poll() regularly (at least every millisecond for 1 ms heartbeat resolution); both take
 /// the current time on one monotonic clock [ns] and are real-time safe (noexcept, no allocation).
@@ -36,7 +45,7 @@
 ///
 /// NMT: Start() is power-on: the node initialises, sends its boot-up frame (0x700+id, 0x00) and
 /// enters pre-operational. NMT commands (DLC 2, node 0 or our id) switch states; reset node
-/// restores 0x1000..0x9FFF to their power-on values, reset communication 0x1000..0x1FFF, and both
+/// restores 0x1000..0xFFFF to their power-on values, reset communication 0x1000..0x1FFF, and both
 /// then boot up again. NMT frames with DLC != 2 or an unknown command are dropped and counted.
 /// Stopped serves NMT and heartbeat only; pre-operational adds SDO, SYNC, EMCY; operational adds
 /// PDOs.
@@ -187,6 +196,8 @@ class SlaveNode {
 
   [[nodiscard]] NmtState State() const noexcept;
   [[nodiscard]] std::uint8_t NodeId() const noexcept;
+  /// The counters, gathered from the parts at each call (the reference stays valid; its values
+  /// are those of the latest call).
   [[nodiscard]] const SlaveStats& Stats() const noexcept;
   /// The heartbeat consumer (slots per producer node, its own counters).
   [[nodiscard]] const HeartbeatConsumer& Consumer() const noexcept;
