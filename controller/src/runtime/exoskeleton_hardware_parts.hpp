@@ -11,19 +11,21 @@
 
 #include "exo/controller/runtime/exoskeleton_hardware.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
+#include "exo/hil/cia402/objects.hpp"
 #include "exo/hil/cia402/state_machine.hpp"
 #include "exo/hil/hex_text.hpp"
 
 namespace exo::controller {
 namespace hardware_detail {
 
-inline constexpr std::uint16_t kStatusword = 0x6041;
-inline constexpr std::uint16_t kPosition = 0x6064;
-inline constexpr std::uint16_t kVelocity = 0x606C;
-inline constexpr std::uint16_t kTorqueActual = 0x6077;
-inline constexpr std::uint16_t kControlword = 0x6040;
-inline constexpr std::uint16_t kTargetTorque = 0x6071;
-inline constexpr std::uint16_t kMaxTorque = 0x6072;
+// The drive objects this interface reads and writes (CiA 402, exo/hil/cia402/objects.hpp).
+inline constexpr std::uint16_t kStatusword = hil::cia402::idx::kStatusword;
+inline constexpr std::uint16_t kPosition = hil::cia402::idx::kPositionActual;
+inline constexpr std::uint16_t kVelocity = hil::cia402::idx::kVelocityActual;
+inline constexpr std::uint16_t kTorqueActual = hil::cia402::idx::kTorqueActual;
+inline constexpr std::uint16_t kControlword = hil::cia402::idx::kControlword;
+inline constexpr std::uint16_t kTargetTorque = hil::cia402::idx::kTargetTorque;
+inline constexpr std::uint16_t kMaxTorque = hil::cia402::idx::kMaxTorque;
 inline constexpr std::uint16_t kCwQuickStop = 0x0002;
 inline constexpr std::uint16_t kCwDisableVoltage = 0x0000;
 
