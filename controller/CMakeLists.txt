@@ -17,7 +17,7 @@ exo_target_warnings(exo_controller)
 
 # exo-controller: the controller binary (runtime/: bus, cycle, log; docs/controller.md). It runs
 # unchanged on exo-sim over vcan and on the real exoskeleton; it must link neither Bullet nor
-# exo::sim (tests/controller checks the built file).
+# exo::sim (tests/controller/runtime checks the built file).
 add_executable(exo_controller_bin tools/exo_controller.cpp)
 set_target_properties(exo_controller_bin PROPERTIES OUTPUT_NAME exo-controller)
 target_link_libraries(exo_controller_bin PRIVATE exo::controller)

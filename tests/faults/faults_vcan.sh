@@ -76,7 +76,7 @@ run() {
     kill "$sim" "$cap" 2>/dev/null; wait "$sim" "$cap" 2>/dev/null; return
   fi
   # Heartbeat loss 5 s, frames and SDO answers waited for 2 s / 3 s: User-Mode Linux on a loaded
-  # machine stalls processes for seconds (docs/controller.md; as tests/controller).
+  # machine stalls processes for seconds (docs/controller.md; as tests/controller/runtime).
   local t0 rc=0
   t0=$(date +%s.%N)
   "$ctl_bin" --config config/controller.yaml --can vcan0 --lock-step --cycles "$cycles" \

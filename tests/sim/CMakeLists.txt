@@ -7,3 +7,8 @@ target_link_libraries(exo_sim_tests PRIVATE exo::sim exo::model GTest::gmock GTe
 target_compile_definitions(exo_sim_tests PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 exo_target_warnings(exo_sim_tests)
 gtest_discover_tests(exo_sim_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+
+# The simulated person (sim/src/human_*, include/exo/sim/human) and the devices on the bus
+# (sim/src/device_*, include/exo/sim/devices, exo-sim).
+add_subdirectory(human)
+add_subdirectory(devices)

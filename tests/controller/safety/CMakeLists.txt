@@ -1,5 +1,4 @@
-# Safety suite (issue 5 items 3 and 9): exo::controller's signal chain (tare, Butterworth
-# low-pass, differentiation) and the safety supervisor. The shared allocation counter
+# Safety suite: exo::controller's safety supervisor (controller/src/safety). The shared allocation counter
 # (tests/testing) replaces operator new in this executable so the real-time calls can be shown not to allocate.
 file(GLOB EXO_SAFETY_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(exo_safety_tests ${EXO_SAFETY_TEST_SOURCES})

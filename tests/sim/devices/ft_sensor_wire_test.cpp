@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "../controller/runtime_bench.hpp"
-#include "../sim/sim_test_util.hpp"
+#include "../../controller/runtime/runtime_bench.hpp"
+#include "../sim_test_util.hpp"
 #include "capture_sink.hpp"
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/candump_log.hpp"
