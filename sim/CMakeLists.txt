@@ -30,5 +30,7 @@ add_subdirectory(tools)
 
 # The joint constraint solver's small fixed-size loops (3-vectors, 9 x 9 factors) run every
 # sub-step; -O3 unrolls them (134 k -> 131 k instructions per full-scene step, scripts/bench-sim-step
-# --instructions). Same IEEE results: no fast-math, and x86-64 has no FMA contraction here.
-set_source_files_properties(src/joint_constraint_solver.cpp PROPERTIES COMPILE_OPTIONS -O3)
+# --instructions). Same IEEE results: no fast-math, and x86-64 has no FMA contraction here. The
+# adapter, its mass matrix (with the shared CRBA, a header of exo::model) and the numeric solver.
+set_source_files_properties(src/joint_constraint_solver.cpp src/multibody_mass_matrix.cpp
+                            src/box_constrained_solver.cpp PROPERTIES COMPILE_OPTIONS -O3)

@@ -2,15 +2,19 @@
 /// @file
 /// Rigid-body dynamics of a Model: M(q) qdd + h(q, qd) + g(q) = tau, with M the joint-space
 /// mass matrix, h the Coriolis and centrifugal torques and g the gravity torques (the torques
-/// that hold the tree still against gravity). Recursive Newton-Euler (RNEA) and the composite
-/// rigid body algorithm (CRBA), in body coordinates (Featherstone, Rigid Body Dynamics
-/// Algorithms, 2008, ch. 5 and 6; Luh, Walker and Paul 1980).
+/// that hold the tree still against gravity). Recursive Newton-Euler (RNEA) in body coordinates
+/// and the composite rigid body algorithm (CRBA) in world coordinates (Featherstone, Rigid Body
+/// Dynamics Algorithms, 2008, ch. 5 and 6; Luh, Walker and Paul 1980). The CRBA is the project's
+/// one implementation (composite_rigid_body.hpp), shared with the simulator's Bullet bodies.
 ///
 /// Real-time safe: noexcept, no allocation. Every function runs ForwardKinematics() itself, so
 /// data's kinematics afterwards belong to the q passed in.
 
 #include <Eigen/Core>
+#include <cstddef>
+#include <span>
 
+#include "exo/model/composite_rigid_body.hpp"
 #include "exo/model/kinematics.hpp"
 #include "exo/model/model.hpp"
 
@@ -63,56 +67,33 @@ void RneaPass(const Model<N>& model, Data<N>& data, const typename Model<N>::Joi
   }
 }
 
-/// CRBA on the kinematics already in `data`: fills data.mass_matrix.
+/// CRBA on the kinematics already in `data`: fills data.mass_matrix. The bodies' spatial
+/// inertias and joint motion subspaces in the world frame (from FK's rotation_world,
+/// position_world and axis_world), then the project's one composite-rigid-body implementation
+/// (composite_rigid_body.hpp), which exo::sim's MultiBodyMassMatrix() feeds from Bullet.
 template <int N>
 void CrbaPass(const Model<N>& model, Data<N>& data) noexcept {
   for (int i = 0; i < N; ++i) {
     const BodyParameters& b = model.body(i);
-    data.composite_mass[i] = b.mass;
-    data.composite_first[i] = b.first_moment;
-    data.composite_inertia[i] = b.inertia_origin;
+    const Eigen::Matrix3d& r = data.rotation_world[i];
+    const Eigen::Vector3d& o = data.position_world[i];
+    const Eigen::Vector3d c = o + r * b.com;  // centre of mass in world [m]
+    // About the world origin: R I_com R^T + m ((c.c) 1 - c c^T) (parallel axis).
+    Eigen::Matrix3d rot = r * b.inertia_com * r.transpose();
+    rot += b.mass * (c.squaredNorm() * Eigen::Matrix3d::Identity() - c * c.transpose());
+    const Eigen::Vector3d& w = data.axis_world[i];
+    const Eigen::Vector3d v = o.cross(w);  // the joint axis passes through o
+    CrbaLink& link = data.crba_links[static_cast<std::size_t>(i)];
+    link.parent = b.parent;
+    link.dof = i;
+    link.mass = b.mass;
+    link.first = {b.mass * c.x(), b.mass * c.y(), b.mass * c.z()};
+    link.rot = {rot(0, 0), rot(1, 1), rot(2, 2), rot(0, 1), rot(0, 2), rot(1, 2)};
+    link.angular = {w.x(), w.y(), w.z()};
+    link.linear = {v.x(), v.y(), v.z()};
   }
-  // Accumulate each subtree into its parent, expressed about the parent origin:
-  // I_p += R I R^T - [h']x[d]x - [d]x[h']x - m [d]x[d]x with h' = R h (parallel axis).
-  for (int i = N - 1; i >= 0; --i) {
-    const BodyParameters& b = model.body(i);
-    if (b.parent < 0) continue;
-    const Eigen::Matrix3d& r = data.rotation_parent[i];
-    const double m = data.composite_mass[i];
-    const Eigen::Vector3d h = r * data.composite_first[i];
-    const Eigen::Matrix3d dx = Cross(b.tree_translation);
-    const Eigen::Matrix3d hx = Cross(h);
-    data.composite_mass[b.parent] += m;
-    data.composite_first[b.parent] += h + m * b.tree_translation;
-    data.composite_inertia[b.parent] +=
-        r * data.composite_inertia[i] * r.transpose() - hx * dx - dx * hx - m * dx * dx;
-  }
-  for (int j = 0; j < N; ++j) {
-    const BodyParameters& bj = model.body(j);
-    // Spatial force needed for a unit acceleration of joint j, about body j's origin.
-    Eigen::Vector3d f = bj.axis.cross(data.composite_first[j]);
-    Eigen::Vector3d n = data.composite_inertia[j] * bj.axis;
-    data.mass_matrix(j, j) = bj.axis.dot(n);
-    int i = j;
-    while (model.body(i).parent >= 0) {
-      const BodyParameters& bi = model.body(i);
-      const Eigen::Matrix3d& r = data.rotation_parent[i];
-      f = r * f;
-      n = r * n + bi.tree_translation.cross(f);
-      i = bi.parent;
-      data.mass_matrix(i, j) = model.body(i).axis.dot(n);
-      data.mass_matrix(j, i) = data.mass_matrix(i, j);
-    }
-    // Joints that are not ancestors of j do not couple with it.
-    for (int k = 0; k < N; ++k) {
-      const std::uint32_t bit_k = 1U << static_cast<unsigned>(k);
-      const std::uint32_t bit_j = 1U << static_cast<unsigned>(j);
-      if ((bj.ancestors & bit_k) == 0U && (model.body(k).ancestors & bit_j) == 0U) {
-        data.mass_matrix(k, j) = 0.0;
-        data.mass_matrix(j, k) = 0.0;
-      }
-    }
-  }
+  data.mass_matrix.setZero();
+  CompositeRigidBodyMassMatrix(std::span<CrbaLink>(data.crba_links), data.mass_matrix);
 }
 
 }  // namespace detail

@@ -27,6 +27,7 @@
 #include <string_view>
 #include <vector>
 
+#include "exo/model/composite_rigid_body.hpp"
 #include "exo/model/kinematic_tree.hpp"
 
 namespace exo::model {
@@ -157,15 +158,15 @@ struct Data {
   JointVector qdd = JointVector::Zero();          ///< output of ForwardDynamics() [rad/s^2]
 
   // Workspace of the recursive algorithms, body frames.
-  std::array<Eigen::Vector3d, N> omega{};              ///< angular velocity [rad/s]
-  std::array<Eigen::Vector3d, N> omega_dot{};          ///< angular acceleration [rad/s^2]
-  std::array<Eigen::Vector3d, N> accel{};              ///< origin linear acceleration [m/s^2]
-  std::array<Eigen::Vector3d, N> force{};              ///< force on the subtree [N]
-  std::array<Eigen::Vector3d, N> moment{};             ///< moment about the origin [N m]
-  std::array<double, N> composite_mass{};              ///< CRBA subtree mass [kg]
-  std::array<Eigen::Vector3d, N> composite_first{};    ///< CRBA subtree first moment [kg m]
-  std::array<Eigen::Matrix3d, N> composite_inertia{};  ///< CRBA about origin [kg m^2]
-  Eigen::LLT<JointMatrix> llt{N};                      ///< factor of M for ForwardDynamics()
+  std::array<Eigen::Vector3d, N> omega{};      ///< angular velocity [rad/s]
+  std::array<Eigen::Vector3d, N> omega_dot{};  ///< angular acceleration [rad/s^2]
+  std::array<Eigen::Vector3d, N> accel{};      ///< origin linear acceleration [m/s^2]
+  std::array<Eigen::Vector3d, N> force{};      ///< force on the subtree [N]
+  std::array<Eigen::Vector3d, N> moment{};     ///< moment about the origin [N m]
+  /// CRBA table: the bodies' spatial inertias and motion subspaces in world, then their
+  /// subtrees' (composite_rigid_body.hpp).
+  std::array<CrbaLink, N> crba_links{};
+  Eigen::LLT<JointMatrix> llt{N};  ///< factor of M for ForwardDynamics()
 };
 
 // ---------------------------------------------------------------------------------------------

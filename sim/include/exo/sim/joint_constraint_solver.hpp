@@ -26,60 +26,43 @@
 /// the limit by a step's travel first. No row exists while the joint stays clear of its limits,
 /// so a free joint costs two comparisons per sub-step.
 ///
-/// Solution, on the exact inverse mass matrix (the composite-rigid-body M, its Cholesky factor,
-/// the columns of M^-1 of the rows' joints, the rows' coupling A = S M^-1 S^T):
-///   1. principal pivoting: guess which rows sit at a bound from the previous sub-step's
-///      impulses of the same rows, solve the free rows' equations exactly (Cholesky of their
-///      block of A), move a free row that leaves its bounds onto the bound and free a bound
-///      row whose velocity is on the wrong side of its target, repeat: all such rows at once
-///      for 4 rounds, then one per round, the lowest index (Murty's rule; block swaps alone can
-///      cycle), at most 12 + 8 k rounds. A joint's friction and stop rows are never both free
-///      (equal columns): with its stop free, the friction sits at the bound that pushes
-///      towards its own target. Exact when it settles, which is every sub-step of the
-///      benchmark scene and all 1182 solves of JointConstraintSolverTest (last_sweeps() = 0);
-///   2. otherwise projected Gauss-Seidel from the last pivoting iterate until no impulse
-///      changes by more than 1e-12 of the problem's impulse scale in a sweep (at most
-///      max_sweeps sweeps; unconverged_solves() counts the times it stopped there).
+/// Layers: this class is the Bullet-facing adapter. It builds the rows from the drives
+/// (JointDriveModel) and the stops, takes M from MultiBodyMassMatrix() (multibody_mass_matrix.hpp:
+/// the project's one composite-rigid-body implementation, exo/model/composite_rigid_body.hpp, fed
+/// from Bullet's links; that header says why not exo::model's Model), hands both to
+/// BoxConstrainedSolver (box_constrained_solver.hpp: pure numerics, exact principal pivoting on
+/// the rows' coupling A = S M^-1 S^T, projected Gauss-Seidel when pivoting does not settle, at
+/// most max_sweeps sweeps; unconverged_solves() counts the times it stopped there) and applies
+/// the velocity change M^-1 S^T p to the body. Pivoting is warm-started from the previous
+/// sub-step's impulses of the same rows; it settles in every sub-step of the benchmark scene and
+/// in every solve of JointConstraintSolverTest (last_sweeps() = 0). With its stop row free, a
+/// joint's friction row sits at the bound that pushes towards its own target (the two rows'
+/// columns are equal). A joint that the impulses of other rows carry across a limit it was not
+/// predicted to reach gets its stop row and the problem is solved again (at most once per stop).
 /// A sub-step whose M is not positive definite or whose velocities or impulses are not finite
 /// applies no impulse (skipped_solves() counts them); Solve() never throws.
-/// Then the velocity change M^-1 S^T p is applied to the body. The same formulation as
-/// Bullet's joint motors (impulse limit) and joint limits (unilateral), which its
-/// btMultiBodyConstraintSolver iterates for a fixed number of sweeps after setting each row up
-/// with one O(links) pass; here the O(n^3) set-up is shared by all rows and n <= 16.
+///
+/// The same formulation as Bullet's joint motors (impulse limit) and joint limits (unilateral),
+/// which its btMultiBodyConstraintSolver iterates for a fixed number of sweeps after setting each
+/// row up with one O(links) pass; here the O(n^3) set-up is shared by all rows and n <= 16.
 ///
 /// Construction is configuration (throws std::runtime_error naming what is wrong); Solve() is
 /// noexcept and allocates nothing.
 
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 
-#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "exo/sim/box_constrained_solver.hpp"
+#include "exo/sim/multibody_mass_matrix.hpp"
+
 namespace exo::sim {
 
 class JointDriveModel;
-
-/// Most degrees of freedom of a body JointConstraintSolver and MultiBodyMassMatrix handle.
-inline constexpr int kMaxSolverDofs = 16;
-/// Joint-space matrix of at most kMaxSolverDofs rows and columns, no heap.
-using DofMatrix =
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxSolverDofs, kMaxSolverDofs>;
-using DofVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxSolverDofs, 1>;
-
-/// Joint-space mass matrix M(q) [kg m^2] of a fixed-base btMultiBody with revolute and fixed
-/// links, from Bullet's own link parameters (masses, principal inertias, joint axes) and its
-/// cached joint transforms (btMultibodyLink::m_cachedRotParentToThis, m_cachedRVector: current
-/// after setJointPos or a step's position update): the composite-rigid-body algorithm
-/// (Featherstone 2008, ch. 6) in Bullet's link frames (centre of mass, principal axes), with
-/// spatial inertias kept as (mass, first moment, 3x3 rotational inertia) and transformed by
-/// the parallel-axis theorem; rows and columns in Bullet's dof order (m_dofOffset). `m` is
-/// resized to getNumDofs() (at most kMaxSolverDofs; larger bodies give an empty matrix).
-/// Noexcept, no allocation.
-void MultiBodyMassMatrix(const btMultiBody& body, DofMatrix& m) noexcept;
 
 /// A joint's hard stops.
 struct JointStop {
@@ -133,55 +116,40 @@ class JointConstraintSolver {
   }
 
  private:
-  struct Row {
+  /// What a row of the numeric problem stands for (same index as the solver's row).
+  struct RowSource {
+    int drive = -1;  // index into drives_, or -1
+    int stop = -1;   // index into stops_, or -1
+  };
+  /// Per row of the coming sub-step: where it comes from and its bounds, target, warm start.
+  struct RowSpec {
     int dof = 0;      // Bullet dof index
     double lo = 0.0;  // impulse bounds [N m s]
     double hi = 0.0;
     double target = 0.0;  // end-of-step joint velocity aimed at [rad/s]
-    double impulse = 0.0;
-    int drive = -1;  // index into drives_, or -1
-    int stop = -1;   // index into stops_, or -1
-    int twin = -1;   // the other row on the same joint (friction and stop), or -1
+    double warm = 0.0;    // initial impulse [N m s]
   };
-  /// Adds the rows of the coming sub-step; returns their number.
+  /// Collects the rows of the coming sub-step into specs_ / sources_; returns their number.
   int BuildRows(double dt) noexcept;
-  /// Adds row k for stop `stop` (and increments k) when its joint is at or past a limit or
-  /// would cross one at `velocity` [rad/s] within `dt`; false when it needs none.
-  bool AddStopRow(int stop, double velocity, double dt, int& k) noexcept;
-  /// Column of M^-1, coupling with rows 0..r and velocity without impulses of row r.
-  void PrepareRow(int n, int r) noexcept;
-  /// Projected Gauss-Seidel from the rows' current impulses (see the file comment); false when
-  /// it stopped at max_sweeps before its tolerance.
-  bool SolveIterative(int k) noexcept;
+  /// Writes row k's spec for stop `stop` when its joint is at or past a limit or would cross one
+  /// at `velocity` [rad/s] within `dt`; false when it needs none.
+  bool StopRow(int stop, double velocity, double dt, int k) noexcept;
+  /// Hands row r of specs_ to the numeric solver (v0: the joint's velocity now).
+  void AddRow(int r) noexcept;
   /// Gives up this sub-step's rows (no impulse applied, warm starts cleared) and counts it.
   void Skip(int k) noexcept;
-  /// Cholesky factor of mass_ into chol_ (lower); false when M is not positive definite.
-  bool Factor(int n) noexcept;
-  /// Column `dof` of M^-1 into column `c` of columns_.
-  void InverseColumn(int n, int dof, int c) noexcept;
-  /// Exact solution by principal pivoting from the warm start's active set; false when it does
-  /// not settle (then Solve() iterates).
-  bool SolveActiveSet(int k) noexcept;
 
+  static constexpr int kMaxRows = BoxConstrainedSolver::kMaxRows;
   btMultiBody* body_;
   std::vector<JointDriveModel*> drives_;
   std::vector<int> drive_dof_;
   std::vector<JointStop> stops_;
   std::vector<int> stop_dof_;
   JointSolverParams params_;
-  static constexpr int kMaxRows = 2 * kMaxSolverDofs;
-  static constexpr std::size_t kDofs = kMaxSolverDofs;
-  static constexpr std::size_t kRows = kMaxRows;
+  BoxConstrainedSolver solver_;
   DofMatrix mass_;
-  std::array<double, kDofs * kDofs> chol_{};         // L, row-major, lower
-  std::array<double, kMaxSolverDofs> inv_diag_{};    // 1 / L(i, i)
-  std::array<double, kRows * kDofs> columns_{};      // per row: its column of M^-1
-  std::array<double, kRows * kRows> coupling_{};     // A = S M^-1 S^T, row-major
-  std::array<double, kRows * kRows> free_factor_{};  // Cholesky of the free rows' A
-  std::array<double, kMaxRows> pivot_impulse_{};     // the pivoting's iterate
-  std::array<Row, kMaxRows> rows_{};
-  std::array<double, kMaxRows> v0_{};        // rows' joint velocities without impulses
-  std::array<double, kMaxRows> velocity_{};  // rows' joint velocities during the iteration
+  std::array<RowSpec, kMaxRows> specs_{};
+  std::array<RowSource, kMaxRows> sources_{};
   std::vector<double> drive_warm_;    // per drive: impulse of the last sub-step's row (0: none)
   std::vector<double> stop_impulse_;  // per stop: impulse of the last sub-step's row (0: none)
   std::vector<int> stop_row_;         // per stop: its row in this sub-step, or -1
