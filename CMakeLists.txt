@@ -38,7 +38,9 @@ if(EXO_BUILD_BENCHMARKS)
 endif()
 
 # One library per folder; dependency direction sim -> model + hil, controller -> model + hil,
-# never controller <-> sim, model -> nothing of ours (docs/architecture.md).
+# never controller <-> sim, model -> nothing of ours (docs/architecture.md). cli/ (exo::cli, the
+# tools' option parsing on CLI11) uses nothing of ours and only the tools link it.
+add_subdirectory(cli)
 add_subdirectory(hil)
 foreach(part model controller sim)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${part}/CMakeLists.txt)

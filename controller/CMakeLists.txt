@@ -20,7 +20,7 @@ exo_target_warnings(exo_controller)
 # exo::sim (tests/controller checks the built file).
 add_executable(exo_controller_bin tools/exo_controller.cpp)
 set_target_properties(exo_controller_bin PROPERTIES OUTPUT_NAME exo-controller)
-target_link_libraries(exo_controller_bin PRIVATE exo::controller)
+target_link_libraries(exo_controller_bin PRIVATE exo::controller exo::cli)
 exo_target_warnings(exo_controller_bin)
 
 

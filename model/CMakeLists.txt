@@ -19,5 +19,5 @@ exo_target_warnings(exo_model)
 
 # exo-make-arm: writes the URDF of a subject's arm (config/subjects.yaml).
 add_executable(exo-make-arm tools/make_arm.cpp)
-target_link_libraries(exo-make-arm PRIVATE exo::model)
+target_link_libraries(exo-make-arm PRIVATE exo::model exo::cli)
 exo_target_warnings(exo-make-arm)

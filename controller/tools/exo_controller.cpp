@@ -5,11 +5,13 @@
 // docs/controller.md.
 #include <cstdio>
 #include <iostream>
-#include <sstream>
+#include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "exo/cli/tool_options.hpp"
 #include "exo/controller/law/law_config.hpp"
 #include "exo/controller/runtime/controller_config.hpp"
 #include "exo/controller/runtime/controller_runtime.hpp"
@@ -19,15 +21,17 @@ namespace {
 
 namespace ctl = exo::controller;
 namespace tool = exo::hil::tool;
+namespace cli = exo::cli;
 
-constexpr std::string_view kUsage =
-    R"(usage: exo-controller [--config FILE] [--can IFACE[,IFACE...]] [--method M]
+constexpr cli::ToolText kText{
+    .name = "exo-controller",
+    .synopsis = R"(exo-controller [--config FILE] [--can IFACE[,IFACE...]] [--method M]
                       [--duration S | --cycles N] [--log FILE] [--log-bus FILE]
                       [--lock-step | --real-time]
                       [--heartbeat-timeout-ms N] [--frame-timeout-ms N]
-                      [--sdo-timeout-ms N] [--allow-fault-reset] [--passive]
-
-The exoskeleton controller. As a CANopen master it brings up every drive of the bus map (boot-up,
+                      [--sdo-timeout-ms N] [--allow-fault-reset] [--passive])",
+    .description =
+        R"(The exoskeleton controller. As a CANopen master it brings up every drive of the bus map (boot-up,
 identity and device type, rated torque, SDO configuration with the cycle period 0x60C2, PDO
 mapping, NMT start, CiA 402 walk to Operation enabled) and starts every F/T sensor; if any check
 fails on any device no drive is enabled and the node and the reason are printed. Then, every
@@ -35,38 +39,14 @@ cycle (SYNC): drive and sensor frames in, signals (tare at start-up, low-pass, q
 control law (method ff, vmc, bas, fcm or bas+fcm), the safety supervisor, torques out.
 On SIGINT/SIGTERM or at the end of --duration every drive is brought to a safe state (torque 0,
 quick stop, then disable voltage) on the bus, and a summary is printed: cycles, missed frames,
-interaction forces per cuff, supervisor faults.
-
-options:
-  --config FILE     controller configuration; default: config/controller.yaml
-  --can LIST        interfaces of the bus map's buses in the map's order, comma separated;
-                    default: the bus names of the bus map the configuration names
-  --method M        ff | vmc | bas | fcm | bas+fcm; default: the configuration's method
-  --duration S      stop after S seconds of cycles (cycles x period); default: until a signal
-  --cycles N        stop after N cycles
-  --log FILE        per-cycle signal log (CSV, docs/controller.md); default: the config's log.path
-  --log-bus FILE    candump -l log of every frame on the buses, the controller's own included,
-                    with the kernel's timestamps (for runs on hardware: no candump process)
-  --lock-step       next SYNC as soon as the cycle's frames are in (default of the config);
-                    the process then runs under SCHED_BATCH (one wake-up per cycle)
-  --real-time       SYNC every period from the monotonic clock
-  --heartbeat-timeout-ms N
-                    heartbeat loss time, both ways [ms] (config bringup.heartbeat_timeout_ms)
-  --frame-timeout-ms N
-                    lock-step: longest wait for a cycle's frames [ms] (config
-                    cycle.frame_timeout_ms)
-  --sdo-timeout-ms N
-                    SDO response timeout of the bring-up [ms] (config bringup.sdo_timeout_ms)
-  --allow-fault-reset
-                    reset drives found in Fault during the bring-up
-  --passive         send zero torque whatever the law computes (the unpowered baseline)
-  -h, --help        this text
-
-exit status: 0 the run ended by signal or duration with no supervisor trip and every drive
+interaction forces per cuff, supervisor faults.)",
+    .footer =
+        R"(exit status: 0 the run ended by signal or duration with no supervisor trip and every drive
 confirmed disabled; 1 bring-up refused (reason on stderr); 2 bad usage or configuration (the
 message names the file and key); 3 the supervisor tripped (faults on stderr, drives disabled);
-4 the drives could not be confirmed disabled at exit.
-)";
+4 the drives could not be confirmed disabled at exit.)",
+    .column = 20,
+};
 
 struct Options {
   std::filesystem::path config;
@@ -84,67 +64,69 @@ struct Options {
   bool passive = false;
 };
 
-Options ParseArgs(int argc, char** argv) {
-  Options o;
-  o.config = tool::ConfigDir() / "controller.yaml";
-  for (tool::ArgCursor args(argc, argv); args.Next();) {
-    const std::string_view a = args.Arg();
-    const auto value = [&args] { return args.Value(); };
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      std::exit(0);  // NOLINT(concurrency-mt-unsafe): single-threaded start-up
-    } else if (a == "--config") {
-      o.config = value();
-    } else if (a == "--can") {
-      o.ifaces = tool::ParseInterfaceList(value(), "--can");
-    } else if (a == "--method") {
-      o.method = value();
-    } else if (a == "--duration") {
-      o.duration_s = tool::ParseNumber(value(), a, 1e-6, 1e9);
-    } else if (a == "--cycles") {
-      o.cycles = tool::ParseInteger(value(), a, 1, 1'000'000'000'000ULL);
-    } else if (a == "--log") {
-      o.log = value();
-    } else if (a == "--log-bus") {
-      o.bus_log = value();
-    } else if (a == "--lock-step") {
-      o.pacing = 0;
-    } else if (a == "--real-time") {
-      o.pacing = 1;
-    } else if (a == "--heartbeat-timeout-ms") {
-      o.heartbeat_timeout_ms = static_cast<int>(tool::ParseInteger(value(), a, 0, 0xFFFF));
-    } else if (a == "--frame-timeout-ms") {
-      o.frame_timeout_ms = static_cast<int>(tool::ParseInteger(value(), a, 1, 60'000));
-    } else if (a == "--sdo-timeout-ms") {
-      o.sdo_timeout_ms = static_cast<int>(tool::ParseInteger(value(), a, 1, 60'000));
-    } else if (a == "--allow-fault-reset") {
-      o.allow_fault_reset = true;
-    } else if (a == "--passive") {
-      o.passive = true;
-    } else {
-      throw std::invalid_argument("unknown option '" + std::string(a) + "'");
-    }
-  }
-  if (o.duration_s > 0 && o.cycles != 0) {
-    throw std::invalid_argument("--duration and --cycles: give one of them");
-  }
-  return o;
+/// The options of `o` on `app`; o's members hold the defaults.
+void AddOptions(CLI::App& app, Options& o) {
+  app.add_option("--config", o.config, "controller configuration; default: config/controller.yaml")
+      ->type_name("FILE");
+  cli::AddInterfaceList(app, "--can", o.ifaces,
+                        "interfaces of the bus map's buses in the map's order, comma separated;\n"
+                        "default: the bus names of the bus map the configuration names");
+  app.add_option("--method", o.method,
+                 "ff | vmc | bas | fcm | bas+fcm; default: the configuration's method")
+      ->type_name("M");
+  CLI::Option* duration =
+      app.add_option("--duration", o.duration_s,
+                     "stop after S seconds of cycles (cycles x period); default: until a signal")
+          ->type_name("S")
+          ->transform(cli::NumberIn(1e-6, 1e9));
+  CLI::Option* cycles = app.add_option("--cycles", o.cycles, "stop after N cycles")
+                            ->type_name("N")
+                            ->transform(cli::IntegerIn(1, 1'000'000'000'000));
+  duration->excludes(cycles);
+  app.add_option("--log", o.log,
+                 "per-cycle signal log (CSV, docs/controller.md); default: the config's log.path")
+      ->type_name("FILE");
+  app.add_option("--log-bus", o.bus_log,
+                 "candump -l log of every frame on the buses, the controller's own included,\n"
+                 "with the kernel's timestamps (for runs on hardware: no candump process)")
+      ->type_name("FILE");
+  CLI::Option* lock_step = app.add_flag_callback(
+      "--lock-step", [&o] { o.pacing = 0; },
+      "next SYNC as soon as the cycle's frames are in (default of the config);\n"
+      "the process then runs under SCHED_BATCH (one wake-up per cycle)");
+  CLI::Option* real_time = app.add_flag_callback(
+      "--real-time", [&o] { o.pacing = 1; }, "SYNC every period from the monotonic clock");
+  lock_step->excludes(real_time);
+  app.add_option("--heartbeat-timeout-ms", o.heartbeat_timeout_ms,
+                 "heartbeat loss time, both ways [ms] (config bringup.heartbeat_timeout_ms)")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(0, 0xFFFF));
+  app.add_option("--frame-timeout-ms", o.frame_timeout_ms,
+                 "lock-step: longest wait for a cycle's frames [ms] (config\n"
+                 "cycle.frame_timeout_ms)")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(1, 60'000));
+  app.add_option("--sdo-timeout-ms", o.sdo_timeout_ms,
+                 "SDO response timeout of the bring-up [ms] (config bringup.sdo_timeout_ms)")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(1, 60'000));
+  app.add_flag("--allow-fault-reset", o.allow_fault_reset,
+               "reset drives found in Fault during the bring-up");
+  app.add_flag("--passive", o.passive,
+               "send zero torque whatever the law computes (the unpowered baseline)");
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   Options opt;
-  try {
-    opt = ParseArgs(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "exo-controller: " << e.what() << "\n\n" << kUsage;
-    return 2;
-  }
-
   std::unique_ptr<ctl::ControllerRuntime> runtime;
   ctl::ControllerConfig config;
   try {
+    opt.config = tool::ConfigDir() / "controller.yaml";
+    const std::unique_ptr<CLI::App> app = cli::MakeApp(kText);
+    AddOptions(*app, opt);
+    if (const std::optional<int> status = cli::Parse(*app, argc, argv)) return *status;
     config = ctl::LoadControllerConfig(opt.config);
     if (!opt.method.empty()) config.method = ctl::ParseMethod(opt.method, "--method");
     if (opt.pacing == 0) config.pacing = ctl::Pacing::kLockStep;

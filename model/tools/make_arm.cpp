@@ -5,19 +5,30 @@
 // Without --output the URDF goes to standard output. Exit status 0 on success, 1 on a
 // configuration error (message on standard error), 2 on a usage error.
 
-#include <cstdlib>
+#include <climits>
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <string>
-#include <string_view>
 
+#include "exo/cli/tool_options.hpp"
 #include "exo/model/human_arm.hpp"
 
 namespace {
 
-constexpr std::string_view kUsage =
-    "usage: exo-make-arm --subject N [--subjects config/subjects.yaml] [--output FILE]\n";
+constexpr exo::cli::ToolText kText{
+    .name = "exo-make-arm",
+    .synopsis = "exo-make-arm --subject N [--subjects config/subjects.yaml] [--output FILE]",
+    .description =
+        "Writes the URDF of subject N's arm, generated from the subjects file "
+        "(docs/models.md).",
+    .footer =
+        "exit status: 0 the URDF was written; 1 configuration error (message on standard "
+        "error);\n2 bad usage.",
+    .column = 19,
+};
 
 }  // namespace
 
@@ -25,32 +36,19 @@ int main(int argc, char** argv) {
   std::string subjects_path = "config/subjects.yaml";
   std::string output;
   int subject_id = -1;
-  bool have_subject = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view arg = argv[i];
-    const bool has_value = i + 1 < argc;
-    if (arg == "--subject" && has_value) {
-      try {
-        subject_id = std::stoi(argv[++i]);
-        have_subject = true;
-      } catch (const std::exception&) {
-        std::cerr << "exo-make-arm: --subject expects an integer\n" << kUsage;
-        return 2;
-      }
-    } else if (arg == "--subjects" && has_value) {
-      subjects_path = argv[++i];
-    } else if (arg == "--output" && has_value) {
-      output = argv[++i];
-    } else if (arg == "--help" || arg == "-h") {
-      std::cout << kUsage;
-      return 0;
-    } else {
-      std::cerr << "exo-make-arm: unexpected argument '" << arg << "'\n" << kUsage;
-      return 2;
-    }
-  }
-  if (!have_subject) {
-    std::cerr << "exo-make-arm: --subject is required\n" << kUsage;
+  try {
+    const std::unique_ptr<CLI::App> app = exo::cli::MakeApp(kText);
+    app->add_option("--subject", subject_id, "subject id of the subjects file; required")
+        ->type_name("N")
+        ->required()
+        ->transform(exo::cli::IntegerIn(INT_MIN, INT_MAX));
+    app->add_option("--subjects", subjects_path, "the subjects file; default: config/subjects.yaml")
+        ->type_name("FILE");
+    app->add_option("--output", output, "write the URDF to FILE; default: standard output")
+        ->type_name("FILE");
+    if (const std::optional<int> status = exo::cli::Parse(*app, argc, argv)) return *status;
+  } catch (const std::exception& e) {
+    std::cerr << "exo-make-arm: " << e.what() << "\n";
     return 2;
   }
   try {

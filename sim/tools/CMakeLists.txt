@@ -1,7 +1,7 @@
 # exo-sim: the Bullet physics server that is the hardware on the bus (docs/simulator.md).
 add_executable(exo_sim_bin exo_sim.cpp)
 set_target_properties(exo_sim_bin PROPERTIES OUTPUT_NAME exo-sim)
-target_link_libraries(exo_sim_bin PRIVATE exo::sim exo::hil)
+target_link_libraries(exo_sim_bin PRIVATE exo::sim exo::hil exo::cli)
 exo_target_warnings(exo_sim_bin)
 install(TARGETS exo_sim_bin RUNTIME DESTINATION bin)
 
@@ -10,4 +10,4 @@ install(TARGETS exo_sim_bin RUNTIME DESTINATION bin)
 add_executable(exo_lockstep_sync exo_lockstep_sync.cpp)
 set_target_properties(exo_lockstep_sync PROPERTIES OUTPUT_NAME exo-lockstep-sync)
 exo_target_warnings(exo_lockstep_sync)
-target_link_libraries(exo_lockstep_sync PRIVATE exo::hil)
+target_link_libraries(exo_lockstep_sync PRIVATE exo::hil exo::cli)

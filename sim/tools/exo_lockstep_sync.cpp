@@ -19,6 +19,8 @@
 #include <cinttypes>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -26,45 +28,42 @@
 #include <system_error>
 #include <vector>
 
+#include "exo/cli/tool_options.hpp"
 #include "exo/hil/tool_support.hpp"
 
 namespace {
 
-constexpr std::string_view kUsage =
-    R"(usage: exo-lockstep-sync [--can IFACE] [--cycles N] [--warmup N] [--period-us T]
-                         [--answers M] [--nodes N] [--sensor-ids LIST] [--timeout-ms MS]
-
-A trivial lock-step SYNC source: NMT reset communication until nodes 1..N have booted (one
+constexpr exo::cli::ToolText kText{
+    .name = "exo-lockstep-sync",
+    .synopsis = R"(exo-lockstep-sync [--can IFACE] [--cycles N] [--warmup N] [--period-us T]
+                         [--answers M] [--nodes N] [--sensor-ids LIST] [--timeout-ms MS])",
+    .description =
+        R"(A trivial lock-step SYNC source: NMT reset communication until nodes 1..N have booted (one
 retry a second, 120 s at most), NMT start, start command 0x0B to each sensor command id, then
 --warmup + --cycles cycles of: send SYNC (0x080, no data), wait until M frames came back (or
 --timeout-ms), send the next. Prints the cycles, the wall time of the measured ones, the
-simulated time (cycles x T) and the real-time factor (simulated / wall).
+simulated time (cycles x T) and the real-time factor (simulated / wall). Numbers are decimal,
+0x hex or 0 octal.)",
+    .footer =
+        R"(exit status: 0 done; 1 the nodes did not boot, more than a tenth of the cycles timed out, or a
+socket error; 2 bad usage.)",
+    .column = 22,
+};
 
-options:
-  --can IFACE         interface; default vcan0
-  --cycles N          measured cycles; default 1000
-  --warmup N          cycles before the clock starts; default 20
-  --period-us T       exo-sim's cycle_period_us; default 12500
-  --answers M         frames that end a cycle; default 24 (TPDO1 + TPDO2 of 9 drives, 2 frames
-                      of 3 sensors)
-  --nodes N           drives to wait for (node ids 1..N); default 9
-  --sensor-ids LIST   comma-separated sensor command ids; default 0xF0,0xE6,0xEC
-  --timeout-ms MS     longest wait for one cycle's answers; default 2000
-)";
-
-long Number(const std::string& text, const std::string& option, long lo, long hi) {
-  std::size_t used = 0;
-  long v = 0;
-  try {
-    v = std::stol(text, &used, 0);
-  } catch (const std::exception&) {
-    used = 0;
+/// --sensor-ids: comma-separated CAN ids 1..0x7FF (empty parts skipped). Throws
+/// std::invalid_argument naming `option` (none: the validator's text).
+std::vector<std::uint32_t> ParseSensorIds(const std::string& list, std::string_view option) {
+  std::vector<std::uint32_t> ids;
+  std::size_t at = 0;
+  while (at <= list.size()) {
+    const std::size_t comma = std::min(list.find(',', at), list.size());
+    if (comma > at) {
+      ids.push_back(static_cast<std::uint32_t>(
+          exo::cli::ParseInteger(list.substr(at, comma - at), option, 1, 0x7FF, 0)));
+    }
+    at = comma + 1;
   }
-  if (used != text.size() || v < lo || v > hi) {
-    throw std::invalid_argument(option + ": expected an integer in [" + std::to_string(lo) + ", " +
-                                std::to_string(hi) + "], got '" + text + "'");
-  }
-  return v;
+  return ids;
 }
 
 class RawCan {
@@ -139,48 +138,39 @@ int main(int argc, char** argv) {
   long timeout_ms = 2000;
   std::vector<std::uint32_t> sensors{0xF0, 0xE6, 0xEC};
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      const auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
-      if (a == "-h" || a == "--help") {
-        std::fputs(kUsage.data(), stdout);
-        return 0;
-      }
-      if (a == "--can") {
-        iface = value();
-      } else if (a == "--cycles") {
-        cycles = Number(value(), a, 1, 100'000'000);
-      } else if (a == "--warmup") {
-        warmup = Number(value(), a, 0, 1'000'000);
-      } else if (a == "--period-us") {
-        period_us = Number(value(), a, 100, 1'000'000);
-      } else if (a == "--answers") {
-        answers = Number(value(), a, 0, 1000);
-      } else if (a == "--nodes") {
-        nodes = Number(value(), a, 0, 127);
-      } else if (a == "--timeout-ms") {
-        timeout_ms = Number(value(), a, 1, 600'000);
-      } else if (a == "--sensor-ids") {
-        sensors.clear();
-        std::string list = value();
-        std::size_t at = 0;
-        while (at <= list.size()) {
-          const std::size_t comma = std::min(list.find(',', at), list.size());
-          if (comma > at) {
-            sensors.push_back(
-                static_cast<std::uint32_t>(Number(list.substr(at, comma - at), a, 1, 0x7FF)));
-          }
-          at = comma + 1;
-        }
-      } else {
-        throw std::invalid_argument("unknown option '" + a + "'");
-      }
-    }
+    namespace cli = exo::cli;
+    const std::unique_ptr<CLI::App> app = cli::MakeApp(kText);
+    app->add_option("--can", iface, "interface; default vcan0")->type_name("IFACE");
+    app->add_option("--cycles", cycles, "measured cycles; default 1000")
+        ->type_name("N")
+        ->transform(cli::IntegerIn(1, 100'000'000, 0));
+    app->add_option("--warmup", warmup, "cycles before the clock starts; default 20")
+        ->type_name("N")
+        ->transform(cli::IntegerIn(0, 1'000'000, 0));
+    app->add_option("--period-us", period_us, "exo-sim's cycle_period_us; default 12500")
+        ->type_name("T")
+        ->transform(cli::IntegerIn(100, 1'000'000, 0));
+    app->add_option("--answers", answers,
+                    "frames that end a cycle; default 24 (TPDO1 + TPDO2 of 9 drives, 2 frames\n"
+                    "of 3 sensors)")
+        ->type_name("M")
+        ->transform(cli::IntegerIn(0, 1000, 0));
+    app->add_option("--nodes", nodes, "drives to wait for (node ids 1..N); default 9")
+        ->type_name("N")
+        ->transform(cli::IntegerIn(0, 127, 0));
+    app->add_option_function<std::string>(
+           "--sensor-ids",
+           [&sensors](const std::string& list) { sensors = ParseSensorIds(list, "--sensor-ids"); },
+           "comma-separated sensor command ids; default 0xF0,0xE6,0xEC")
+        ->type_name("LIST")
+        ->check(cli::Checked([](const std::string& list) { (void)ParseSensorIds(list, ""); }));
+    app->add_option("--timeout-ms", timeout_ms,
+                    "longest wait for one cycle's answers; default 2000")
+        ->type_name("MS")
+        ->transform(cli::IntegerIn(1, 600'000, 0));
+    if (const std::optional<int> status = cli::Parse(*app, argc, argv)) return *status;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "exo-lockstep-sync: %s\n\n%s", e.what(), kUsage.data());
+    std::fprintf(stderr, "exo-lockstep-sync: %s\n", e.what());
     return 2;
   }
 

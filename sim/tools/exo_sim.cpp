@@ -10,19 +10,20 @@
 
 #include <cerrno>
 #include <cinttypes>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
-#include <string_view>
 #include <system_error>
 #include <vector>
 
+#include "exo/cli/tool_options.hpp"
 #include "exo/hil/cia402/state_machine.hpp"
 #include "exo/hil/socketcan_channel.hpp"
 #include "exo/hil/tool_support.hpp"
@@ -33,12 +34,13 @@ namespace {
 using exo::hil::tool::MonotonicNs;
 namespace dev = exo::sim::devices;
 
-constexpr std::string_view kUsage =
-    R"(usage: exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
+constexpr exo::cli::ToolText kText{
+    .name = "exo-sim",
+    .synopsis = R"(exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
                [--log-truth FILE] [--log-bus FILE] [--seed N] [--duration S]
-               [--fault SPEC]... [--scheduling batch|normal]
-
-Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
+               [--fault SPEC]... [--scheduling batch|normal])",
+    .description =
+        R"(Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
 precision), and emulates every device of the bus map on SocketCAN: the CiA 402 drives (object
 dictionaries from their EDS, heartbeats, EMCY, the CiA 402 state machine, 0x6007 reactions) and
 the Robotous RFT force/torque sensors. The simulated person performs the scenario's task.
@@ -49,43 +51,12 @@ cycle_period_us). With several buses the physics steps when SYNC k has arrived o
 Lock-step or real-time pacing is the master's choice; exo-sim follows either.
 
 Every second (report.period_s) stderr shows each bus's load against its bitrate (worst-case
-bit stuffing), the cycles and the real-time factor.
-
-options:
-  --scenario NAME     scenario, e.g. elbow_flexion@1.5 (docs/scenarios.md); required
-  --config FILE       simulator configuration; default: config/sim.yaml
-  --subject N         subject id of config/subjects.yaml; default: the scenario's
-  --can LIST          interfaces of the bus map's buses, in the map's order, comma separated;
-                      default: the buses' names (vcan0, ...)
-  --log-truth FILE    write the ground truth, one row per SYNC (docs/simulator.md)
-  --log-bus FILE      write the candump -l log of every frame on the buses, the simulator's own
-                      included, with the kernel's timestamps: the lines candump would write
-                      (no candump process needed)
-  --seed N            sensor noise seed; default: the configuration's sensors.seed
-  --duration S        exit after S seconds; default: run until SIGINT / SIGTERM
-  --scheduling P      batch (default): SCHED_BATCH, so the master's frames of a cycle are taken
-                      in one wake-up instead of preempting it after the first (lock-step speed);
-                      normal: the default policy (real-time pacing on a loaded machine)
-  --fault SPEC        inject a fault (repeatable; added to the configuration's `faults`):
-                      KIND[=CODE]:TARGET@START[+DURATION], START and DURATION in simulated
-                      seconds (SYNC count x cycle period; no DURATION: to the end). KIND:
-                        emcy[=CODE]   drive fault: EMCY CODE (default 0x1000) + Fault; fault
-                                      resets refused until DURATION is over
-                        drive_silent  the drive sends nothing (TPDO, heartbeat, EMCY, SDO)
-                        no_tpdo       the drive's TPDOs are not sent
-                        no_heartbeat  the drive's heartbeats are not sent
-                        sensor_silent / sensor_stuck (same bytes again) / sensor_saturated
-                                      (range limit, overload flags) / sensor_garbage
-                                      (values beyond the range, flags clear)
-                        bus_warning / bus_passive / bus_off   error frames on the bus (bus_off:
-                                      the bus's devices are mute until the restart frame)
-                      TARGET: drive joint or node id (EL2, 6), sensor (UA), bus (vcan0).
-                      e.g. --fault emcy=0x2310:EL2@2.5 --fault sensor_stuck:UA@3+1
-  -h, --help          this text
-
-exit status: 0 stopped by signal or --duration (every log flushed); 2 bad usage, configuration
-or scenario (the message names the file and key); 1 runtime error.
-)";
+bit stuffing), the cycles and the real-time factor.)",
+    .footer =
+        R"(exit status: 0 stopped by signal or --duration (every log flushed); 2 bad usage, configuration
+or scenario (the message names the file and key); 1 runtime error.)",
+    .column = 22,
+};
 
 /// A raw CAN socket that only sends error frames (CAN_ERR_FLAG): a SocketCanChannel refuses
 /// them, and the kernel passes them to every other socket on the interface whose error mask
@@ -131,69 +102,65 @@ struct Options {
   bool batch_scheduling = true;
 };
 
-std::int64_t ParseInteger(const std::string& text, const std::string& option, std::int64_t lo) {
-  std::size_t used = 0;
-  long long v = 0;
-  try {
-    v = std::stoll(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || v < lo) {
-    throw std::invalid_argument(option + ": expected an integer >= " + std::to_string(lo) +
-                                ", got '" + text + "'");
-  }
-  return v;
-}
-
-Options ParseArgs(int argc, char** argv) {
-  Options o;
-  o.config = exo::hil::tool::ConfigDir() / "sim.yaml";
-  for (exo::hil::tool::ArgCursor args(argc, argv); args.Next();) {
-    const std::string_view a = args.Arg();
-    const auto value = [&args] { return args.Value(); };
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      std::exit(0);  // NOLINT(concurrency-mt-unsafe): single-threaded start-up
-    } else if (a == "--config") {
-      o.config = value();
-    } else if (a == "--scenario") {
-      o.session.scenario = value();
-    } else if (a == "--subject") {
-      o.session.subject = static_cast<int>(ParseInteger(value(), "--subject", 1));
-    } else if (a == "--can") {
-      o.ifaces = exo::hil::tool::ParseInterfaceList(value(), "--can");
-    } else if (a == "--log-truth") {
-      o.session.truth_path = value();
-    } else if (a == "--log-bus") {
-      o.bus_log = value();
-    } else if (a == "--scheduling") {
-      const std::string v = value();
-      if (v != "batch" && v != "normal") {
-        throw std::invalid_argument("--scheduling: expected batch or normal, got '" + v + "'");
-      }
-      o.batch_scheduling = v == "batch";
-    } else if (a == "--seed") {
-      o.session.seed = static_cast<std::uint64_t>(ParseInteger(value(), "--seed", 0));
-    } else if (a == "--fault") {
-      o.session.faults.push_back(dev::ParseFaultSpec(value()));
-    } else if (a == "--duration") {
-      const std::string v = value();
-      std::size_t used = 0;
-      try {
-        o.duration_s = std::stod(v, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != v.size() || !(o.duration_s > 0)) {
-        throw std::invalid_argument("--duration: expected seconds > 0, got '" + v + "'");
-      }
-    } else {
-      throw std::invalid_argument("unknown option '" + std::string(a) + "'");
-    }
-  }
-  if (o.session.scenario.empty()) throw std::invalid_argument("--scenario NAME is required");
-  return o;
+/// The options of `o` on `app`; o's members hold the defaults.
+void AddOptions(CLI::App& app, Options& o, std::vector<std::string>& faults) {
+  namespace cli = exo::cli;
+  app.add_option("--scenario", o.session.scenario,
+                 "scenario, e.g. elbow_flexion@1.5 (docs/scenarios.md); required")
+      ->type_name("NAME")
+      ->required();
+  app.add_option("--config", o.config, "simulator configuration; default: config/sim.yaml")
+      ->type_name("FILE");
+  app.add_option("--subject", o.session.subject,
+                 "subject id of config/subjects.yaml; default: the scenario's")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(1, INT_MAX));
+  cli::AddInterfaceList(app, "--can", o.ifaces,
+                        "interfaces of the bus map's buses, in the map's order, comma separated;\n"
+                        "default: the buses' names (vcan0, ...)");
+  app.add_option("--log-truth", o.session.truth_path,
+                 "write the ground truth, one row per SYNC (docs/simulator.md)")
+      ->type_name("FILE");
+  app.add_option("--log-bus", o.bus_log,
+                 "write the candump -l log of every frame on the buses, the simulator's own\n"
+                 "included, with the kernel's timestamps: the lines candump would write\n"
+                 "(no candump process needed)")
+      ->type_name("FILE");
+  app.add_option_function<std::uint64_t>(
+         "--seed", [&o](std::uint64_t seed) { o.session.seed = seed; },
+         "sensor noise seed; default: the configuration's sensors.seed")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(0, INT64_MAX));
+  app.add_option("--duration", o.duration_s,
+                 "exit after S seconds; default: run until SIGINT / SIGTERM")
+      ->type_name("S")
+      ->transform(cli::NumberIn(1e-6, 1e9));
+  app.add_option_function<std::string>(
+         "--scheduling", [&o](const std::string& p) { o.batch_scheduling = p == "batch"; },
+         "batch (default): SCHED_BATCH, so the master's frames of a cycle are taken\n"
+         "in one wake-up instead of preempting it after the first (lock-step speed);\n"
+         "normal: the default policy (real-time pacing on a loaded machine)")
+      ->type_name("P")
+      ->check(cli::OneOf({"batch", "normal"}));
+  cli::Repeatable(
+      app.add_option("--fault", faults,
+                     "inject a fault (repeatable; added to the configuration's `faults`):\n"
+                     "KIND[=CODE]:TARGET@START[+DURATION], START and DURATION in simulated\n"
+                     "seconds (SYNC count x cycle period; no DURATION: to the end). KIND:\n"
+                     "  emcy[=CODE]   drive fault: EMCY CODE (default 0x1000) + Fault; fault\n"
+                     "                resets refused until DURATION is over\n"
+                     "  drive_silent  the drive sends nothing (TPDO, heartbeat, EMCY, SDO)\n"
+                     "  no_tpdo       the drive's TPDOs are not sent\n"
+                     "  no_heartbeat  the drive's heartbeats are not sent\n"
+                     "  sensor_silent / sensor_stuck (same bytes again) / sensor_saturated\n"
+                     "                (range limit, overload flags) / sensor_garbage\n"
+                     "                (values beyond the range, flags clear)\n"
+                     "  bus_warning / bus_passive / bus_off   error frames on the bus (bus_off:\n"
+                     "                the bus's devices are mute until the restart frame)\n"
+                     "TARGET: drive joint or node id (EL2, 6), sensor (UA), bus (vcan0).\n"
+                     "e.g. --fault emcy=0x2310:EL2@2.5 --fault sensor_stuck:UA@3+1"))
+      ->type_name("SPEC")
+      ->check(cli::Checked([](const std::string& text) { (void)dev::ParseFaultSpec(text); }));
 }
 
 void Report(dev::SimSession& s, double wall_s, double window_s, std::uint64_t cycles_in_window,
@@ -242,12 +209,17 @@ void Report(dev::SimSession& s, double wall_s, double window_s, std::uint64_t cy
 /// The whole tool; main() turns an exception that escapes it into a message and exit code 1.
 int Run(int argc, char** argv) {
   Options opt;
+  opt.config = exo::hil::tool::ConfigDir() / "sim.yaml";
+  std::vector<std::string> faults;
+  const std::unique_ptr<CLI::App> app = exo::cli::MakeApp(kText);
+  AddOptions(*app, opt, faults);
+  if (const std::optional<int> status = exo::cli::Parse(*app, argc, argv)) return *status;
+  for (const std::string& f : faults) opt.session.faults.push_back(dev::ParseFaultSpec(f));
   dev::SimConfig config;
   try {
-    opt = ParseArgs(argc, argv);
     config = dev::LoadSimConfig(opt.config);
   } catch (const std::exception& e) {
-    std::cerr << "exo-sim: " << e.what() << "\n\n" << kUsage;
+    std::cerr << "exo-sim: " << e.what() << '\n';
     return 2;
   }
 

@@ -1,6 +1,6 @@
 file(GLOB EXO_HIL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(exo_hil_tests ${EXO_HIL_TEST_SOURCES})
-target_link_libraries(exo_hil_tests PRIVATE exo::hil exo_test_allocation_counter GTest::gtest GTest::gtest_main)
+target_link_libraries(exo_hil_tests PRIVATE exo::hil exo::cli exo_test_allocation_counter GTest::gtest GTest::gtest_main)
 target_compile_definitions(exo_hil_tests PRIVATE
   EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EXO_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/golden")
 exo_target_warnings(exo_hil_tests)

@@ -2,6 +2,8 @@
 # The direction of every dependency arrow between exohil's folders, from the #include lines
 # (docs/architecture.md "Layers"):
 #   model/      includes nothing of exohil and no Bullet: the bodies' description stands alone
+#               (its tool exo-make-arm uses exo/cli/, the tools' option parsing)
+#   cli/        includes nothing else of exohil: every folder's tools can use it
 #   hil/        includes nothing of model/, sim/ or controller/: the wire knows no robot model
 #   sim/        includes model/ and hil/, never controller/
 #   controller/ includes model/ and hil/, never sim/ and no Bullet
@@ -41,6 +43,7 @@ rule() {  # rule DESCRIPTION PATTERN DIR...
 bullet='btBulletDynamicsCommon|BulletDynamics/|BulletCollision/|LinearMath/|Bullet3'
 rule "model/ includes no other exohil folder" 'exo/(hil|sim|controller)/' model
 rule "model/ includes no Bullet" "$bullet" model
+rule "cli/ includes nothing else of exohil" 'exo/(hil|model|sim|controller)/' cli
 rule "hil/ includes no model, simulator or controller" 'exo/(model|sim|controller)/' hil
 rule "sim/ includes nothing of controller/" 'exo/controller/' sim
 rule "controller/ includes nothing of sim/" 'exo/sim/' controller

@@ -33,7 +33,7 @@ printf 'paths: {bus_map: %s, exoskeleton: %s, subjects: %s, scenarios: scenarios
   > "$work/cfg/sim.yaml"
 expect 2 "broken.yaml:4: peak_speed: speed 4 rad/s outside" --config "$work/cfg/sim.yaml" --scenario broken@4
 expect 2 "subject" --scenario elbow_flexion@1.5 --subject 99
-expect 2 "--seed: expected an integer" --scenario elbow_flexion@1.5 --seed x
+expect 2 "--seed: 'x' is not an integer in 0\.\." --scenario elbow_flexion@1.5 --seed x
 expect 2 "fault 'melt:EL2@1': unknown kind 'melt' \(expected one of: emcy," \
   --scenario elbow_flexion@1.5 --fault melt:EL2@1
 printf 'faults:\n  - emcy=0x2310:EL2\n' > "$work/bad3.yaml"

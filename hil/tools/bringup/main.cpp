@@ -3,9 +3,12 @@
 // them with zero torque for a while, then disables them. See --help.
 #include <algorithm>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
+#include "exo/cli/tool_options.hpp"
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
 #include "exo/hil/canopen/master.hpp"
@@ -18,36 +21,26 @@
 namespace {
 
 using namespace exo::hil;  // NOLINT(google-build-using-namespace): a tool's main file
+namespace cli = exo::cli;
 
-constexpr std::string_view kUsage =
-    R"(usage: exo-bringup --can IFACE [--bus-map FILE] [--nodes LIST] [--cycle-us N]
+constexpr cli::ToolText kText{
+    .name = "exo-bringup",
+    .synopsis = R"(exo-bringup --can IFACE [--bus-map FILE] [--nodes LIST] [--cycle-us N]
                    [--hold S] [--heartbeat-timeout-ms N] [--allow-fault-reset]
-                   [--no-reset] [--lock-step]
-
-Brings up the CiA 402 drives of the bus map on bus IFACE as the controller does: NMT reset
+                   [--no-reset] [--lock-step])",
+    .description =
+        R"(Brings up the CiA 402 drives of the bus map on bus IFACE as the controller does: NMT reset
 communication, wait for every boot-up, read and check each drive's device type and identity
 against its EDS, configure 0x6060 = 10 (cyclic synchronous torque), 0x60C2, 0x6007, heartbeats
 and the PDO mapping by SDO, NMT start, and walk each drive to Operation enabled with target
 torque 0. If any check fails on any drive, no drive is enabled and the node and the reason are
 printed. After success the drives are held enabled at zero torque for --hold seconds, then
-disabled (controlword 0x0000) and put back to pre-operational.
-
-options:
-  --can IFACE          SocketCAN interface; required
-  --bus-map FILE       bus map YAML; default: config/can/bus_map.yaml
-  --nodes LIST         only these drives (e.g. 1,2,5-9); default: all drives on IFACE
-  --cycle-us N         control cycle [us], written to 0x60C2; default 12500 (80 Hz)
-  --hold S             seconds to hold the drives enabled at zero torque; default 0.5
-  --heartbeat-timeout-ms N
-                       heartbeat loss time, both ways; default 3 heartbeat periods (300 ms)
-  --allow-fault-reset  reset drives found in Fault; default: a drive in Fault fails the bring-up
-  --no-reset           do not send NMT reset communication first
-  --lock-step          send the next cycle as soon as every TPDO1 of the last one arrived
-  -h, --help           this text
-
-exit status: 0 every drive reached Operation enabled and was disabled again; 1 bring-up refused
-(reason on stderr); 2 bad usage or configuration.
-)";
+disabled (controlword 0x0000) and put back to pre-operational.)",
+    .footer =
+        R"(exit status: 0 every drive reached Operation enabled and was disabled again; 1 bring-up refused
+(reason on stderr); 2 bad usage or configuration.)",
+    .column = 23,
+};
 
 struct Options {
   std::string iface;
@@ -58,43 +51,32 @@ struct Options {
   bool lock_step = false;
 };
 
-Options ParseArgs(int argc, char** argv) {
-  Options o;
-  o.bus_map = tool::ConfigDir() / "can" / "bus_map.yaml";
-  o.bringup.master_node_id = 127;
-  o.bringup.master_heartbeat_ms = 100;
-  for (tool::ArgCursor args(argc, argv); args.Next();) {
-    const std::string_view a = args.Arg();
-    const auto value = [&args] { return args.Value(); };
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      std::exit(0);  // NOLINT(concurrency-mt-unsafe): single-threaded start-up
-    } else if (a == "--can") {
-      o.iface = value();
-    } else if (a == "--bus-map") {
-      o.bus_map = value();
-    } else if (a == "--nodes") {
-      o.nodes = tool::ParseNodeList(value(), "--nodes");
-    } else if (a == "--cycle-us") {
-      o.bringup.cycle_period_us =
-          static_cast<std::uint32_t>(tool::ParseInteger(value(), a, 1, 255'000));
-    } else if (a == "--heartbeat-timeout-ms") {
-      o.bringup.heartbeat_timeout_ms =
-          static_cast<std::uint16_t>(tool::ParseInteger(value(), a, 0, 0xFFFF));
-    } else if (a == "--hold") {
-      o.hold_s = tool::ParseNumber(value(), a, 0, 1e6);
-    } else if (a == "--allow-fault-reset") {
-      o.bringup.allow_fault_reset = true;
-    } else if (a == "--no-reset") {
-      o.bringup.reset_communication = false;
-    } else if (a == "--lock-step") {
-      o.lock_step = true;
-    } else {
-      throw std::invalid_argument("unknown option '" + std::string(a) + "'");
-    }
-  }
-  if (o.iface.empty()) throw std::invalid_argument("--can IFACE is required");
-  return o;
+/// The options of `o` on `app`; o's members hold the defaults.
+void AddOptions(CLI::App& app, Options& o) {
+  app.add_option("--can", o.iface, "SocketCAN interface; required")->type_name("IFACE")->required();
+  app.add_option("--bus-map", o.bus_map, "bus map YAML; default: config/can/bus_map.yaml")
+      ->type_name("FILE");
+  cli::AddNodeList(app, "--nodes", o.nodes,
+                   "only these drives (e.g. 1,2,5-9); default: all drives on IFACE");
+  app.add_option("--cycle-us", o.bringup.cycle_period_us,
+                 "control cycle [us], written to 0x60C2; default 12500 (80 Hz)")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(1, 255'000));
+  app.add_option("--hold", o.hold_s,
+                 "seconds to hold the drives enabled at zero torque; default 0.5")
+      ->type_name("S")
+      ->transform(cli::NumberIn(0, 1e6));
+  app.add_option("--heartbeat-timeout-ms", o.bringup.heartbeat_timeout_ms,
+                 "heartbeat loss time, both ways; default 3 heartbeat periods (300 ms)")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(0, 0xFFFF));
+  app.add_flag("--allow-fault-reset", o.bringup.allow_fault_reset,
+               "reset drives found in Fault; default: a drive in Fault fails the bring-up");
+  app.add_flag_callback(
+      "--no-reset", [&o] { o.bringup.reset_communication = false; },
+      "do not send NMT reset communication first");
+  app.add_flag("--lock-step", o.lock_step,
+               "send the next cycle as soon as every TPDO1 of the last one arrived");
 }
 
 // Runs the bus for `duration_ns`: frames to the master, its timers, and a cycle every period
@@ -126,13 +108,18 @@ bool RunCycles(CanChannel& ch, canopen::Master& master, std::int64_t duration_ns
 
 int main(int argc, char** argv) {
   Options opt;
+  opt.bringup.master_node_id = 127;
+  opt.bringup.master_heartbeat_ms = 100;
   BusMap map;
   try {
-    opt = ParseArgs(argc, argv);
+    opt.bus_map = tool::ConfigDir() / "can" / "bus_map.yaml";
+    const std::unique_ptr<CLI::App> app = cli::MakeApp(kText);
+    AddOptions(*app, opt);
+    if (const std::optional<int> status = cli::Parse(*app, argc, argv)) return *status;
     map = LoadBusMap(opt.bus_map);
     map.drives = tool::SelectDrives(map, opt.iface, opt.nodes, opt.bus_map.string());
   } catch (const std::exception& e) {
-    std::cerr << "exo-bringup: " << e.what() << "\n\n" << kUsage;
+    std::cerr << "exo-bringup: " << e.what() << '\n';
     return 2;
   }
 

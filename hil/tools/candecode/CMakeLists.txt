@@ -1,7 +1,7 @@
 # exo-candecode: candump log -> CANopen / CiA 402 / F/T sensor text.
 add_executable(exo_candecode main.cpp)
 set_target_properties(exo_candecode PROPERTIES OUTPUT_NAME exo-candecode)
-target_link_libraries(exo_candecode PRIVATE exo::hil)
+target_link_libraries(exo_candecode PRIVATE exo::hil exo::cli)
 exo_target_warnings(exo_candecode)
 install(TARGETS exo_candecode RUNTIME DESTINATION bin)
 

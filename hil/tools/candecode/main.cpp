@@ -2,19 +2,22 @@
 // terms. See --help.
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <string>
-#include <string_view>
 
+#include "exo/cli/tool_options.hpp"
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/candump_log.hpp"
 #include "exo/hil/cia402/frame_decoder.hpp"
 
 namespace {
 
-constexpr std::string_view kUsage =
-    R"(usage: exo-candecode [--bus-map FILE] [LOG]
-
-Reads a candump log (`candump -l` / `candump -L` text: "(sec.usec) iface ID#DATA") from LOG or,
+constexpr exo::cli::ToolText kText{
+    .name = "exo-candecode",
+    .synopsis = "exo-candecode [--bus-map FILE] [LOG]",
+    .description =
+        R"(Reads a candump log (`candump -l` / `candump -L` text: "(sec.usec) iface ID#DATA") from LOG or,
 without LOG or with LOG "-", from standard input, and prints every frame followed by its meaning
 in CANopen / CiA 402 / force-torque sensor terms:
 
@@ -25,45 +28,28 @@ NMT, SYNC, EMCY (error class), heartbeat, SDO (object names, abort code text), P
 map's mapping; torque in % of the rated torque 0x6076) and Robotous RFT sensor frames (N, N m,
 overload flags) are decoded. Frames that match nothing are printed with "unknown", never dropped.
 Blank lines and lines starting with '#' are skipped. A corrupt line is reported on standard error
-as LOG:LINE: reason, counted, and skipped.
-
-options:
-  --bus-map FILE  the bus map (YAML) to decode with; default: the built-in default bus map,
-                  equal to config/can/bus_map.yaml
-  -h, --help      this text
-
-exit status: 0 all lines read; 1 some lines were corrupt; 2 bad usage, unreadable log or bus map.
-)";
+as LOG:LINE: reason, counted, and skipped.)",
+    .footer =
+        "exit status: 0 all lines read; 1 some lines were corrupt; 2 bad usage, unreadable log "
+        "or bus map.",
+    .column = 18,
+};
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string bus_map_path;
   std::string log_path;
-  for (int i = 1; i < argc; ++i) {
-    const std::string_view a = argv[i];
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      return 0;
-    }
-    if (a == "--bus-map") {
-      if (i + 1 >= argc) {
-        std::cerr << "exo-candecode: --bus-map needs a FILE\n" << kUsage;
-        return 2;
-      }
-      bus_map_path = argv[++i];
-    } else if (a.size() > 1 && a[0] == '-' && a != "-") {
-      std::cerr << "exo-candecode: unknown option '" << a << "'\n" << kUsage;
-      return 2;
-    } else if (log_path.empty()) {
-      log_path = std::string(a);
-    } else {
-      std::cerr << "exo-candecode: more than one LOG given\n" << kUsage;
-      return 2;
-    }
-  }
   exo::hil::BusMap map;
   try {
+    const std::unique_ptr<CLI::App> app = exo::cli::MakeApp(kText);
+    app->add_option("--bus-map", bus_map_path,
+                    "the bus map (YAML) to decode with; default: the built-in default bus map,\n"
+                    "equal to config/can/bus_map.yaml")
+        ->type_name("FILE");
+    app->add_option("LOG", log_path, "the candump log; without LOG, or with \"-\": standard input")
+        ->type_name("");
+    if (const std::optional<int> status = exo::cli::Parse(*app, argc, argv)) return *status;
     map = bus_map_path.empty() ? exo::hil::DefaultBusMap() : exo::hil::LoadBusMap(bus_map_path);
   } catch (const std::exception& e) {
     std::cerr << "exo-candecode: " << e.what() << '\n';

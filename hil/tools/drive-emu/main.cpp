@@ -3,10 +3,13 @@
 // the demand (exo-sim puts a plant behind the same drives). See --help.
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "exo/cli/tool_options.hpp"
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
 #include "exo/hil/cia402/bus_map_drive.hpp"
@@ -16,28 +19,23 @@
 namespace {
 
 using namespace exo::hil;  // NOLINT(google-build-using-namespace): a tool's main file
+namespace cli = exo::cli;
 
-constexpr std::string_view kUsage =
-    R"(usage: exo-drive-emu --can IFACE [--bus-map FILE] [--nodes LIST] [--duration S]
-                     [--sdo-timeout-ms N] [--fault NODE:CODE@S]
-
-Emulates the CiA 402 drives of the bus map that sit on bus IFACE (all of them, or those in
+constexpr cli::ToolText kText{
+    .name = "exo-drive-emu",
+    .synopsis = R"(exo-drive-emu --can IFACE [--bus-map FILE] [--nodes LIST] [--duration S]
+                     [--sdo-timeout-ms N] [--fault NODE:CODE@S])",
+    .description =
+        R"(Emulates the CiA 402 drives of the bus map that sit on bus IFACE (all of them, or those in
 LIST, e.g. 1,2,5-9) on the SocketCAN interface IFACE. Each drive boots up (0x700+id#00), serves
 its object dictionary by SDO, follows NMT, heartbeats, SYNC and PDOs as its EDS describes, and
 runs the CiA 402 state machine. There is no plant: position and velocity hold, torque actual
-follows the torque demand.
-
-options:
-  --can IFACE        SocketCAN interface (vcan0, can0, ...); required
-  --bus-map FILE     bus map YAML; default: config/can/bus_map.yaml
-  --nodes LIST       node ids to emulate; default: every drive of the map on IFACE
-  --duration S       exit after S seconds; default: run until SIGINT / SIGTERM
-  --sdo-timeout-ms N abort a segmented SDO transfer idle for N ms (0x05040000); default 1000
-  --fault N:CODE@S   inject fault CODE (hex, e.g. 2310) into node N at S seconds (repeatable)
-  -h, --help         this text
-
-exit status: 0 stopped by signal or --duration; 2 bad usage or configuration; 1 runtime error.
-)";
+follows the torque demand.)",
+    .footer =
+        "exit status: 0 stopped by signal or --duration; 2 bad usage or configuration; 1 "
+        "runtime error.",
+    .column = 21,
+};
 
 struct Fault {
   std::uint8_t node = 0;
@@ -46,19 +44,30 @@ struct Fault {
   bool done = false;
 };
 
+/// "N:CODE@S". Throws std::invalid_argument with the reason (the --fault validator's text).
 Fault ParseFault(std::string_view s) {
   const std::size_t colon = s.find(':');
   const std::size_t at = s.find('@');
   if (colon == std::string_view::npos || at == std::string_view::npos || at < colon) {
-    throw std::invalid_argument("--fault: expected NODE:CODE@SECONDS, got '" + std::string(s) +
-                                "'");
+    throw std::invalid_argument("expected NODE:CODE@SECONDS, got '" + std::string(s) + "'");
   }
+  // Each part's reason, named: "CODE '23G0' is not a hex integer in 0..FFFF".
+  const auto part = [](const char* name, const auto& parse) {
+    try {
+      return parse();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string(name) + " " + e.what());
+    }
+  };
   Fault f;
-  f.node = tool::ParseNodeList(s.substr(0, colon), "--fault").at(0);
-  f.code = static_cast<std::uint16_t>(
-      tool::ParseInteger(s.substr(colon + 1, at - colon - 1), "--fault CODE", 0, 0xFFFF, 16));
-  f.at_ns =
-      static_cast<std::int64_t>(tool::ParseNumber(s.substr(at + 1), "--fault @S", 0, 1e6) * 1e9);
+  f.node = part("NODE", [&] { return cli::ParseNodeList(s.substr(0, colon), "").at(0); });
+  f.code = part("CODE", [&] {
+    return static_cast<std::uint16_t>(
+        cli::ParseInteger(s.substr(colon + 1, at - colon - 1), "", 0, 0xFFFF, 16));
+  });
+  f.at_ns = part("S", [&] {
+    return static_cast<std::int64_t>(cli::ParseNumber(s.substr(at + 1), "", 0, 1e6) * 1e9);
+  });
   return f;
 }
 
@@ -68,48 +77,48 @@ struct Options {
   std::vector<std::uint8_t> nodes;
   double duration_s = -1;
   std::int64_t sdo_timeout_ms = 1000;
-  std::vector<Fault> faults;
+  std::vector<std::string> faults;
 };
 
-Options ParseArgs(int argc, char** argv) {
-  Options o;
-  o.bus_map = tool::ConfigDir() / "can" / "bus_map.yaml";
-  for (tool::ArgCursor args(argc, argv); args.Next();) {
-    const std::string_view a = args.Arg();
-    const auto value = [&args] { return args.Value(); };
-    if (a == "-h" || a == "--help") {
-      std::cout << kUsage;
-      std::exit(0);  // NOLINT(concurrency-mt-unsafe): single-threaded start-up
-    } else if (a == "--can") {
-      o.iface = value();
-    } else if (a == "--bus-map") {
-      o.bus_map = value();
-    } else if (a == "--nodes") {
-      o.nodes = tool::ParseNodeList(value(), "--nodes");
-    } else if (a == "--duration") {
-      o.duration_s = tool::ParseNumber(value(), a, 0, 1e9);
-    } else if (a == "--sdo-timeout-ms") {
-      o.sdo_timeout_ms = static_cast<std::int64_t>(tool::ParseInteger(value(), a, 1, 3'600'000));
-    } else if (a == "--fault") {
-      o.faults.push_back(ParseFault(value()));
-    } else {
-      throw std::invalid_argument("unknown option '" + std::string(a) + "'");
-    }
-  }
-  if (o.iface.empty()) throw std::invalid_argument("--can IFACE is required");
-  return o;
+/// The options of `o` on `app`; o's members hold the defaults.
+void AddOptions(CLI::App& app, Options& o) {
+  app.add_option("--can", o.iface, "SocketCAN interface (vcan0, can0, ...); required")
+      ->type_name("IFACE")
+      ->required();
+  app.add_option("--bus-map", o.bus_map, "bus map YAML; default: config/can/bus_map.yaml")
+      ->type_name("FILE");
+  cli::AddNodeList(app, "--nodes", o.nodes,
+                   "node ids to emulate; default: every drive of the map on IFACE");
+  app.add_option("--duration", o.duration_s,
+                 "exit after S seconds; default: run until SIGINT / SIGTERM")
+      ->type_name("S")
+      ->transform(cli::NumberIn(0, 1e9));
+  app.add_option("--sdo-timeout-ms", o.sdo_timeout_ms,
+                 "abort a segmented SDO transfer idle for N ms (0x05040000); default 1000")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(1, 3'600'000));
+  cli::Repeatable(
+      app.add_option("--fault", o.faults,
+                     "inject fault CODE (hex, e.g. 2310) into node N at S seconds (repeatable)"))
+      ->type_name("N:CODE@S")
+      ->check(cli::Checked([](const std::string& text) { (void)ParseFault(text); }));
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   Options opt;
+  std::vector<Fault> faults;
   BusMap map;
   try {
-    opt = ParseArgs(argc, argv);
+    opt.bus_map = tool::ConfigDir() / "can" / "bus_map.yaml";
+    const std::unique_ptr<CLI::App> app = cli::MakeApp(kText);
+    AddOptions(*app, opt);
+    if (const std::optional<int> status = cli::Parse(*app, argc, argv)) return *status;
+    for (const std::string& f : opt.faults) faults.push_back(ParseFault(f));
     map = LoadBusMap(opt.bus_map);
   } catch (const std::exception& e) {
-    std::cerr << "exo-drive-emu: " << e.what() << "\n\n" << kUsage;
+    std::cerr << "exo-drive-emu: " << e.what() << '\n';
     return 2;
   }
 
@@ -149,7 +158,7 @@ int main(int argc, char** argv) {
       for (auto& d : drives) d->HandleFrame(rf.frame, t);
     }
     const std::int64_t t = tool::MonotonicNs();
-    for (Fault& f : opt.faults) {
+    for (Fault& f : faults) {
       if (!f.done && t - start >= f.at_ns) {
         for (auto& d : drives) {
           if (d->node().NodeId() == f.node) d->Fault(f.code);

@@ -1,8 +1,8 @@
 #pragma once
 /// @file
 /// Small pieces the command-line tools share: a monotonic clock in ns, a SIGINT/SIGTERM flag,
-/// the argument cursor of their option loops, node- and interface-list parsing and the default
-/// location of config/.
+/// the drives a tool's --nodes selects and the default location of config/. Their option
+/// parsing is exo::cli's (cli/include/exo/cli/tool_options.hpp, on CLI11).
 
 #include <cstdint>
 #include <filesystem>
@@ -35,42 +35,6 @@ void InstallStopHandlers();
 bool StopRequested() noexcept;
 /// The signal that set StopRequested() (0 when none).
 int StopSignal() noexcept;
-
-/// Walks a tool's arguments: `for (ArgCursor args(argc, argv); args.Next();)`, then
-/// `args.Arg()` is the option and `args.Value()` consumes the value after it.
-class ArgCursor {
- public:
-  ArgCursor(int argc, char** argv) noexcept : argc_(argc), argv_(argv) {}
-  /// Moves to the next argument. @returns false when none is left.
-  bool Next() noexcept { return ++i_ < argc_; }
-  /// The current argument (e.g. "--can").
-  [[nodiscard]] std::string_view Arg() const noexcept { return argv_[i_]; }
-  /// The argument after the current one, which it consumes.
-  /// @throws std::invalid_argument "--can needs a value" when there is none
-  std::string Value();
-
- private:
-  int argc_;
-  char** argv_;
-  int i_ = 0;
-};
-
-/// Parses "vcan0,vcan1" into interface names, in order. Throws std::invalid_argument naming
-/// `option` for an empty name or an empty list.
-std::vector<std::string> ParseInterfaceList(std::string_view text, std::string_view option);
-
-/// Parses "1,2,5-9" into node ids 1..127, in the order given, without duplicates.
-/// Throws std::invalid_argument naming `option` and the bad part.
-std::vector<std::uint8_t> ParseNodeList(std::string_view text, std::string_view option);
-
-/// Parses the whole of `text` as an unsigned integer in base `base` (10, or 16 for hex digits
-/// without a prefix) within [lo, hi]. Throws std::invalid_argument naming `option`, the text and
-/// the range (no partial parse: "12.5" or "70000" for a 16-bit option are errors, not 12 / 4464).
-std::uint64_t ParseInteger(std::string_view text, std::string_view option, std::uint64_t lo,
-                           std::uint64_t hi, int base = 10);
-/// Parses the whole of `text` as a finite decimal number within [lo, hi]. Throws
-/// std::invalid_argument naming `option`, the text and the range.
-double ParseNumber(std::string_view text, std::string_view option, double lo, double hi);
 
 /// The drives of `map` on bus `bus`, in map order; only those in `nodes` when it is not empty.
 /// Throws std::invalid_argument naming `source` when a listed node is not a drive on that bus or
