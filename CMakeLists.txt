@@ -39,8 +39,10 @@ endif()
 
 # One library per folder; dependency direction sim -> model + hil, controller -> model + hil,
 # never controller <-> sim, model -> support only, support -> nothing of ours
-# (docs/architecture.md).
+# (docs/architecture.md). cli/ (exo::cli, the tools' option parsing on CLI11) uses nothing of
+# ours and only the tools link it.
 add_subdirectory(support)
+add_subdirectory(cli)
 add_subdirectory(hil)
 foreach(part model controller sim)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${part}/CMakeLists.txt)

@@ -2,7 +2,9 @@
 # The direction of every dependency arrow between exohil's folders, from the #include lines
 # (docs/architecture.md "Layers"):
 #   support/    includes nothing of exohil: the configuration reader every layer shares
+#   cli/        includes nothing else of exohil: every folder's tools can use it
 #   model/      includes only support/ and no Bullet: the bodies' description stands alone
+#               (its tool exo-make-arm uses exo/cli/, the tools' option parsing)
 #   hil/        includes nothing of model/, sim/ or controller/: the wire knows no robot model
 #   sim/        includes model/ and hil/, never controller/
 #   controller/ includes model/ and hil/, never sim/ and no Bullet
@@ -43,6 +45,7 @@ bullet='btBulletDynamicsCommon|BulletDynamics/|BulletCollision/|LinearMath/|Bull
 rule "support/ includes nothing of exohil" 'exo/(hil|model|sim|controller)/' support
 rule "model/ includes no other exohil folder" 'exo/(hil|sim|controller)/' model
 rule "model/ includes no Bullet" "$bullet" model
+rule "cli/ includes nothing else of exohil" 'exo/(hil|model|sim|controller)/' cli
 rule "hil/ includes no model, simulator or controller" 'exo/(model|sim|controller)/' hil
 rule "sim/ includes nothing of controller/" 'exo/controller/' sim
 rule "controller/ includes nothing of sim/" 'exo/sim/' controller
