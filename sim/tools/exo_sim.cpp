@@ -38,7 +38,8 @@ constexpr exo::cli::ToolText kText{
     .name = "exo-sim",
     .synopsis = R"(exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
                [--log-truth FILE] [--log-bus FILE] [--seed N] [--duration S]
-               [--fault SPEC]... [--scheduling batch|normal])",
+               [--fault SPEC]... [--scheduling batch|normal]
+               [--load-state FILE] [--save-state FILE [--save-state-at S]])",
     .description =
         R"(Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
 precision), and emulates every device of the bus map on SocketCAN: the CiA 402 drives (object
@@ -100,6 +101,9 @@ struct Options {
   std::vector<std::string> ifaces;
   double duration_s = -1.0;
   bool batch_scheduling = true;
+  std::filesystem::path load_state;  ///< start from this saved state (empty: power-on)
+  std::filesystem::path save_state;  ///< write the state here (empty: none)
+  double save_state_at_s = -1.0;     ///< at this simulated time [s]; < 0: at the end of the run
 };
 
 /// The options of `o` on `app`; o's members hold the defaults.
@@ -135,6 +139,21 @@ void AddOptions(CLI::App& app, Options& o, std::vector<std::string>& faults) {
                  "exit after S seconds; default: run until SIGINT / SIGTERM")
       ->type_name("S")
       ->transform(cli::NumberIn(1e-6, 1e9));
+  app.add_option("--load-state", o.load_state,
+                 "start the physics, the person and the sensor noise from a state saved by\n"
+                 "--save-state (same configuration, scenario, subject and seed); the devices\n"
+                 "start at power-on and the master brings them up again (docs/simulator.md\n"
+                 "\"Saved states\")")
+      ->type_name("FILE");
+  auto* save = app.add_option("--save-state", o.save_state,
+                              "write the simulator's state (exact; --load-state reads it) at the\n"
+                              "end of the run, or at --save-state-at")
+                   ->type_name("FILE");
+  app.add_option("--save-state-at", o.save_state_at_s,
+                 "write --save-state at the first cycle whose simulated time is >= S seconds")
+      ->type_name("S")
+      ->transform(cli::NumberIn(0.0, 1e9))
+      ->needs(save);
   app.add_option_function<std::string>(
          "--scheduling", [&o](const std::string& p) { o.batch_scheduling = p == "batch"; },
          "batch (default): SCHED_BATCH, so the master's frames of a cycle are taken\n"
@@ -264,6 +283,11 @@ int Run(int argc, char** argv) {
     };
     if (!opt.bus_log.empty()) bus_log = std::make_unique<exo::hil::CandumpRecorder>(opt.bus_log);
     session = std::make_unique<dev::SimSession>(config, opt.session, open);
+    if (!opt.load_state.empty()) {
+      session->SetState(dev::LoadSimState(opt.load_state));
+      std::fprintf(stderr, "exo-sim: state %s loaded: simulated time %.4f s\n",
+                   opt.load_state.c_str(), session->world().time_s());
+    }
     if (!opt.ifaces.empty() && opt.ifaces.size() != bus_count) {
       throw std::invalid_argument("--can: " + std::to_string(opt.ifaces.size()) +
                                   " interfaces for the bus map's " + std::to_string(bus_count) +
@@ -328,6 +352,19 @@ int Run(int argc, char** argv) {
   std::vector<bool> period_warned(bus.num_drives(), false);
   bool finished_told = false;
   int exit_code = 0;
+  bool state_saved = false;
+  const auto save_state = [&] {
+    try {
+      dev::SaveSimState(session->State(), opt.save_state);
+      std::fprintf(stderr,
+                   "exo-sim: state saved to %s at simulated time %.4f s (SYNC %" PRIu64 ")\n",
+                   opt.save_state.c_str(), session->world().time_s(), bus.syncs(0));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "exo-sim: %s\n", e.what());
+      exit_code = 1;
+    }
+    state_saved = true;
+  };
 
   while (!exo::hil::tool::StopRequested()) {
     // One clock read per wake-up (docs/simulator.md "Closed-loop throughput").
@@ -335,6 +372,10 @@ int Run(int argc, char** argv) {
     const std::int64_t now = MonotonicNs();
     if (opt.duration_s > 0 && now - start > static_cast<std::int64_t>(opt.duration_s * 1e9)) break;
     bus.Service(now);
+    if (!state_saved && opt.save_state_at_s >= 0.0 && !opt.save_state.empty() &&
+        session->world().time_s() >= opt.save_state_at_s) {
+      save_state();  // between two cycles: the world is at a cycle boundary
+    }
     for (std::size_t i = 0; i < fault_told.size(); ++i) {
       const dev::ScheduledFault& f = bus.faults()[i];
       const std::uint8_t phase = f.done ? 2 : f.active ? 1 : 0;
@@ -435,6 +476,7 @@ int Run(int argc, char** argv) {
                  session->truth()->rows(), session->truth()->write_errors());
     if (session->truth()->write_errors() != 0) exit_code = 1;
   }
+  if (!opt.save_state.empty() && !state_saved) save_state();
   session.reset();  // closes (and flushes) the ground truth
   return exit_code;
 }

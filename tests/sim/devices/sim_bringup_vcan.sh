@@ -8,7 +8,9 @@
 #   - after a cansend start command to the UA sensor (0F0#0B...), both its response frames
 #     (0F1, 0F2) follow every SYNC;
 #   - exo-sim stops on SIGINT with status 0, its ground truth has one row per SYNC, and stderr
-#     carries the per-second bus-load report.
+#     carries the per-second bus-load report;
+#   - the state it saved at the end (--save-state) starts a second exo-sim (--load-state) at the
+#     same simulated time, and a damaged state file is refused with exit 2 naming its line.
 # Heartbeat timeouts are 1.5 s: User-Mode Linux on a loaded machine stalls processes.
 # Run under scripts/vcan-run. Usage: sim_bringup_vcan.sh EXO_SIM EXO_BRINGUP SOURCE_DIR
 set -euo pipefail
@@ -22,7 +24,7 @@ candump -L -r 8388608 vcan0 > "$work/live.log" &
 pids+=($!)
 sleep 0.3
 "$sim" --config "$src/config/sim.yaml" --scenario elbow_flexion@1.5 --can vcan0 --seed 3 \
-  --log-truth "$work/truth.csv" 2> "$work/sim.err" &
+  --log-truth "$work/truth.csv" --save-state "$work/state.yaml" 2> "$work/sim.err" &
 simpid=$!
 pids+=($simpid)
 
@@ -89,3 +91,19 @@ if bad:
 print(f"{len(syncs)} SYNCs, each answered by TPDO1 and TPDO2 of all 9 drives and both UA sensor "
       f"frames; {len(frames)} frames captured; ground truth {len(rows)} rows")
 PY
+
+# The saved state starts a second run where the first stopped.
+saved=$(sed -n 's/.*state saved to .* at simulated time \([0-9.]*\) s.*/\1/p' "$work/sim.err")
+[ -n "$saved" ] || { echo "FAIL: no state saved"; cat "$work/sim.err"; exit 1; }
+"$sim" --config "$src/config/sim.yaml" --scenario elbow_flexion@1.5 --can vcan0 --seed 3 \
+  --load-state "$work/state.yaml" --duration 0.5 2> "$work/sim2.err" || {
+  echo "FAIL: exo-sim --load-state"; cat "$work/sim2.err"; exit 1; }
+grep -q "state $work/state.yaml loaded: simulated time $saved s" "$work/sim2.err" || {
+  echo "FAIL: the loaded state is not at the saved time $saved s"; cat "$work/sim2.err"; exit 1; }
+echo "state saved at $saved s and loaded at the same time"
+sed -i 's/^  time_s: .*/  time_s: soon/' "$work/state.yaml"
+rc=0; "$sim" --config "$src/config/sim.yaml" --scenario elbow_flexion@1.5 --can vcan0 --seed 3 \
+  --load-state "$work/state.yaml" --duration 0.5 2> "$work/sim3.err" || rc=$?
+[ "$rc" -eq 2 ] && grep -q "state.yaml:[0-9]*: world.time_s: expected a number, got 'soon'" "$work/sim3.err" || {
+  echo "FAIL: a damaged state file gave exit $rc"; cat "$work/sim3.err"; exit 1; }
+echo "a damaged state file is refused: $(cat "$work/sim3.err")"
