@@ -6,7 +6,7 @@ target_link_libraries(exo_model_bench PRIVATE exo::controller benchmark::benchma
 target_compile_definitions(exo_model_bench PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 exo_target_warnings(exo_model_bench)
 
-# The control law's per-cycle compute (issue 5): each method, and the per-cycle median / p99 of
+# The control law's per-cycle compute: each method, and the per-cycle median / p99 of
 # bas+fcm. Run e.g. build/controller/bench/exo_law_bench --benchmark_repetitions=20 \
 #   --benchmark_report_aggregates_only=true
 add_executable(exo_law_bench law_bench.cpp)

@@ -1,6 +1,6 @@
 // Cost of one control-law cycle on the 9-joint exoskeleton: Compute() of each method (dynamics
 // feed-forward, classification, BAS and FCM Jacobians, ...), inputs cycled through random
-// poses and wrenches. Target (issue 5): bas+fcm under 10 us per cycle, median and 99th
+// poses and wrenches. Target: bas+fcm under 10 us per cycle, median and 99th
 // percentile. Run e.g. `build/controller/bench/exo_law_bench --benchmark_repetitions=20
 // --benchmark_report_aggregates_only=true`.
 // The BM_Cycle benchmarks time single cycles and report the median and the 99th percentile

@@ -1,7 +1,7 @@
 // Cost of the controller's per-cycle model evaluation on the 9-joint exoskeleton: M(q), h(q, v),
 // g(q) (ComputeDynamics) plus the six frame Jacobians the control law uses (the paper's BAS
 // Jacobians J_SC2^UA, J_EL1^FA, J_WR1^HA and the FCM Jacobians from the base to UA, FA, HA).
-// Target (issue 3): median under 5 us on the project machine.
+// Target: median under 5 us on the project machine.
 
 #include <benchmark/benchmark.h>
 

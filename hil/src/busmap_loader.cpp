@@ -361,8 +361,8 @@ BusMap ParseBusMap(std::string_view yaml_text, const std::string& source) {
             p.Unsigned(p.Required(d, key, "node"), key + ".node", 1, 127));
         e.bus = p.String(p.Required(d, key, "bus"), key + ".bus");
         e.eds = p.String(p.Required(d, key, "eds"), key + ".eds");
-        e.counts_per_rev =
-            p.Positive(p.Required(d, key, "counts_per_rev"), key + ".counts_per_rev");
+        e.counts_per_rev = static_cast<std::int32_t>(p.Unsigned(
+            p.Required(d, key, "counts_per_rev"), key + ".counts_per_rev", 1, 0x7FFFFFFFU));
         e.gear_ratio = p.Positive(p.Required(d, key, "gear_ratio"), key + ".gear_ratio");
         e.rated_torque_mnm = static_cast<std::uint32_t>(p.Unsigned(
             p.Required(d, key, "rated_torque_mnm"), key + ".rated_torque_mnm", 1, 0xFFFFFFFFU));

@@ -23,7 +23,7 @@ std::int32_t ToCounts(double value) noexcept {
 JointDriveParams DefaultJointDriveParams(double effort_nm) {
   JointDriveParams p;
   p.torque_limit_nm = effort_nm;
-  p.friction.static_nm = 0.03 * effort_nm;
+  p.friction.stiction_nm = 0.03 * effort_nm;
   p.friction.coulomb_nm = 0.02 * effort_nm;
   p.friction.viscous_nm_s = 0.002 * effort_nm;
   p.friction.stribeck_velocity = 0.05;
@@ -32,7 +32,7 @@ JointDriveParams DefaultJointDriveParams(double effort_nm) {
 
 double DryFriction(const FrictionParams& p, double velocity_rad_s) noexcept {
   const double x = velocity_rad_s / p.stribeck_velocity;
-  return p.coulomb_nm + (p.static_nm - p.coulomb_nm) * std::exp(-x * x);
+  return p.coulomb_nm + (p.stiction_nm - p.coulomb_nm) * std::exp(-x * x);
 }
 
 JointDriveModel::JointDriveModel(btMultiBody& body, int link, const std::string& name,
@@ -49,8 +49,8 @@ JointDriveModel::JointDriveModel(btMultiBody& body, int link, const std::string&
   if (!(params.torque_limit_nm > 0.0) || !std::isfinite(params.torque_limit_nm)) {
     fail("torque_limit_nm must be > 0");
   }
-  if (!(f.coulomb_nm >= 0.0) || !(f.static_nm >= f.coulomb_nm) || !std::isfinite(f.static_nm)) {
-    fail("friction needs 0 <= coulomb_nm <= static_nm (finite)");
+  if (!(f.coulomb_nm >= 0.0) || !(f.stiction_nm >= f.coulomb_nm) || !std::isfinite(f.stiction_nm)) {
+    fail("friction needs 0 <= coulomb_nm <= stiction_nm (finite)");
   }
   if (!(f.viscous_nm_s >= 0.0) || !std::isfinite(f.viscous_nm_s)) fail("viscous_nm_s must be >= 0");
   if (!(f.stribeck_velocity > 0.0) || !std::isfinite(f.stribeck_velocity)) {
@@ -90,9 +90,9 @@ void JointDriveModel::BeforeSubStep(double dt) noexcept {
   if (braking) state_.command_nm = 0.0;
   double torque = state_.command_nm - f.viscous_nm_s * v;
   state_.last_dt_s = dt;
-  state_.last_dry_nm = f.static_nm > 0.0 ? DryFriction(f, v) : 0.0;
+  state_.last_dry_nm = f.stiction_nm > 0.0 ? DryFriction(f, v) : 0.0;
   // Braking, the constraint is used at every speed and with friction disabled alike.
-  if (!braking && f.static_nm <= 0.0) {  // frictionless: no constraint, no dry torque
+  if (!braking && f.stiction_nm <= 0.0) {  // frictionless: no constraint, no dry torque
     state_.motor_active = false;
     state_.explicit_dry_nm = 0.0;
     state_.anchor_rad = body_->getJointPos(link_);

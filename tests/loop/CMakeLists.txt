@@ -1,6 +1,6 @@
 # The closed loop's I/O over real SocketCAN (label `vcan`, through scripts/vcan-run):
 # - the bus logs exo-sim and exo-controller write themselves equal candump's capture of the same
-#   run (issue 11: a bus log without a third process);
+#   run (a bus log without a third process);
 # - two loops side by side on vcan0 and vcan1, each seeing only its own frames (parallel runs).
 include(${PROJECT_SOURCE_DIR}/tests/vcan/VcanTest.cmake)
 

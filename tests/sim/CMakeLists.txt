@@ -1,4 +1,4 @@
-# Simulator suite (issue 4): exo::sim's physics core (world, straps, F/T sensor model, joint
+# Simulator suite: exo::sim's physics core (world, straps, F/T sensor model, joint
 # drives) against independent references (exo::model's model, closed forms).
 file(GLOB EXO_SIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 list(REMOVE_ITEM EXO_SIM_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/box_constrained_solver_test.cpp)

@@ -165,7 +165,7 @@ TEST(JointConstraintSolverTest, HoldsAllJointsTogetherBelowBreakaway) {
     double travel = 0.0, speed = 0.0;
     for (int k = 0; k < 2000; ++k) {
       for (int j = 0; j < 9; ++j) {
-        world.drive(j).SetTorqueCommand(fraction * world.drive(j).params().friction.static_nm);
+        world.drive(j).SetTorqueCommand(fraction * world.drive(j).params().friction.stiction_nm);
       }
       world.Step(1);
       for (int j = 0; j < 9; ++j) {
@@ -221,7 +221,7 @@ void RandomConstrainedState(SimWorld& world, const urdf::ModelInterface& arm_urd
   RandomJointState(world.arm(), arm_urdf, at_limits, rng);
   world.Refresh();
   for (int j = 0; j < 9; ++j) {
-    const double fs = world.drive(j).params().friction.static_nm;
+    const double fs = world.drive(j).params().friction.stiction_nm;
     world.drive(j).SetTorqueCommand(2.0 * fs * (2.0 * unit(rng) - 1.0));
   }
 }
@@ -313,7 +313,7 @@ TEST(JointConstraintSolverTest, FrictionAndStopOnOneJoint) {
   world.SetExoState(std::array<double, 9>{}, std::array<double, 9>{});
   JointDriveModel& el2 = world.drive(5);
   const double lower = test::ExoUrdf()->getJoint("EL2")->limits->lower;
-  const double fs = el2.params().friction.static_nm;
+  const double fs = el2.params().friction.stiction_nm;
   double lowest = 0.0;
   for (int k = 0; k < 500; ++k) {
     el2.SetTorqueCommand(-el2.params().torque_limit_nm);
@@ -398,7 +398,7 @@ TEST(JointConstraintSolverTest, SolutionsMeetTheConditionsWithBulletsMassMatrix)
     const double at_limits = s < 200 ? 0.3 : 0.9;
     const std::vector<double> q = RandomJointState(exo, *test::ExoUrdf(), at_limits, rng);
     for (int j = 0; j < n; ++j) {
-      const double fs = drives[static_cast<std::size_t>(j)]->params().friction.static_nm;
+      const double fs = drives[static_cast<std::size_t>(j)]->params().friction.stiction_nm;
       drives[static_cast<std::size_t>(j)]->SetTorqueCommand(2.0 * fs * (2.0 * unit(rng) - 1.0));
     }
     // One sub-step by hand, as CollisionFreeMultiBodyWorld does it.

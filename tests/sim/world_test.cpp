@@ -299,7 +299,7 @@ TEST(FrictionTest, HoldsBelowBreakawayAndMovesAbove) {
         test::ExoUrdf()
             ->getJoint(SimWorld(*test::ExoUrdf(), nullptr, p).exo().joint_name(j))
             ->limits->effort);
-    const double fs = d.friction.static_nm;
+    const double fs = d.friction.stiction_nm;
     const auto [hold, hold_speed] = RunTorque(p, j, 0.99 * fs, 2.0);
     const auto [move, move_speed] = RunTorque(p, j, 1.01 * fs, 1.0);
     std::printf(
@@ -344,7 +344,7 @@ TEST(FrictionTest, SlidingJointFeelsCoulombFrictionAndSticksAgain) {
   JointDriveModel& el2 = world.drive(5);
   const double fc = el2.params().friction.coulomb_nm;
   for (int k = 0; k < 300; ++k) {
-    el2.SetTorqueCommand(4.0 * el2.params().friction.static_nm);
+    el2.SetTorqueCommand(4.0 * el2.params().friction.stiction_nm);
     world.Step(1);
   }
   ASSERT_GT(el2.velocity_rad_s(), 20 * el2.params().friction.stribeck_velocity);
@@ -385,7 +385,7 @@ TEST(JointDriveTest, TorqueLimitAndEncoder) {
   EXPECT_EQ(drive.EncoderCounts(), 130380);
   EXPECT_EQ(drive.EncoderVelocityCounts(), -65190);  // -65189.86
   EXPECT_NEAR(drive.rad_per_count(), 2 * M_PI / 819200.0, 1e-18);
-  p.friction.static_nm = 0.1;
+  p.friction.stiction_nm = 0.1;
   p.friction.coulomb_nm = 0.2;  // static below Coulomb: a configuration error
   EXPECT_THROW(JointDriveModel(dummy, 0, "bad", p), std::runtime_error);
 }

@@ -1,4 +1,4 @@
-# Control-law suite (issue 5, items 4-8): classification, BAS, FCM/IDM, friction and dynamics
+# Control-law suite: classification, BAS, FCM/IDM, friction and dynamics
 # feed-forward, the five methods, their configuration, and a closed loop against the model
 # strapped to a fixed arm. Links the shared allocation counter (tests/testing: it replaces the
 # global operator new of this test binary).

@@ -1,4 +1,4 @@
-# Controller runtime suite (issue 5 items 1, 2, 10-12): docs/controller.md, "Verification".
+# Controller runtime suite: docs/controller.md, "Verification".
 #  - exo_controller_runtime_tests (label unit): ExoskeletonHardware against emulated drives and
 #    sensors on a VirtualBus (bring-up, refusals, scaling, missing frames, safe state), the
 #    controller configuration loader, the signal log.

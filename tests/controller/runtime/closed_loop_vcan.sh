@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The closed loop over vcan0 in lock-step (issue 5, "What must be shown"): exo-sim and
+# The closed loop over vcan0 in lock-step : exo-sim and
 # exo-controller on elbow_flexion@1.5 for 400 cycles (5 s simulated: the person's 0.5 s hold,
 # 1 s lead-in and the first flexion), first with the drives enabled at zero torque (--passive:
 # the unpowered baseline), then with each of the five methods. For each method (scripts/

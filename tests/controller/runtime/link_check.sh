@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One binary for both worlds (issue 5 item 12): exo-controller must link neither Bullet nor
+# One binary for both worlds: exo-controller must link neither Bullet nor
 # anything under sim/. Fails when
 #   1. its dynamic section (readelf -d) or ldd names a libBullet* / libexo_sim library;
 #   2. it defines any exo::sim symbol or any Bullet class (nm -C: exo::sim::, bt[A-Z]...);

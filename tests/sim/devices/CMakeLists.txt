@@ -1,4 +1,4 @@
-# Simulator bus suite (issue 4, items 6-8): exo::sim's device emulators and exo-sim.
+# Simulator bus suite: exo::sim's device emulators and exo-sim.
 #  - exo_simbus_tests (label unit): drive plant, RFT sensor device, bus load, the SYNC barrier
 #    of several buses, lock-step determinism with a real master on a VirtualBus, ground truth,
 #    configuration errors.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # exo-sim refuses a bad scenario, a bad scenario file and a bad configuration with exit status 2
-# and a message naming the file and the key (issue 4, item 8), and a bad --fault / faults entry. Needs no CAN: the configuration
+# and a message naming the file and the key, and a bad --fault / faults entry. Needs no CAN: the configuration
 # and the scenario are read before any interface is opened.
 # Usage: cli_errors.sh EXO_SIM SOURCE_DIR
 set -uo pipefail

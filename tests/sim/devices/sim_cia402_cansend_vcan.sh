@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # exo-sim's nine emulated drives walked through their CiA 402 states by hand with can-utils
 # cansend on vcan0 (no master program), an injected drive fault and its reset, all checked from
-# candump -L (issue 4: "the emulated drives go through their CiA 402 states driven by can-utils
+# candump -L ("the emulated drives go through their CiA 402 states driven by can-utils
 # cansend, and candump shows their TPDOs on every SYNC"):
 #   - SDO 0x6060 = 10 (CST) to each node, answered 0x60; NMT start 000#0100;
 #   - per cycle: RPDO1 (controlword, target torque 0) to every node, then SYNC 080#;

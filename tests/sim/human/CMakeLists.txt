@@ -1,4 +1,4 @@
-# Human suite (issue 4, item 5): the simulated human's tasks, inverse kinematics, scenario files
+# Human suite: the simulated human's tasks, inverse kinematics, scenario files
 # and motor model, and the human arm alone in Bullet tracking every scenario of
 # config/scenarios/.
 file(GLOB EXO_HUMAN_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)

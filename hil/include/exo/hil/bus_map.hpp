@@ -74,7 +74,7 @@ struct DriveEntry {
   std::uint8_t node = 0;               ///< CANopen node id 1..127
   std::string bus;                     ///< BusEntry::name
   std::string eds;                     ///< EDS path, relative to the bus map's folder
-  double counts_per_rev = 0;           ///< encoder counts per MOTOR revolution (0x6064 units)
+  std::int32_t counts_per_rev = 0;     ///< encoder counts per MOTOR revolution (0x6064 units)
   double gear_ratio = 0;               ///< motor revolutions per joint revolution, > 0
   std::uint32_t rated_torque_mnm = 0;  ///< 0x6076: motor torque of 1000 per mille [mN m]
   DrivePdos pdos;

@@ -54,7 +54,7 @@ namespace exo::sim {
 
 /// Joint friction, joint side.
 struct FrictionParams {
-  double static_nm = 0.0;           ///< breakaway torque f_s [N m], >= coulomb_nm
+  double stiction_nm = 0.0;         ///< breakaway torque f_s [N m], >= coulomb_nm
   double coulomb_nm = 0.0;          ///< Coulomb (sliding) torque f_c [N m], >= 0
   double viscous_nm_s = 0.0;        ///< viscous coefficient b [N m s/rad], >= 0
   double stribeck_velocity = 0.05;  ///< Stribeck velocity v_s [rad/s], > 0

@@ -67,7 +67,7 @@ struct ControlTerms {
   /// Intention distinction outcome at FA and HA: 0 undefined/none, 1 joint-, 2 target-oriented.
   std::uint8_t intent_elbow = 0;
   std::uint8_t intent_wrist = 0;
-  // Added by the law (issue 5, items 4-8); zero where a method does not use them.
+  // Added by the law; zero where a method does not use them.
   JointVector tau_inertia = JointVector::Zero();   ///< the inertia part s_M M qdd of tau_com [N m]
   JointVector tau_coriolis = JointVector::Zero();  ///< the Coriolis part s_h h of tau_com [N m]
   double p_c_elbow = 0.0;                        ///< IDM ratio p_c^e (0 unless target-oriented) [-]

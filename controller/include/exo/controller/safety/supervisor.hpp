@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The safety supervisor (issue 5 item 9; docs/safety.md): outside the control law, it alone
+/// The safety supervisor (docs/safety.md): outside the control law, it alone
 /// decides the torque and the drive commands that reach the bus. Per cycle it is given the
 /// measured joint state, the law's tau_cmd and tau_gravity, what arrived from each drive and
 /// sensor, statuswords, heartbeat and EMCY events and the bus states; it returns per-joint

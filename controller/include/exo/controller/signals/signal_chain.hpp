@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The controller's signal chain (issue 5 item 3; docs/safety.md, "Signals"): from what the
+/// The controller's signal chain (docs/safety.md, "Signals"): from what the
 /// drives and the F/T sensors sent this cycle to the law's ControlInput.
 ///
 /// - F/T sensors: tare (bias = mean of the first `tare_samples` readings, refused when the

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The simulator's ground truth (issue 4, item 7): what only a simulator knows, one row per
+/// The simulator's ground truth: what only a simulator knows, one row per
 /// cycle (SYNC count k), so that a run can be scored without trusting the controller.
 ///
 /// File format (docs/simulator.md, "Ground truth"): text, '#' comment lines first (format
