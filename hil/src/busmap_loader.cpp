@@ -12,6 +12,7 @@
 #include "exo/hil/canopen/pdo.hpp"
 #include "exo/hil/cia402/objects.hpp"
 #include "exo/hil/hex_text.hpp"
+#include "exo/support/yaml_reader.hpp"
 
 namespace exo::hil {
 namespace {
@@ -45,42 +46,28 @@ Where At(const YAML::Node& n, const std::string& key) {
   return {m.line >= 0 ? static_cast<std::size_t>(m.line) + 1 : 0, key};
 }
 
+/// The bus map's shapes on the shared configuration reader (exo::support::YamlReader): its
+/// messages, mappings, required keys and strings; hex integers and PDO layouts are the map's own.
 class Parser {
  public:
-  explicit Parser(std::string source) : source_(std::move(source)) {}
+  explicit Parser(const support::YamlReader& r) : r_(r) {}
 
   [[noreturn]] void Fail(const YAML::Node& n, const std::string& key, const std::string& p) const {
-    exo::hil::Fail(source_, At(n, key), p);
+    r_.Fail(n, key, p);
   }
 
   // Requires `n` to be a map whose keys are all in `allowed`.
   void CheckMap(const YAML::Node& n, const std::string& key,
                 std::initializer_list<std::string_view> allowed) const {
-    if (!n.IsMap()) Fail(n, key, "expected a mapping");
-    for (const auto& kv : n) {
-      const std::string k = kv.first.as<std::string>();
-      bool ok = false;
-      for (const std::string_view a : allowed) ok = ok || a == k;
-      if (!ok) {
-        std::string list;
-        for (const std::string_view a : allowed) {
-          if (!list.empty()) list += ", ";
-          list += a;
-        }
-        Fail(kv.first, Child(key, k), "unknown field (expected one of: " + list + ")");
-      }
-    }
+    r_.CheckKeys(n, key, allowed);
   }
 
   YAML::Node Required(const YAML::Node& map, const std::string& key, const char* field) const {
-    const YAML::Node n = map[field];
-    if (!n) Fail(map, key + "." + field, "missing required field");
-    return n;
+    return r_.Required(map, key, field, "a value");
   }
 
   std::string String(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsScalar() || n.Scalar().empty()) Fail(n, key, "expected a non-empty string");
-    return n.Scalar();
+    return r_.NonEmptyString(n, key);
   }
 
   // Decimal or 0x-hex unsigned integer in [lo, hi].
@@ -108,16 +95,7 @@ class Parser {
     return v;
   }
 
-  double Positive(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsScalar()) Fail(n, key, "expected a number");
-    double v = 0;
-    const std::string& s = n.Scalar();
-    const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v) || v <= 0) {
-      Fail(n, key, "expected a finite number > 0, got '" + s + "'");
-    }
-    return v;
-  }
+  double Positive(const YAML::Node& n, const std::string& key) const { return r_.Positive(n, key); }
 
   PdoLayout Pdo(const YAML::Node& n, const std::string& key) const {
     CheckMap(n, key, {"transmission", "map"});
@@ -157,10 +135,10 @@ class Parser {
     return d;
   }
 
-  const std::string& source() const { return source_; }
+  const std::string& source() const { return r_.source(); }
 
  private:
-  std::string source_;
+  const support::YamlReader& r_;
 };
 
 struct Lines {
@@ -320,19 +298,15 @@ BusMap DefaultBusMap() {
 }
 
 BusMap ParseBusMap(std::string_view yaml_text, const std::string& source) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(std::string(yaml_text));
-  } catch (const YAML::Exception& e) {
-    Fail(source, {e.mark.line >= 0 ? static_cast<std::size_t>(e.mark.line) + 1 : 0, "YAML"}, e.msg);
-  }
-  const Parser p(source);
+  const support::YamlReader reader = support::YamlReader::FromText(std::string(yaml_text), source);
+  const YAML::Node& root = reader.root();
+  const Parser p(reader);
   Lines lines;
   BusMap m;
   try {
     if (!root || root.IsNull()) Fail(source, {0, "(document)"}, "empty bus map");
-    p.CheckMap(root, "(document)", {"buses", "pdos", "drives", "sensors"});
-    const YAML::Node buses = p.Required(root, "(document)", "buses");
+    p.CheckMap(root, "", {"buses", "pdos", "drives", "sensors"});
+    const YAML::Node buses = p.Required(root, "", "buses");
     if (!buses.IsSequence()) p.Fail(buses, "buses", "expected a list");
     for (std::size_t i = 0; i < buses.size(); ++i) {
       const std::string key = "buses[" + std::to_string(i) + "]";
@@ -408,7 +382,7 @@ BusMap ParseBusMap(std::string_view yaml_text, const std::string& source) {
 
 BusMap LoadBusMap(const std::filesystem::path& path) {
   std::ifstream in(path);
-  if (!in) Fail(path.string(), {0, "(file)"}, "cannot open the bus map file");
+  if (!in) throw BusMapError(path.string() + ": (file): cannot be read");
   std::ostringstream text;
   text << in.rdbuf();
   return ParseBusMap(text.str(), path.string());

@@ -121,10 +121,28 @@ void YamlReader::Section(const YAML::Node& node, std::string_view key,
   }
 }
 
+YAML::Node YamlReader::TopLevel(std::string_view name) const {
+  if (!root_.IsMap()) Fail(root_, "(file)", "expected a mapping");
+  YAML::Node node = root_[std::string(name)];
+  if (!node || node.IsNull()) return YAML::Node(YAML::NodeType::Null);
+  return node;
+}
+
+YamlReader::KeyHandler YamlReader::NumberInto(double& out) const {
+  return [this, &out](const YAML::Node& n, const std::string& k) { out = Number(n, k); };
+}
+
+YamlReader::KeyHandler YamlReader::IntegerInto(int& out, int lo, int hi) const {
+  return [this, &out, lo, hi](const YAML::Node& n, const std::string& k) {
+    out = static_cast<int>(Integer(n, k, lo, hi));
+  };
+}
+
 YAML::Node YamlReader::Required(const YAML::Node& parent, std::string_view parent_key,
                                 std::string_view name, std::string_view expected) const {
   YAML::Node node = parent[std::string(name)];
-  if (!node) Fail(parent, Child(parent_key, name), "missing (expected " + std::string(expected) + ")");
+  if (!node)
+    Fail(parent, Child(parent_key, name), "missing (expected " + std::string(expected) + ")");
   return node;
 }
 
@@ -216,8 +234,8 @@ std::filesystem::path YamlReader::Path(const YAML::Node& node, std::string_view 
   return p.is_absolute() ? p : base_dir_ / p;
 }
 
-std::vector<double> YamlReader::Numbers(const YAML::Node& node, std::string_view key,
-                                        std::size_t n, std::string_view what) const {
+std::vector<double> YamlReader::Numbers(const YAML::Node& node, std::string_view key, std::size_t n,
+                                        std::string_view what) const {
   std::string expected = "expected a list of " + std::to_string(n) + " numbers";
   if (!what.empty()) expected.append(" (").append(what).append(")");
   if (!node.IsSequence()) Fail(node, key, expected + ", got " + Got(node));

@@ -49,9 +49,7 @@ TEST(YamlReaderTest, FromFileResolvesPathsAgainstTheFilesFolder) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("exo_yaml_reader_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
-  {
-    std::ofstream(dir / "c.yaml") << "map: can/bus_map.yaml\nabs: /etc/x\n";
-  }
+  { std::ofstream(dir / "c.yaml") << "map: can/bus_map.yaml\nabs: /etc/x\n"; }
   const YamlReader r = YamlReader::FromFile(dir / "c.yaml");
   EXPECT_EQ(r.Path(r.root()["map"], "map"), dir / "can/bus_map.yaml");
   EXPECT_EQ(r.Path(r.root()["abs"], "abs"), std::filesystem::path("/etc/x"));
@@ -61,12 +59,14 @@ TEST(YamlReaderTest, FromFileResolvesPathsAgainstTheFilesFolder) {
 
 TEST(YamlReaderTest, UnknownKeyListsTheKnownOnes) {
   const YamlReader r = Read("physics:\n  sub_step: 1\n  frction: true\n");
-  EXPECT_EQ(MessageOf([&] { r.CheckKeys(r.root()["physics"], "physics", {"sub_step", "friction"}); }),
+  EXPECT_EQ(MessageOf([&] {
+              r.CheckKeys(r.root()["physics"], "physics", {"sub_step", "friction"});
+            }),
             "test.yaml:3: physics.frction: unknown key (expected one of: sub_step, friction)");
   EXPECT_EQ(MessageOf([&] { r.CheckKeys(r.root(), "", {"physics"}); }), "");
-  EXPECT_EQ(MessageOf([&] { r.CheckKeys(r.root()["physics"]["sub_step"], "physics.sub_step",
-                                        {"x"}); }),
-            "test.yaml:2: physics.sub_step: expected a mapping");
+  EXPECT_EQ(
+      MessageOf([&] { r.CheckKeys(r.root()["physics"]["sub_step"], "physics.sub_step", {"x"}); }),
+      "test.yaml:2: physics.sub_step: expected a mapping");
 }
 
 TEST(YamlReaderTest, SectionCallsHandlersInFileOrderWithFullKeys) {
@@ -74,7 +74,8 @@ TEST(YamlReaderTest, SectionCallsHandlersInFileOrderWithFullKeys) {
   std::string seen;
   const YamlReader::KeyHandlers handlers = {
       {"a", [&](const YAML::Node& n, const std::string& k) { seen += k + "=" + n.Scalar() + ";"; }},
-      {"b", [&](const YAML::Node& n, const std::string& k) { seen += k + "=" + n.Scalar() + ";"; }}};
+      {"b",
+       [&](const YAML::Node& n, const std::string& k) { seen += k + "=" + n.Scalar() + ";"; }}};
   r.Section(r.root()["s"], "s", handlers);
   EXPECT_EQ(seen, "s.b=2;s.a=1;");
   const YamlReader bad = Read("s:\n  c: 3\n");
@@ -93,13 +94,16 @@ TEST(YamlReaderTest, NumbersAreCheckedForTypeFinitenessAndRange) {
   const YamlReader r = Read("a: 2.5\nb: abc\nc: .inf\nd: [1]\ne: -1\n");
   const YAML::Node& n = r.root();
   EXPECT_EQ(r.Number(n["a"], "a"), 2.5);
-  EXPECT_EQ(MessageOf([&] { (void)r.Number(n["b"], "b"); }), "test.yaml:2: b: expected a number, got 'abc'");
+  EXPECT_EQ(MessageOf([&] { (void)r.Number(n["b"], "b"); }),
+            "test.yaml:2: b: expected a number, got 'abc'");
   EXPECT_EQ(MessageOf([&] { (void)r.Number(n["c"], "c"); }),
             "test.yaml:3: c: expected a finite number, got '.inf'");
-  EXPECT_EQ(MessageOf([&] { (void)r.Number(n["d"], "d"); }), "test.yaml:4: d: expected a number, got a list");
+  EXPECT_EQ(MessageOf([&] { (void)r.Number(n["d"], "d"); }),
+            "test.yaml:4: d: expected a number, got a list");
   EXPECT_EQ(MessageOf([&] { (void)r.Number(n["a"], "a", 0.0, 1.0); }),
             "test.yaml:1: a: expected a number in [0, 1], got 2.5");
-  EXPECT_EQ(MessageOf([&] { (void)r.Positive(n["e"], "e"); }), "test.yaml:5: e: expected a number > 0, got -1");
+  EXPECT_EQ(MessageOf([&] { (void)r.Positive(n["e"], "e"); }),
+            "test.yaml:5: e: expected a number > 0, got -1");
   EXPECT_EQ(MessageOf([&] { (void)r.NonNegative(n["e"], "e"); }),
             "test.yaml:5: e: expected a number >= 0, got -1");
 }
@@ -127,7 +131,8 @@ TEST(YamlReaderTest, BoolsStringsAndPaths) {
   EXPECT_EQ(r.String(n["c"], "c"), "");
   EXPECT_EQ(MessageOf([&] { (void)r.NonEmptyString(n["c"], "c"); }),
             "test.yaml:3: c: expected a non-empty string, got ''");
-  EXPECT_EQ(MessageOf([&] { (void)r.String(n["e"], "e"); }), "test.yaml:5: e: expected a string, got a list");
+  EXPECT_EQ(MessageOf([&] { (void)r.String(n["e"], "e"); }),
+            "test.yaml:5: e: expected a string, got a list");
   EXPECT_EQ(MessageOf([&] { (void)r.Path(n["c"], "c"); }),
             "test.yaml:3: c: expected a path, got an empty string");
   EXPECT_EQ(r.Path(n["d"], "d"), std::filesystem::path("/cfg/text"));
@@ -143,6 +148,27 @@ TEST(YamlReaderTest, NumberListsCheckLengthAndEachEntry) {
             "test.yaml:3: c[1]: expected a number, got 'x'");
   EXPECT_EQ(MessageOf([&] { (void)r.Numbers(n["d"], "d", 3); }),
             "test.yaml:4: d: expected a list of 3 numbers, got '4'");
+}
+
+TEST(YamlReaderTest, TopLevelSectionsAndStoringHandlers) {
+  const YamlReader r = Read("safety:\n  margin: 0.25\n  cycles: 7\nempty:\n");
+  EXPECT_TRUE(r.TopLevel("empty").IsNull());
+  EXPECT_TRUE(r.TopLevel("absent").IsNull());
+  double margin = 0.0;
+  int cycles = 0;
+  r.Section(r.TopLevel("safety"), "safety",
+            {{"margin", r.NumberInto(margin)}, {"cycles", r.IntegerInto(cycles, 1, 10)}});
+  EXPECT_EQ(margin, 0.25);
+  EXPECT_EQ(cycles, 7);
+  EXPECT_EQ(MessageOf([&] {
+              r.Section(
+                  r.TopLevel("safety"), "safety",
+                  {{"margin", r.NumberInto(margin)}, {"cycles", r.IntegerInto(cycles, 1, 5)}});
+            }),
+            "test.yaml:3: safety.cycles: expected an integer in [1, 5], got 7");
+  const YamlReader list = Read("- 1\n- 2\n");
+  EXPECT_EQ(MessageOf([&] { (void)list.TopLevel("x"); }),
+            "test.yaml:1: (file): expected a mapping");
 }
 
 TEST(FormatNumberTest, ShortestTextThatReadsBackExactly) {

@@ -119,16 +119,13 @@ void CheckStability(const SafetyConfig& c, const SafetyLimits& l, double t) {
 SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_view section) {
   const support::YamlReader r = support::YamlReader::FromFile(file);
   SafetyConfig c;
-  if (!r.root().IsMap()) r.Fail(r.root(), "(file)", "expected a mapping");
   const std::string sec(section);
-  const YAML::Node node = r.root()[sec];
-  if (!node || node.IsNull()) return c;
+  const YAML::Node node = r.TopLevel(sec);
+  if (node.IsNull()) return c;
   using Node = const YAML::Node&;
   using Key = const std::string&;
-  const auto number = [&](double& out) { return [&](Node n, Key k) { out = r.Number(n, k); }; };
-  const auto count = [&](int& out) {
-    return [&](Node n, Key k) { out = static_cast<int>(r.Integer(n, k, 0, 1'000'000)); };
-  };
+  const auto number = [&](double& out) { return r.NumberInto(out); };
+  const auto count = [&](int& out) { return r.IntegerInto(out, 0, 1'000'000); };
   // One number for every joint, or a list of nine (SC1 .. WR3).
   const auto joints = [&](JointVector& out) {
     return [&](Node n, Key k) {

@@ -99,16 +99,13 @@ void ValidateSignalConfig(const SignalConfig& c, double period_s) {
 SignalConfig LoadSignalConfig(const std::filesystem::path& file, std::string_view section) {
   const support::YamlReader r = support::YamlReader::FromFile(file);
   SignalConfig c;
-  if (!r.root().IsMap()) r.Fail(r.root(), "(file)", "expected a mapping");
   const std::string sec(section);
-  const YAML::Node node = r.root()[sec];
-  if (!node || node.IsNull()) return c;
+  const YAML::Node node = r.TopLevel(sec);
+  if (node.IsNull()) return c;
   using Node = const YAML::Node&;
   using Key = const std::string&;
-  const auto number = [&](double& out) { return [&](Node n, Key k) { out = r.Number(n, k); }; };
-  const auto integer = [&](int& out) {
-    return [&](Node n, Key k) { out = static_cast<int>(r.Integer(n, k, 1, 1'000'000)); };
-  };
+  const auto number = [&](double& out) { return r.NumberInto(out); };
+  const auto integer = [&](int& out) { return r.IntegerInto(out, 1, 1'000'000); };
   r.Section(node, sec,
             {{"ft_cutoff_hz", number(c.ft_cutoff_hz)},
              {"velocity_cutoff_hz", number(c.velocity_cutoff_hz)},

@@ -38,14 +38,12 @@
 #include <vector>
 
 #include "exo/hil/rft/robotous_rft.hpp"
+#include "exo/support/config_error.hpp"
 
 namespace exo::hil {
 
 /// A configuration error in a bus map; what() is "<file>:<line>: <key>: <problem>".
-class BusMapError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using BusMapError = support::ConfigError;
 
 /// One PDO: transmission type (0x1400/0x1800 sub2) and mapping entries (0x1600/0x1A00 sub1..n).
 struct PdoLayout {

@@ -64,13 +64,21 @@ class YamlReader {
   void CheckKeys(const YAML::Node& node, std::string_view key,
                  const std::vector<std::string>& allowed) const;
 
-  /// The handler of each known key of a mapping: called with the entry's value and full key.
-  using KeyHandlers =
-      std::map<std::string, std::function<void(const YAML::Node&, const std::string&)>,
-               std::less<>>;
+  /// The handler of one key of a mapping: called with the entry's value and full key.
+  using KeyHandler = std::function<void(const YAML::Node&, const std::string&)>;
+  /// The handler of each known key of a mapping.
+  using KeyHandlers = std::map<std::string, KeyHandler, std::less<>>;
   /// Calls the handler of every entry of mapping `node` (at `key`), in file order; a key without
   /// a handler is an error as in CheckKeys().
   void Section(const YAML::Node& node, std::string_view key, const KeyHandlers& handlers) const;
+
+  /// The top-level entry `name` of the document, which must be a mapping ("(file): expected a
+  /// mapping"); a null node when the entry is absent or empty.
+  [[nodiscard]] YAML::Node TopLevel(std::string_view name) const;
+  /// Section() handlers that store the entry in `out`: Number(), and Integer() in [lo, hi]
+  /// (`out` and the reader must outlive the handler).
+  [[nodiscard]] KeyHandler NumberInto(double& out) const;
+  [[nodiscard]] KeyHandler IntegerInto(int& out, int lo, int hi) const;
 
   /// `parent[name]`, which must be there: "KEY.NAME: missing (expected EXPECTED)" at the
   /// parent's line. `parent_key` is the parent's key ("" for the document).
