@@ -120,6 +120,7 @@ void ReadSettings(const YamlReader& r, const YAML::Node& node, ArmModelSettings&
   ReadPositive(r, node, where, "max_velocity", s.max_velocity);
   if (const YAML::Node t = node["max_torque"]) {
     std::vector<std::string> names;
+    names.reserve(kJoints.size());
     for (const JointRow& j : kJoints) names.emplace_back(j.name);
     r.CheckKeys(t, "model.max_torque", names);
     for (std::size_t i = 0; i < kJoints.size(); ++i) {

@@ -78,9 +78,10 @@ SimConfig Parse(const support::YamlReader& r) {
     if (s["rate_hz"]) c.sensor_rate_hz = r.Number(s["rate_hz"], "sensors.rate_hz", 1e-3, 1e6);
     if (s["noise_std"]) c.sensor_noise_std = Six(r, s["noise_std"], "sensors.noise_std", 0, 1e3);
     if (s["bias"]) c.sensor_bias = Six(r, s["bias"], "sensors.bias", -1e3, 1e3);
-    if (s["seed"])
+    if (s["seed"]) {
       c.seed = static_cast<std::uint64_t>(
           r.Integer(s["seed"], "sensors.seed", 0, 9'000'000'000'000'000));
+    }
   }
   if (const YAML::Node d = root["drives"]) {
     r.CheckKeys(d, "drives",

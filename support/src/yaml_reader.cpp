@@ -43,8 +43,8 @@ std::string Got(const YAML::Node& node) {
 
 }  // namespace
 
-YamlReader::YamlReader(YAML::Node root, std::string source, std::filesystem::path base_dir)
-    : root_(std::move(root)), source_(std::move(source)), base_dir_(std::move(base_dir)) {}
+YamlReader::YamlReader(const YAML::Node& root, std::string source, std::filesystem::path base_dir)
+    : root_(root), source_(std::move(source)), base_dir_(std::move(base_dir)) {}
 
 YamlReader YamlReader::FromFile(const std::filesystem::path& path) {
   std::ifstream in(path);
@@ -63,7 +63,7 @@ YamlReader YamlReader::FromText(const std::string& text, std::string source,
     throw ConfigError(source + ":" + std::to_string(e.mark.line + 1) +
                       ": (file): not valid YAML: " + e.msg);
   }
-  return {std::move(root), std::move(source), std::move(base_dir)};
+  return {root, std::move(source), std::move(base_dir)};
 }
 
 std::string YamlReader::Child(std::string_view key, std::string_view name) {

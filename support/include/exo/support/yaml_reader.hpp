@@ -113,7 +113,7 @@ class YamlReader {
                                             std::size_t n, std::string_view what = {}) const;
 
  private:
-  YamlReader(YAML::Node root, std::string source, std::filesystem::path base_dir);
+  YamlReader(const YAML::Node& root, std::string source, std::filesystem::path base_dir);
 
   YAML::Node root_;
   std::string source_;
