@@ -108,7 +108,9 @@ TEST(BusMapTest, SameNodeOnTwoBusesIsAllowed) {
 TEST(BusMapTest, UnknownFieldIsAnError) {
   ExpectError(Edit("gear_ratio: 50, rated", "gear_ratio: 50, colour: red, rated"),
               R"(^map\.yaml:4: drives\[0\]\.colour: unknown key \(expected one of: joint, node)");
-  ExpectError(std::string(kMinimal) + "extra: 1\n", R"(^map\.yaml:\d+: extra: unknown key \(expected one of: buses, pdos, drives, sensors\))");
+  ExpectError(
+      std::string(kMinimal) + "extra: 1\n",
+      R"(^map\.yaml:\d+: extra: unknown key \(expected one of: buses, pdos, drives, sensors\))");
 }
 
 TEST(BusMapTest, OutOfRangeValuesAreErrors) {
@@ -116,13 +118,15 @@ TEST(BusMapTest, OutOfRangeValuesAreErrors) {
   ExpectError(Edit("node: 2", "node: 0"), R"(drives\[1\]\.node: value 0 out of range)");
   ExpectError(Edit("0xF0, 0xF1", "0x800, 0xF1"),
               R"(map\.yaml:7: sensors\[0\]\.ids\[0\]: value 0x800 out of range)");
-  ExpectError(Edit("gear_ratio: 50", "gear_ratio: -1"), R"(drives\[0\]\.gear_ratio: expected a number > 0, got -1)");
+  ExpectError(Edit("gear_ratio: 50", "gear_ratio: -1"),
+              R"(drives\[0\]\.gear_ratio: expected a number > 0, got -1)");
   ExpectError(Edit("force_range_n: 50", "force_range_n: 700"), R"(sensors\[0\]: RFT sensor)");
   ExpectError(Edit("node: 2", "node: 010x"), R"(expected an integer)");
 }
 
 TEST(BusMapTest, MissingFieldAndUndeclaredBusAreErrors) {
-  ExpectError(Edit(", eds: x.eds", ""), R"(map\.yaml:4: drives\[0\]\.eds: missing \(expected a value\))");
+  ExpectError(Edit(", eds: x.eds", ""),
+              R"(map\.yaml:4: drives\[0\]\.eds: missing \(expected a value\))");
   ExpectError(Edit("joint: B, node: 2, bus: can0", "joint: B, node: 2, bus: can9"),
               R"(drives\[1\]\.bus: bus 'can9' is not declared)");
 }

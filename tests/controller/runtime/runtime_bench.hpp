@@ -1,7 +1,8 @@
 #pragma once
-// The test bench of tests/controller/runtime: nine emulated CiA 402 drives (config/devices/cst_drive.eds,
-// the default bus map) with a recording plant and three emulated Robotous RFT sensors on an
-// in-process VirtualBus, and a simulated clock that runs them while the hardware waits.
+// The test bench of tests/controller/runtime: nine emulated CiA 402 drives
+// (config/devices/cst_drive.eds, the default bus map) with a recording plant and three emulated
+// Robotous RFT sensors on an in-process VirtualBus, and a simulated clock that runs them while the
+// hardware waits.
 #include <algorithm>
 #include <array>
 #include <filesystem>
