@@ -18,7 +18,10 @@ expect() {
     echo "ok: exo-sim $* -> $(head -1 "$work/err")" | cut -c1-200
   fi
 }
-"$sim" --help | grep -q -- '--scenario NAME' || { echo "FAIL: --help"; fail=1; }
+# The whole help first, then the search: `exo-sim --help | grep -q` can fail under pipefail when
+# grep exits at the first match and exo-sim, still writing, gets SIGPIPE.
+help=$("$sim" --help) || { echo "FAIL: --help exit status $?"; fail=1; }
+grep -q -- '--scenario NAME' <<< "$help" || { echo "FAIL: --help"; fail=1; }
 expect 2 "no scenario 'elbow_flexion@9' \(scenarios: arm_lift@0.5" --scenario elbow_flexion@9
 expect 2 "--scenario NAME is required" --config "$src/config/sim.yaml"
 printf 'physics:\n  friction: maybe\n' > "$work/bad.yaml"
