@@ -156,6 +156,10 @@ void SimSession::SetState(const SimState& s) {
              bus_->sensor(i).entry().name + "'");
     }
   }
+  for (std::size_t i = 0; i < s.sensors.size(); ++i) {
+    FtSensorModel probe = bus_->sensor(i).model();  // a bad generator text throws here, first
+    probe.SetState(s.sensors[i]);
+  }
   world_->SetState(s.world);  // checks its sizes before it changes anything
   if (human_) human_->SetState(*s.human);
   for (std::size_t i = 0; i < s.sensors.size(); ++i) bus_->sensor(i).model().SetState(s.sensors[i]);
