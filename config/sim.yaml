@@ -11,6 +11,11 @@ paths:
 # started drive's 0x60C2 differs). 12500 = 80 Hz, the seed paper's rate.
 cycle_period_us: 12500
 
+# Master loss (docs/simulator.md "Master loss"): when no SYNC came for this many cycle periods
+# (16 = 200 ms at 80 Hz, below the drives' 300 ms heartbeat timeout), the physics runs on its
+# own clock in real time, so the drives' own reactions act on a moving arm. 0 = never.
+master_loss_periods: 16
+
 physics:
   max_sub_step_s: 0.001   # the sub-step is cycle / ceil(cycle / this): 12.5 ms -> 13 x 0.96 ms
   friction: true          # drive friction (static, Coulomb, viscous, Stribeck)

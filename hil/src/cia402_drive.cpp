@@ -205,7 +205,16 @@ void Cia402Drive::OnSync(std::int64_t now_ns) noexcept {
   ++stats_.syncs;
   last_sync_ns_ = now_ns;
   sm_.SetSynchronised(true);
+  ControlCycle();
+}
 
+void Cia402Drive::RunWithoutSync(std::int64_t now_ns) noexcept {
+  now_ns_ = now_ns;
+  ++stats_.cycles_without_sync;
+  ControlCycle();
+}
+
+void Cia402Drive::ControlCycle() noexcept {
   const std::int32_t limit = std::min<std::int32_t>(od_.Get(max_torque_), 32767);
   const DriveFunction f = sm_.Function();
   std::int32_t demand = 0;

@@ -14,7 +14,7 @@ struct KindName {
   std::string_view name;
 };
 
-constexpr std::array<KindName, 11> kKinds{{
+constexpr std::array<KindName, 12> kKinds{{
     {FaultKind::kDriveEmcy, "emcy"},
     {FaultKind::kDriveSilent, "drive_silent"},
     {FaultKind::kDriveNoTpdo, "no_tpdo"},
@@ -26,6 +26,7 @@ constexpr std::array<KindName, 11> kKinds{{
     {FaultKind::kBusWarning, "bus_warning"},
     {FaultKind::kBusPassive, "bus_passive"},
     {FaultKind::kBusOff, "bus_off"},
+    {FaultKind::kSyncLoss, "sync_loss"},
 }};
 
 std::string KindList() {
@@ -75,7 +76,8 @@ FaultTargetKind TargetKindOf(FaultKind kind) noexcept {
     case FaultKind::kSensorGarbage: return FaultTargetKind::kSensor;
     case FaultKind::kBusWarning:
     case FaultKind::kBusPassive:
-    case FaultKind::kBusOff: return FaultTargetKind::kBus;
+    case FaultKind::kBusOff:
+    case FaultKind::kSyncLoss: return FaultTargetKind::kBus;
   }
   return FaultTargetKind::kBus;
 }

@@ -16,7 +16,7 @@ constexpr const char* kAxes[6] = {"fx", "fy", "fz", "tx", "ty", "tz"};
 
 std::vector<std::string> GroundTruthColumns(const SimWorld& world, const SimBus& bus,
                                             const HumanArmDriver* human) {
-  std::vector<std::string> c = {"sync", "t_s", "task_t_s"};
+  std::vector<std::string> c = {"sync", "cycles_since_sync", "t_s", "task_t_s"};
   const UrdfMultiBody& exo = world.exo();
   for (const char* group : {"exo_q_", "exo_qd_", "exo_tau_", "exo_fric_"}) {
     for (int j = 0; j < exo.num_joints(); ++j) c.push_back(group + exo.joint_name(j));
@@ -55,7 +55,7 @@ GroundTruthWriter::GroundTruthWriter(const std::filesystem::path& path, const Si
                              std::generic_category().message(errno));
   }
   std::setvbuf(file_, stream_buffer_.data(), _IOFBF, stream_buffer_.size());
-  std::fprintf(file_, "# exo-sim ground truth, format 1 (columns: docs/simulator.md)\n");
+  std::fprintf(file_, "# exo-sim ground truth, format 2 (columns: docs/simulator.md)\n");
   for (const std::string& h : header) std::fprintf(file_, "# %s\n", h.c_str());
   const std::vector<std::string> cols = GroundTruthColumns(world, bus, human);
   columns_ = cols.size();
@@ -96,6 +96,7 @@ void GroundTruthWriter::OnCycle(const CycleInfo& info) noexcept {
   const SimWorld& w = *world_;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   PutInt(info.sync_count);
+  PutInt(info.cycles_since_sync);
   Put(info.time_s);
   Put(human_ != nullptr ? human_->TaskTime(info.time_s) : nan);
   const int nj = w.exo().num_joints();

@@ -56,6 +56,7 @@ struct SimBus::Bus final : hil::canopen::FlushListener {
   std::vector<std::size_t> drives;   // indices into drives_
   std::vector<std::size_t> sensors;  // indices into sensors_
   std::uint64_t syncs = 0;
+  std::uint64_t syncs_dropped = 0;  // SYNCs a sync_loss fault kept from the devices
   std::uint64_t tx_failed = 0;
   std::uint64_t frames_muted = 0;
   bool muted = false;  // bus_off injected: no device frame reaches the bus
@@ -168,6 +169,11 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
     buses_[slot.bus]->sensors.push_back(sensors_.size());
     sensors_.push_back(std::move(slot));
   }
+  function_at_sync_.assign(drives_.size(), hil::cia402::DriveFunction::kOff);
+  if (params.master_loss_periods < 0) {
+    throw std::runtime_error("master_loss_periods " + std::to_string(params.master_loss_periods) +
+                             ": expected >= 0 (0 = the physics always waits for SYNC)");
+  }
 }
 
 SimBus::~SimBus() = default;
@@ -267,6 +273,7 @@ void SimBus::Poll(std::int64_t now_ns) noexcept {
     BeginFault(f, false);
   }
   for (DriveSlot& d : drives_) d.drive->Poll(now_ns);
+  SuperviseSync(now_ns);
   UpdatePowerStages();
   std::uint64_t failed = 0;
   std::uint64_t muted = 0;
@@ -286,6 +293,7 @@ void SimBus::Dispatch(std::size_t b, const hil::CanFrame& f, std::int64_t now_ns
   }
   const bool sync = !f.extended && !f.remote && !f.error && !f.fd && f.id == params_.sync_cob_id;
   if (sync && bus.member()) {
+    if (DropSync(b)) return;
     if (bus.syncs > stats_.cycles) {
       // This bus is a cycle ahead: wait for the others (see the file comment).
       bus.held = true;
@@ -359,7 +367,7 @@ void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
             found = true;
           }
         }
-        if (found && !emitter_) {
+        if (found && !emitter_ && spec.kind != FaultKind::kSyncLoss) {
           throw std::invalid_argument("fault '" + spec.text +
                                       "': bus faults need an error-frame emitter");
         }
@@ -381,7 +389,7 @@ void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
 
 void SimBus::ApplyFaults(std::size_t b, std::uint64_t sync, std::int64_t now_ns) noexcept {
   for (ScheduledFault& f : faults_) {
-    if (f.bus != b || f.done) continue;
+    if (f.bus != b || f.done || f.spec.kind == FaultKind::kSyncLoss) continue;
     if (!f.active && sync >= f.window.first_sync && sync < f.window.end_sync) {
       f.active = true;
       f.began_ns = now_ns;
@@ -442,15 +450,84 @@ void SimBus::BeginFault(ScheduledFault& f, bool begin) noexcept {
       error_frame(begin ? hil::can_err::kBusOff : hil::can_err::kRestarted, 0);
       buses_[f.bus]->muted = begin;
       break;
+    case FaultKind::kSyncLoss: break;  // DropSync() acts on every SYNC
   }
+}
+
+bool SimBus::DropSync(std::size_t b) noexcept {
+  Bus& bus = *buses_[b];
+  const std::uint64_t wire = bus.syncs + bus.syncs_dropped + 1;  // this SYNC on the wire
+  bool drop = false;
+  for (ScheduledFault& f : faults_) {
+    if (f.bus != b || f.done || f.spec.kind != FaultKind::kSyncLoss) continue;
+    if (wire >= f.window.end_sync) {
+      if (f.active) {
+        f.active = false;
+        f.done = true;
+        ++stats_.faults_ended;
+      }
+      continue;
+    }
+    if (wire < f.window.first_sync) continue;
+    if (!f.active) {
+      f.active = true;
+      ++stats_.faults_begun;
+    }
+    drop = true;
+  }
+  if (drop) {
+    ++bus.syncs_dropped;
+    ++stats_.syncs_dropped;
+  }
+  return drop;
+}
+
+void SimBus::SuperviseSync(std::int64_t now_ns) noexcept {
+  if (params_.master_loss_periods <= 0 || last_cycle_ns_ < 0) return;
+  const std::int64_t period = params_.cycle_period_ns;
+  if (!sync_lost_) {
+    if (now_ns - last_cycle_ns_ <= std::int64_t{params_.master_loss_periods} * period) return;
+    sync_lost_ = true;
+    ++stats_.master_losses;
+    next_free_cycle_ns_ = last_cycle_ns_ + period;  // when the SYNC after the last was due
+    for (std::size_t i = 0; i < drives_.size(); ++i) {
+      if (drives_[i].drive->machine().Function() != function_at_sync_[i]) {
+        ++stats_.early_reactions;  // it acts from the last SYNC on in the catch-up
+        break;
+      }
+    }
+  }
+  // The catch-up at detection, then one cycle per period as the clock passes.
+  while (next_free_cycle_ns_ <= now_ns) {
+    RunCycleWithoutSync(now_ns);
+    next_free_cycle_ns_ += period;
+  }
+}
+
+void SimBus::RunCycleWithoutSync(std::int64_t now_ns) noexcept {
+  for (DriveSlot& d : drives_) d.drive->RunWithoutSync(now_ns);
+  ++cycles_since_sync_;
+  ++stats_.cycles_without_sync;
+  if (observer_ != nullptr) {
+    observer_->OnCycle({stats_.cycles, world_->time_s(), cycles_since_sync_});
+  }
+  UpdatePowerStages();
+  StepPhysics();
 }
 
 void SimBus::TryAdvance(std::int64_t now_ns) noexcept {
   for (const auto& bus : buses_) {
     if (bus->member() && bus->syncs <= stats_.cycles) return;  // SYNC k still missing there
   }
+  // A SYNC closed this cycle: the master is there (again).
+  last_cycle_ns_ = now_ns;
+  sync_lost_ = false;
+  cycles_since_sync_ = 0;
+  for (std::size_t i = 0; i < drives_.size(); ++i) {
+    function_at_sync_[i] = drives_[i].drive->machine().Function();
+  }
   if (observer_ != nullptr) {
-    observer_->OnCycle({stats_.cycles + 1, world_->time_s()});
+    observer_->OnCycle({stats_.cycles + 1, world_->time_s(), 0});
   }
   UpdatePowerStages();
   // The answers to this SYNC go out before the physics runs, so the master computes while the

@@ -38,7 +38,7 @@ constexpr exo::cli::ToolText kText{
     .name = "exo-sim",
     .synopsis = R"(exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
                [--log-truth FILE] [--log-bus FILE] [--seed N] [--duration S]
-               [--fault SPEC]... [--scheduling batch|normal]
+               [--fault SPEC]... [--scheduling batch|normal] [--master-loss-periods N]
                [--load-state FILE] [--save-state FILE [--save-state-at S]])",
     .description =
         R"(Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
@@ -49,7 +49,10 @@ the Robotous RFT force/torque sensors. The simulated person performs the scenari
 Time is the master's SYNC: on SYNC k every drive latches its RPDO and sends its TPDOs, the
 sensors send their readings, then the physics advances one cycle period (config
 cycle_period_us). With several buses the physics steps when SYNC k has arrived on every bus.
-Lock-step or real-time pacing is the master's choice; exo-sim follows either.
+Lock-step or real-time pacing is the master's choice; exo-sim follows either. When no SYNC
+comes for master_loss_periods cycle periods (the master died or hangs), the physics goes on in
+real time on exo-sim's own clock, so the drives' own reactions act on a moving arm; no TPDO is
+sent without SYNC (docs/simulator.md "Master loss").
 
 Every second (report.period_s) stderr shows each bus's load against its bitrate (worst-case
 bit stuffing), the cycles and the real-time factor.)",
@@ -104,6 +107,7 @@ struct Options {
   std::filesystem::path load_state;  ///< start from this saved state (empty: power-on)
   std::filesystem::path save_state;  ///< write the state here (empty: none)
   double save_state_at_s = -1.0;     ///< at this simulated time [s]; < 0: at the end of the run
+  int master_loss_periods = -1;      ///< overrides the configuration's when >= 0
 };
 
 /// The options of `o` on `app`; o's members hold the defaults.
@@ -154,6 +158,11 @@ void AddOptions(CLI::App& app, Options& o, std::vector<std::string>& faults) {
       ->type_name("S")
       ->transform(cli::NumberIn(0.0, 1e9))
       ->needs(save);
+  app.add_option("--master-loss-periods", o.master_loss_periods,
+                 "cycle periods without SYNC after which the physics runs on its own clock\n"
+                 "(real time; config master_loss_periods, default 16); 0 = always wait for SYNC")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(0, 100000));
   app.add_option_function<std::string>(
          "--scheduling", [&o](const std::string& p) { o.batch_scheduling = p == "batch"; },
          "batch (default): SCHED_BATCH, so the master's frames of a cycle are taken\n"
@@ -176,6 +185,8 @@ void AddOptions(CLI::App& app, Options& o, std::vector<std::string>& faults) {
                      "                (values beyond the range, flags clear)\n"
                      "  bus_warning / bus_passive / bus_off   error frames on the bus (bus_off:\n"
                      "                the bus's devices are mute until the restart frame)\n"
+                     "  sync_loss     the bus's devices get no SYNC (the master's other frames\n"
+                     "                still come); the physics then runs on its own clock\n"
                      "TARGET: drive joint or node id (EL2, 6), sensor (UA), bus (vcan0).\n"
                      "e.g. --fault emcy=0x2310:EL2@2.5 --fault sensor_stuck:UA@3+1"))
       ->type_name("SPEC")
@@ -241,6 +252,7 @@ int Run(int argc, char** argv) {
     std::cerr << "exo-sim: " << e.what() << '\n';
     return 2;
   }
+  if (opt.master_loss_periods >= 0) config.master_loss_periods = opt.master_loss_periods;
 
   boost::asio::io_context io;
   exo::hil::SocketCanPoller poller;
@@ -340,6 +352,8 @@ int Run(int argc, char** argv) {
     std::fprintf(stderr, "\n");
   }
   std::vector<std::uint8_t> fault_told(bus.faults().size(), 0);
+  bool sync_lost_told = false;
+  std::uint64_t early_told = 0;
 
   const std::int64_t start = MonotonicNs();
   bus.Start(start);
@@ -383,6 +397,33 @@ int Run(int argc, char** argv) {
       std::fprintf(stderr, "exo-sim: fault %s %s at SYNC %" PRIu64 "\n", f.spec.text.c_str(),
                    phase == 2 ? "ended" : "began", bus.syncs(f.bus));
       fault_told[i] = phase;
+    }
+    if (bus.SyncLost() != sync_lost_told) {
+      sync_lost_told = bus.SyncLost();
+      if (sync_lost_told) {
+        std::fprintf(stderr,
+                     "exo-sim: no SYNC for %d cycle periods after SYNC %" PRIu64
+                     ": the physics runs on exo-sim's own clock (real time) from simulated "
+                     "%.4f s; no TPDOs without SYNC\n",
+                     config.master_loss_periods, bus.stats().cycles,
+                     session->world().time_s() -
+                         static_cast<double>(bus.cycles_since_sync()) *
+                             static_cast<double>(config.cycle_period_ns) * 1e-9);
+      } else {
+        std::fprintf(stderr,
+                     "exo-sim: SYNC back (SYNC %" PRIu64
+                     ") after %" PRIu64 " cycles without it; simulated %.4f s\n",
+                     bus.stats().cycles, bus.stats().cycles_without_sync,
+                     session->world().time_s());
+      }
+    }
+    if (bus.stats().early_reactions != early_told) {
+      early_told = bus.stats().early_reactions;
+      std::fprintf(stderr,
+                   "exo-sim: WARNING a drive reacted within the %d periods before the SYNC loss "
+                   "was declared: the catch-up applies its reaction from the last SYNC on "
+                   "(master_loss_periods should be below the drives' heartbeat timeout)\n",
+                   config.master_loss_periods);
     }
     if (now >= next_report) {
       const double window = static_cast<double>(now - last_report) * 1e-9;
@@ -431,9 +472,12 @@ int Run(int argc, char** argv) {
   std::fprintf(stderr,
                "; cycles %" PRIu64 ", simulated %.3f s, frames rx %" PRIu64 ", tx failed %" PRIu64
                ", SYNCs held at the barrier %" PRIu64 "; faults begun %" PRIu64
-               ", frames muted %" PRIu64 ", over-current trips %" PRIu64 "\n",
+               ", frames muted %" PRIu64 ", over-current trips %" PRIu64
+               "; master losses %" PRIu64 ", cycles without SYNC %" PRIu64
+               ", SYNCs dropped %" PRIu64 "\n",
                st.cycles, session->world().time_s(), st.frames_received, st.tx_failed,
-               st.held_syncs, st.faults_begun, st.frames_muted, st.overcurrent_faults);
+               st.held_syncs, st.faults_begun, st.frames_muted, st.overcurrent_faults,
+               st.master_losses, st.cycles_without_sync, st.syncs_dropped);
   {
     const exo::sim::SimWorld& w = session->world();
     std::uint64_t unconverged = w.exo_solver().unconverged_solves();

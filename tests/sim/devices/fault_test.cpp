@@ -7,6 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -750,6 +751,109 @@ TEST(SimFaultTest, LockStepRunsWithFaultsAreIdenticalFrameForFrame) {
   const auto c = FaultRun({"emcy=0x2310:EL2@0.0625+0.05", "sensor_garbage:UA@0.1+0.05",
                            "sensor_stuck:FA@0.05", "no_tpdo:SH1@0.2+0.02"});
   EXPECT_FALSE(a == c);
+}
+
+}  // namespace
+}  // namespace exo::sim::devices
+
+namespace exo::sim::devices {
+namespace {
+
+// The master dies (no SYNC, no RPDO, no heartbeat) while EL2 is driven with 150 per mille: the
+// physics goes on on the simulator's own clock (sim_bus.hpp "Master loss"), so the stale torque
+// moves the joint until EL2's heartbeat consumer (300 ms) makes 0x6007 = 3 brake it; no TPDO is
+// sent without SYNC. References: the clock (cycles = elapsed / T), the protocol's EMCY bytes,
+// the statusword masks, and the joint's own motion.
+TEST(SimMasterLossTest, PhysicsRunsOnItsOwnClockAndTheDrivesReactOnAMovingArm) {
+  Rig rig({});
+  rig.StartAll();
+  rig.Sdo(6, 0x1016, 1, (127U << 16) | 300U, 4);  // consume the master's heartbeat, 300 ms
+  rig.Sdo(6, 0x1029, 1, 1, 1);                    // stay operational: the state shows in SDO
+  rig.Sdo(6, 0x6007, 0, 3, 2);                    // abort connection: quick stop
+  std::int64_t last_heartbeat = 0;
+  rig.EnableAll();
+  for (int i = 0; i < 4; ++i) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, n == 6 ? 150 : 0);
+    rig.Sync();
+    rig.Send(CanFrame::Classic(0x77F, {0x05}));
+    last_heartbeat = rig.now();
+    rig.Wait(12'500'000);
+  }
+  // One more SYNC closes the last cycle; then the master is gone.
+  for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, n == 6 ? 150 : 0);
+  rig.Sync();
+  const std::int64_t last_sync = rig.now();
+  const std::uint64_t cycles = rig.bus().stats().cycles;
+  const JointDriveModel& el2 = rig.bus().world().drive(rig.bus().world().exo().JointIndex("EL2"));
+  const double q0 = el2.position_rad();
+  const std::size_t frames_before = rig.log().size();
+  double peak_speed = 0.0;
+  bool lost_before_window = false;
+  for (int ms = 1; ms <= 1000; ++ms) {
+    rig.Pump(1'000'000);
+    if (ms < 200) lost_before_window = lost_before_window || rig.bus().SyncLost();
+    peak_speed = std::max(peak_speed, std::abs(el2.velocity_rad_s()));
+  }
+  const SimBusStats& st = rig.bus().stats();
+  EXPECT_FALSE(lost_before_window) << "declared lost within master_loss_periods (16 x 12.5 ms)";
+  EXPECT_TRUE(rig.bus().SyncLost());
+  EXPECT_EQ(st.master_losses, 1U);
+  EXPECT_EQ(st.cycles, cycles) << "cycles closed by SYNC do not count the lost ones";
+  // One cycle per 12.5 ms from the last SYNC on, the catch-up included: floor(1000 / 12.5).
+  const auto expected = static_cast<std::uint64_t>((rig.now() - last_sync) / 12'500'000);
+  EXPECT_EQ(st.cycles_without_sync, expected);
+  EXPECT_EQ(st.early_reactions, 0U);
+  // Nothing synchronous went out without SYNC; the EMCY 0x8130 did, 300 ms after the last
+  // heartbeat (1 ms timer resolution here).
+  int emcy = 0;
+  for (std::size_t i = frames_before; i < rig.log().size(); ++i) {
+    const Logged& l = rig.log()[i];
+    EXPECT_FALSE(!l.frame.error && l.frame.id >= 0x180 && l.frame.id < 0x500)
+        << "TPDO without SYNC: " << Hex(l.frame);
+    if (Hex(l.frame) == "086#3081117F00000000") {
+      ++emcy;
+      EXPECT_GE(l.time_ns - last_heartbeat, 300'000'000);
+      EXPECT_LE(l.time_ns - last_heartbeat, 302'000'000);
+    }
+  }
+  EXPECT_EQ(emcy, 1);
+  // The stale 3 N m moved the joint (the old simulator froze it: q - q0 = 0, speed 0) and the
+  // brake then stopped it: the quick stop completes only at standstill (Switch on disabled,
+  // 0x605A = 2), here read from the drive as an SDO upload would.
+  std::printf("master loss: EL2 moved %.3f rad, peak %.2f rad/s, %llu cycles without SYNC\n",
+              el2.position_rad() - q0, peak_speed,
+              static_cast<unsigned long long>(st.cycles_without_sync));
+  EXPECT_GT(std::abs(el2.position_rad() - q0), 0.05);
+  EXPECT_GT(peak_speed, 0.5);
+  EXPECT_TRUE(IsSwitchOnDisabled(rig.bus().drive(5).Statusword()))
+      << std::hex << rig.bus().drive(5).Statusword();
+  EXPECT_TRUE(IsOperationEnabled(rig.bus().drive(0).Statusword())) << "no consumer on node 1";
+
+  // The master is back: its SYNC closes a cycle and ends the loss.
+  rig.Sync();
+  EXPECT_FALSE(rig.bus().SyncLost());
+  EXPECT_EQ(rig.bus().stats().cycles, cycles + 1);
+  EXPECT_EQ(rig.bus().cycles_since_sync(), 0U);
+}
+
+// A sync_loss fault keeps the SYNCs on the wire from the devices: no TPDO answers them, and the
+// physics runs on its own clock once master_loss_periods have passed.
+TEST(SimMasterLossTest, SyncLossFaultKeepsSyncFromTheDevices) {
+  Rig rig({"sync_loss:vcan0@0.05"});  // from the 5th SYNC on the wire
+  rig.StartAll();
+  rig.EnableAll();  // SYNC 1..3
+  for (int i = 0; i < 30; ++i) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+    rig.Sync();
+    rig.Wait(12'500'000);
+  }
+  EXPECT_EQ(rig.bus().stats().cycles, 4U);
+  EXPECT_EQ(rig.bus().stats().syncs_dropped, 29U);
+  EXPECT_EQ(rig.After(4, 0x181).size(), 1U) << "SYNC 4 answered";
+  EXPECT_EQ(rig.After(5, 0x181).size(), 0U) << "SYNC 5 dropped";
+  EXPECT_EQ(rig.After(20, 0x181).size(), 0U);
+  EXPECT_TRUE(rig.bus().SyncLost());
+  EXPECT_GT(rig.bus().stats().cycles_without_sync, 0U);
 }
 
 }  // namespace

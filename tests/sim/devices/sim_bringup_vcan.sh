@@ -83,13 +83,21 @@ for n in range(1, 10):
     check(0x280 + n, f"TPDO2 node {n}")
 check(0x0F1, "UA sensor response 1")
 check(0x0F2, "UA sensor response 2")
-rows = [l for l in open(truth) if l and l[0].isdigit()]
+# Rows of cycles closed by SYNC (cycles_since_sync 0); after exo-bringup exits the physics runs
+# on exo-sim's own clock (master loss) until SIGINT: those rows follow with cycles_since_sync > 0.
+lines = [l for l in open(truth) if not l.startswith('#')]
+col = lines[0].strip().split(',').index('cycles_since_sync')
+rows = [l for l in lines[1:] if l.split(',')[col] == '0']
+lost = len(lines) - 1 - len(rows)
 if len(rows) != len(syncs):
     print(f"FAIL: ground truth has {len(rows)} rows for {len(syncs)} SYNCs"); bad += 1
+if lost == 0:
+    print("FAIL: no ground-truth row of the physics after the master stopped (master loss)"); bad += 1
 if bad:
     sys.exit(1)
 print(f"{len(syncs)} SYNCs, each answered by TPDO1 and TPDO2 of all 9 drives and both UA sensor "
-      f"frames; {len(frames)} frames captured; ground truth {len(rows)} rows")
+      f"frames; {len(frames)} frames captured; ground truth {len(rows)} rows, then {lost} "
+      f"after the master stopped")
 PY
 
 # The saved state starts a second run where the first stopped.

@@ -87,6 +87,7 @@ struct DriveStats {
   std::uint64_t syncs = 0;            ///< SYNCs processed
   std::uint64_t connection_lost = 0;  ///< 0x6007 reactions triggered
   std::uint64_t rpdo_timeouts = 0;    ///< RPDO1 deadline misses
+  std::uint64_t cycles_without_sync = 0;  ///< RunWithoutSync() calls
   std::uint64_t faults_injected = 0;  ///< Fault() calls
   std::uint64_t torque_clipped = 0;   ///< cycles whose demand was clipped to 0x6072
 };
@@ -119,6 +120,14 @@ class Cia402Drive {
   void HandleFrame(const CanFrame& frame, std::int64_t now_ns) noexcept;
   /// Timers (heartbeat, SDO, TPDO events, RPDO deadline, sync supervision, fault reaction).
   void Poll(std::int64_t now_ns) noexcept;
+  /// The drive's own control cycle when no SYNC comes (the master stopped sending it): what a
+  /// SYNC does after the RPDOs are latched, without latching or sending anything. The plant
+  /// follows the current drive function (in Operation enabled the target latched at the last
+  /// SYNC, in Quick stop active the brake, otherwise off) and 0x6064 / 0x606C / 0x6077 are
+  /// sampled from it, so the automatic transitions (quick stop complete at standstill) run on
+  /// a moving joint. Statusword bit 8 is left to the sync supervision (Poll()). The simulator
+  /// calls it once per cycle period while the SYNC is lost (sim_bus.hpp, "Master loss").
+  void RunWithoutSync(std::int64_t now_ns) noexcept;
 
   /// Fault injection: EMCY `error_code` + transition 13. With `persistent`, fault resets are
   /// refused until ClearFaultCondition().
@@ -141,6 +150,7 @@ class Cia402Drive {
   void Publish() noexcept;
   void AfterTransitions(Transitions t) noexcept;
   void OnSync(std::int64_t now_ns) noexcept;
+  void ControlCycle() noexcept;
   void OnConnectionLost(std::uint16_t code) noexcept;
   void RestartMachine() noexcept;
 

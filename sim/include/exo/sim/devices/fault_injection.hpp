@@ -9,7 +9,7 @@
 ///  - KIND: a drive fault `emcy` (CODE: the EMCY error code, hex or decimal, default 0x1000),
 ///    `drive_silent`, `no_tpdo`, `no_heartbeat`; a sensor fault `sensor_silent`,
 ///    `sensor_stuck`, `sensor_saturated`, `sensor_garbage`; a bus fault `bus_warning`,
-///    `bus_passive`, `bus_off`.
+///    `bus_passive`, `bus_off`, `sync_loss`.
 ///  - TARGET: a drive by joint name (`EL2`) or node id (`6`), a sensor by name (`UA`), a bus
 ///    by its bus-map name (`vcan0`).
 ///  - START, DURATION: simulated seconds (SYNC count x cycle period, never the wall clock, so a
@@ -43,6 +43,11 @@ enum class FaultKind : std::uint8_t {
   kBusWarning,        ///< error frame: controller error warning (then error active)
   kBusPassive,        ///< error frame: controller error passive (then error active)
   kBusOff,            ///< error frame: bus-off; the bus's devices are mute; then restarted
+  /// The bus's devices get no SYNC (the master stops sending it, the rest of its traffic
+  /// goes on): no RPDO is latched, no TPDO sent; after SimBusParams::master_loss_periods the
+  /// physics runs on its own clock (sim_bus.hpp "Master loss"). START and DURATION count the
+  /// SYNCs on the wire, dropped ones included.
+  kSyncLoss,
 };
 
 /// The kind of device a fault kind applies to.

@@ -9,9 +9,11 @@
 /// with 9 significant digits ("%.9g"), "nan" where a value does not exist (the hand reference
 /// of a joint task). Without an arm (human.enabled: false) the arm_, ref_, strap_ and effort
 /// columns are left out. Row k holds the state at the instant
-/// the TPDOs of SYNC k sampled: simulated time (k - 1) T. Columns (GroundTruthColumns()):
+/// the TPDOs of SYNC k sampled: simulated time (k - 1) T; after a master loss (sim_bus.hpp)
+/// the rows of the cycles run without SYNC follow, with the same k and cycles_since_sync
+/// 1, 2, ... Columns (GroundTruthColumns()):
 ///
-///   sync, t_s, task_t_s,
+///   sync, cycles_since_sync, t_s, task_t_s,
 ///   exo_q_<J>, exo_qd_<J>          exoskeleton joints J (SC1..WR3) [rad, rad/s], true (not
 ///                                  quantised)
 ///   exo_tau_<J>                    motor torque applied for the coming cycle [N m, joint side],

@@ -22,7 +22,25 @@
 ///    every frame after it on that bus, stays queued (the channel holds them) until the physics
 ///    has stepped, so no drive samples a state older than its SYNC says (counted in
 ///    SimBusStats::held_syncs).
-/// Simulated time is therefore cycles x T, however fast or slow the SYNCs come.
+/// Simulated time is therefore cycles x T, however fast or slow the SYNCs come, as long as the
+/// master sends SYNC.
+///
+/// Master loss (SimBusParams::master_loss_periods = N > 0; docs/simulator.md "Master loss"):
+/// when no SYNC has closed a cycle for longer than N cycle periods of the clock given to
+/// Service()/Poll(), the simulator stops waiting for the master and runs on its own clock, as
+/// the real arm goes on moving when the master dies. The SYNC after the last one is taken as
+/// due at t_last + T; at detection the cycles due since then are run at once (the catch-up),
+/// then one cycle per period T of the clock as it passes (real time). A cycle without SYNC:
+/// every drive runs Cia402Drive::RunWithoutSync() (its plant follows the drive's current
+/// function: the last latched torque while still Operation enabled, the quick-stop brake, or
+/// nothing once disabled; the drive samples the joint for its own standstill check), the
+/// observer sees the state (CycleInfo::cycles_since_sync > 0), the physics steps one period.
+/// Nothing is sent for it: no TPDO and no sensor reading go out without SYNC (heartbeats, EMCY
+/// and SDO answers still do, from Poll()). The first SYNC acted on ends the loss; simulated
+/// time then includes the cycles run without SYNC. The catch-up is exact while no drive
+/// changed its function during the N periods (its drive reactions come later than N T, e.g. a
+/// heartbeat timeout longer than N T); otherwise the new function acts from the last SYNC on
+/// (counted in SimBusStats::early_reactions).
 ///
 /// Faults (SetFaults(); fault_injection.hpp, docs/simulator.md "Fault injection"): each fault
 /// begins at SYNC k0 of its target's bus and ends at SYNC k1, both applied when that SYNC
@@ -83,6 +101,9 @@ struct SimBusParams {
   std::uint32_t sync_cob_id = 0x080;
   /// Over-current protection of every drive.
   I2tParams i2t;
+  /// Master loss: cycle periods without SYNC after which the physics runs on its own clock
+  /// (see the file comment); 0 = never (the physics waits for SYNC however long it takes).
+  int master_loss_periods = 16;
 };
 
 /// Puts one error frame (CanFrame::error, classes can_err::k*) on bus `bus`; returns false when
@@ -104,6 +125,9 @@ struct ScheduledFault {
 struct CycleInfo {
   std::uint64_t sync_count = 0;  ///< k: the SYNC that closed this cycle, 1 = the first
   double time_s = 0.0;           ///< simulated time of the state the TPDOs of SYNC k carry [s]
+  /// 0: a cycle closed by SYNC k. n > 0: the n-th cycle run without SYNC since SYNC k (master
+  /// loss, see the file comment); time_s is then that cycle's time.
+  std::uint64_t cycles_since_sync = 0;
 };
 
 /// Sees the simulator's state once per cycle, after SYNC k arrived on every bus and before the
@@ -130,6 +154,10 @@ struct SimBusStats {
   std::uint64_t error_frames_rx = 0;      ///< error frames received (not given to devices)
   std::uint64_t error_frames_failed = 0;  ///< error frames the emitter could not send
   std::uint64_t overcurrent_faults = 0;   ///< I²t trips (EMCY 0x2310)
+  std::uint64_t master_losses = 0;        ///< times the SYNC was lost (master loss began)
+  std::uint64_t cycles_without_sync = 0;  ///< cycles run on the simulator's own clock
+  std::uint64_t early_reactions = 0;      ///< master losses with a drive reaction in the window
+  std::uint64_t syncs_dropped = 0;        ///< SYNCs a sync_loss fault kept from the devices
 };
 
 /// See the file comment. Not copyable or movable (devices hold references into it).
@@ -189,6 +217,10 @@ class SimBus {
   [[nodiscard]] std::uint64_t syncs(std::size_t bus) const noexcept;
   /// True while bus `bus` waits at the SYNC barrier with a SYNC queued.
   [[nodiscard]] bool Held(std::size_t bus) const noexcept;
+  /// True while the SYNC is lost and the physics runs on its own clock (see the file comment).
+  [[nodiscard]] bool SyncLost() const noexcept { return sync_lost_; }
+  /// Cycles run without SYNC since the last SYNC (0 while SYNCs come).
+  [[nodiscard]] std::uint64_t cycles_since_sync() const noexcept { return cycles_since_sync_; }
 
   [[nodiscard]] std::size_t num_drives() const noexcept { return drives_.size(); }
   [[nodiscard]] hil::cia402::Cia402Drive& drive(std::size_t i) noexcept {
@@ -247,6 +279,9 @@ class SimBus {
   void ApplyFaults(std::size_t bus, std::uint64_t sync, std::int64_t now_ns) noexcept;
   void BeginFault(ScheduledFault& f, bool begin) noexcept;
   void CheckOverCurrent(std::size_t bus) noexcept;
+  void SuperviseSync(std::int64_t now_ns) noexcept;
+  void RunCycleWithoutSync(std::int64_t now_ns) noexcept;
+  [[nodiscard]] bool DropSync(std::size_t bus) noexcept;
 
   SimBusParams params_;
   SimWorld* world_;
@@ -259,6 +294,12 @@ class SimBus {
   std::vector<ScheduledFault> faults_;
   int sub_steps_per_cycle_ = 1;
   SimBusStats stats_;
+  // Master loss (see the file comment).
+  std::int64_t last_cycle_ns_ = -1;  // clock time of the last cycle closed by SYNC; -1: none yet
+  bool sync_lost_ = false;
+  std::int64_t next_free_cycle_ns_ = 0;  // when the next cycle without SYNC is due
+  std::uint64_t cycles_since_sync_ = 0;
+  std::vector<hil::cia402::DriveFunction> function_at_sync_;  // per drive, at the last SYNC
 };
 
 }  // namespace exo::sim::devices

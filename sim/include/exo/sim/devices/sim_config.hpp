@@ -8,6 +8,7 @@
 /// paths: {bus_map: can/bus_map.yaml, exoskeleton: exoskeleton.yaml,
 ///         subjects: subjects.yaml, scenarios: scenarios}
 /// cycle_period_us: 12500        # T: physics per SYNC; should equal the master's 0x60C2
+/// master_loss_periods: 16       # no SYNC for this many periods: physics on its own clock
 /// physics: {max_sub_step_s: 0.001, friction: true, joint_limits: true, solver_iterations: 100}
 /// human: {enabled: true, hold_s: 0.5, lead_in_s: 1.0, feedforward_scale: 1.0}
 /// sensors: {rate_hz: 1000, noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002],
@@ -41,6 +42,9 @@ struct SimConfig {
   std::filesystem::path subjects;             ///< config/subjects.yaml
   std::filesystem::path scenarios;            ///< folder of scenario files
   std::int64_t cycle_period_ns = 12'500'000;  ///< T [ns], 100 us .. 1 s
+  /// Master loss (sim_bus.hpp): periods without SYNC before the physics runs on its own clock,
+  /// 0 .. 100000, 0 = never.
+  int master_loss_periods = 16;
   double max_sub_step_s = 1e-3;               ///< physics step bound [s], (0, 0.01]
   bool friction = true;                       ///< drive friction on
   bool joint_limits = true;                   ///< hard stops on
