@@ -38,10 +38,9 @@ SimConfig Parse(const support::YamlReader& r) {
   c.subjects = base / "subjects.yaml";
   c.scenarios = base / "scenarios";
   if (root.IsNull()) return c;
-  r.CheckKeys(
-      root, "",
-      {"paths", "cycle_period_us", "master_loss_periods", "physics", "human", "sensors", "drives",
-       "report", "faults"});
+  r.CheckKeys(root, "",
+              {"paths", "cycle_period_us", "master_loss_periods", "physics", "human", "sensors",
+               "drives", "report", "faults"});
   if (const YAML::Node p = root["paths"]) {
     r.CheckKeys(p, "paths", {"bus_map", "exoskeleton", "subjects", "scenarios"});
     if (p["bus_map"]) c.bus_map = r.Path(p["bus_map"], "paths.bus_map");
@@ -54,8 +53,8 @@ SimConfig Parse(const support::YamlReader& r) {
         1000 * r.Integer(root["cycle_period_us"], "cycle_period_us", 100, 1'000'000);
   }
   if (root["master_loss_periods"]) {
-    c.master_loss_periods = static_cast<int>(
-        r.Integer(root["master_loss_periods"], "master_loss_periods", 0, 100'000));
+    c.master_loss_periods =
+        static_cast<int>(r.Integer(root["master_loss_periods"], "master_loss_periods", 0, 100'000));
   }
   if (const YAML::Node p = root["physics"]) {
     r.CheckKeys(p, "physics", {"max_sub_step_s", "friction", "joint_limits", "solver_iterations"});

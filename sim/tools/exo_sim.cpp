@@ -406,13 +406,13 @@ int Run(int argc, char** argv) {
                      ": the physics runs on exo-sim's own clock (real time) from simulated "
                      "%.4f s; no TPDOs without SYNC\n",
                      config.master_loss_periods, bus.stats().cycles,
-                     session->world().time_s() -
-                         static_cast<double>(bus.cycles_since_sync()) *
-                             static_cast<double>(config.cycle_period_ns) * 1e-9);
+                     session->world().time_s() - static_cast<double>(bus.cycles_since_sync()) *
+                                                     static_cast<double>(config.cycle_period_ns) *
+                                                     1e-9);
       } else {
         std::fprintf(stderr,
-                     "exo-sim: SYNC back (SYNC %" PRIu64
-                     ") after %" PRIu64 " cycles without it; simulated %.4f s\n",
+                     "exo-sim: SYNC back (SYNC %" PRIu64 ") after %" PRIu64
+                     " cycles without it; simulated %.4f s\n",
                      bus.stats().cycles, bus.stats().cycles_without_sync,
                      session->world().time_s());
       }
@@ -472,9 +472,8 @@ int Run(int argc, char** argv) {
   std::fprintf(stderr,
                "; cycles %" PRIu64 ", simulated %.3f s, frames rx %" PRIu64 ", tx failed %" PRIu64
                ", SYNCs held at the barrier %" PRIu64 "; faults begun %" PRIu64
-               ", frames muted %" PRIu64 ", over-current trips %" PRIu64
-               "; master losses %" PRIu64 ", cycles without SYNC %" PRIu64
-               ", SYNCs dropped %" PRIu64 "\n",
+               ", frames muted %" PRIu64 ", over-current trips %" PRIu64 "; master losses %" PRIu64
+               ", cycles without SYNC %" PRIu64 ", SYNCs dropped %" PRIu64 "\n",
                st.cycles, session->world().time_s(), st.frames_received, st.tx_failed,
                st.held_syncs, st.faults_begun, st.frames_muted, st.overcurrent_faults,
                st.master_losses, st.cycles_without_sync, st.syncs_dropped);

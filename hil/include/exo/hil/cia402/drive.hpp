@@ -84,12 +84,12 @@ struct DriveParams {
 
 /// Counters of a drive (monotonic).
 struct DriveStats {
-  std::uint64_t syncs = 0;            ///< SYNCs processed
-  std::uint64_t connection_lost = 0;  ///< 0x6007 reactions triggered
-  std::uint64_t rpdo_timeouts = 0;    ///< RPDO1 deadline misses
+  std::uint64_t syncs = 0;                ///< SYNCs processed
+  std::uint64_t connection_lost = 0;      ///< 0x6007 reactions triggered
+  std::uint64_t rpdo_timeouts = 0;        ///< RPDO1 deadline misses
   std::uint64_t cycles_without_sync = 0;  ///< RunWithoutSync() calls
-  std::uint64_t faults_injected = 0;  ///< Fault() calls
-  std::uint64_t torque_clipped = 0;   ///< cycles whose demand was clipped to 0x6072
+  std::uint64_t faults_injected = 0;      ///< Fault() calls
+  std::uint64_t torque_clipped = 0;       ///< cycles whose demand was clipped to 0x6072
 };
 
 /// See the file comment. Not copyable or movable (the node holds references into it).

@@ -45,9 +45,9 @@ struct SimConfig {
   /// Master loss (sim_bus.hpp): periods without SYNC before the physics runs on its own clock,
   /// 0 .. 100000, 0 = never.
   int master_loss_periods = 16;
-  double max_sub_step_s = 1e-3;               ///< physics step bound [s], (0, 0.01]
-  bool friction = true;                       ///< drive friction on
-  bool joint_limits = true;                   ///< hard stops on
+  double max_sub_step_s = 1e-3;    ///< physics step bound [s], (0, 0.01]
+  bool friction = true;            ///< drive friction on
+  bool joint_limits = true;        ///< hard stops on
   int solver_iterations = 100;     ///< joint constraint solver sweeps at most, >= 1 (WorldParams)
   bool human = true;               ///< the arm in the exoskeleton (false: exoskeleton alone)
   double hold_s = 0.5;             ///< human timeline (HumanTimeline) [s]
