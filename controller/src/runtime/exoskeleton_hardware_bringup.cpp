@@ -27,6 +27,24 @@ void ExoskeletonHardware::Fail(std::uint8_t node, std::string reason) {
   }
 }
 
+void ExoskeletonHardware::FailOnStartupEmcy(std::size_t joint, std::uint64_t count,
+                                            const std::array<hil::canopen::EmcyMessage, 8>& newest,
+                                            bool newest_first) {
+  const Joint& j = *joints_[joint];
+  const std::size_t n = std::min<std::uint64_t>(count, newest.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const hil::canopen::EmcyMessage& e = newest[newest_first ? k : n - 1 - k];
+    if (e.code == 0) continue;  // error reset / no error: what a fault reset sends
+    Fail(j.layout.entry->node,
+         "node " + std::to_string(j.layout.entry->node) + " (" + j.layout.entry->joint +
+             "): EMCY " + hil::HexText(e.code, 4) + " (error register " +
+             hil::HexText(e.error_register, 2) +
+             ") during the bring-up: a drive that reports an error is not handed to the control "
+             "law");
+    return;
+  }
+}
+
 bool ExoskeletonHardware::Activate(RuntimeClock& clock,
                                    const std::function<void(std::string_view)>& progress,
                                    const HoldTorque& hold_torque) {
@@ -74,7 +92,9 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
         for (std::size_t i = 0; i < joints_.size(); ++i) {
           Joint& j = *joints_[i];
           if (buses_[static_cast<std::size_t>(j.layout.bus)].get() != bus.get()) continue;
-          const double lim = j.layout.max_per_mille;
+          // 0x6072 is u16, the target torque int16: the hold is capped as Write() caps.
+          const double lim =
+              std::min<double>(j.layout.max_per_mille, std::numeric_limits<std::int16_t>::max());
           const double pm = std::clamp(
               std::round(tau(static_cast<int>(i)) * j.layout.per_mille_per_nm), -lim, lim);
           (void)j.layout.image->Set<std::int16_t>(
@@ -158,6 +178,7 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
     Read(st);
     for (int j = 0; j < kJoints; ++j) {
       const DriveState& d = st.drives[static_cast<std::size_t>(j)];
+      FailOnStartupEmcy(static_cast<std::size_t>(j), d.new_emcy, d.emcy, false);
       if (d.tpdo1_fresh && (d.statusword & 0x6F) != 0x27) {
         Fail(d.node,
              "node " + std::to_string(d.node) + " (" +
@@ -165,6 +186,16 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
                  "): left Operation enabled while the sensors started: " + StateText(d.statusword));
       }
     }
+  }
+  // 3. EMCYs of the bring-up not yet read (all of them when the sensors streamed before the
+  // drives were enabled): the same rule as in step 2, whichever way the start went, and none is
+  // left for the first cycle's Read() (where the supervisor would trip on it).
+  for (std::size_t i = 0; i < joints_.size() && failure_.empty(); ++i) {
+    Joint& j = *joints_[i];
+    const hil::canopen::MasterNodeStatus& ns =
+        buses_[static_cast<std::size_t>(j.layout.bus)]->master->Node(j.layout.entry->node);
+    FailOnStartupEmcy(i, ns.emcy_count - j.cycle.emcy_seen, ns.emcy_history, true);
+    j.cycle.emcy_seen = ns.emcy_count;
   }
   if (!failure_.empty()) {
     Deactivate(clock);

@@ -172,6 +172,48 @@ TEST(ExoskeletonHardwareTest, RefusesADriveThatFaultsDuringEnableAndDisablesTheO
   EXPECT_FALSE(b.AnyEnabled());
 }
 
+// An EMCY during the bring-up is judged by Activate() itself, whichever way the start goes (the
+// sensors streaming before the drives are enabled, as here, or after): a non-zero code refuses,
+// a zero code (error reset) is consumed, and none is left for the first cycle's Read(), where
+// the supervisor would trip on it.
+TEST(ExoskeletonHardwareTest, RefusesAnEmcyDuringTheBringupAndLeavesNoneForTheFirstCycle) {
+  {
+    Bench b;
+    b.Create();
+    bool sent = false;
+    b.each_tick = [&] {
+      if (!sent && b.Drive(5).drive->state() == hil::cia402::State::kSwitchedOn) {
+        b.Drive(5).drive->node().SignalError(0x4210, 0x09);  // temperature warning, no fault
+        sent = true;
+      }
+    };
+    EXPECT_FALSE(b.hw().Activate(b));
+    EXPECT_TRUE(sent);
+    EXPECT_EQ(b.hw().FailedNode(), 5);
+    EXPECT_NE(b.hw().FailureReason().find("node 5 (EL1): EMCY 0x4210"), std::string::npos)
+        << b.hw().FailureReason();
+    for (int i = 0; i < 20; ++i) b.Wait(b.hw(), kMs);
+    EXPECT_FALSE(b.AnyEnabled());
+  }
+  {
+    Bench b;
+    b.Create();
+    bool sent = false;
+    b.each_tick = [&] {
+      if (!sent && b.Drive(5).drive->state() == hil::cia402::State::kSwitchedOn) {
+        b.Drive(5).drive->node().SignalError(0x0000, 0x00);  // error reset
+        sent = true;
+      }
+    };
+    ASSERT_TRUE(b.hw().Activate(b)) << b.hw().FailureReason();
+    EXPECT_TRUE(sent);
+    HardwareState st;
+    b.hw().Read(st);
+    EXPECT_EQ(st.drives[4].new_emcy, 0U) << "the bring-up's EMCY reached the first cycle";
+    EXPECT_GE(st.drives[4].emcy_count, 1U);
+  }
+}
+
 TEST(ExoskeletonHardwareTest, RefusesWhenASensorDoesNotAnswerAndDisablesTheDrives) {
   Bench b;
   b.Create(0, /*absent_sensor=*/"FA");

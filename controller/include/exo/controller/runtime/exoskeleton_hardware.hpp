@@ -252,6 +252,10 @@ class ExoskeletonHardware {
   struct Joint;
   struct Sensor;
   void Fail(std::uint8_t node, std::string reason);
+  /// Activate(): Fail() on the first EMCY with a non-zero code among joint `joint`'s `count`
+  /// newest (`newest` newest first, or oldest first).
+  void FailOnStartupEmcy(std::size_t joint, std::uint64_t count,
+                         const std::array<hil::canopen::EmcyMessage, 8>& newest, bool newest_first);
   void SafeCycles(RuntimeClock& clock, int max_cycles, const std::function<bool()>& done) noexcept;
   void CollectCycle(RuntimeClock& clock, std::int64_t start) noexcept;
   [[nodiscard]] bool BusFramesIn(const Bus& bus) const noexcept;
