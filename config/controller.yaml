@@ -44,7 +44,8 @@ shutdown:               # at SIGINT/SIGTERM, the end of --duration, or a refused
 
 log:
   path: ""              # per-cycle signal log (CSV, docs/controller.md); "" = none; --log
-                        # overrides; relative to the working directory
+                        # overrides (a --log path is relative to the working directory);
+                        # relative to this file's folder, as the other paths here
   capacity: 4096        # records buffered between the cycle and the writer thread (>= 16);
                         # when full, rows are dropped and counted
 

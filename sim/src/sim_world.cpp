@@ -122,13 +122,13 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
   JointSolverParams solver;
   solver.max_sweeps = w.solver_iterations;
   solver.pivoting = w.joint_solver_pivoting;
-  exo_solver_ = std::make_unique<JointConstraintSolver>(
-      exo_->multibody(), std::move(drives),
-      w.joint_limits ? Stops(*exo_, exo_urdf) : std::vector<JointStop>{}, solver);
+  if (w.joint_limits) exo_stops_ = Stops(*exo_, exo_urdf);
+  exo_solver_ = std::make_unique<JointConstraintSolver>(exo_->multibody(), std::move(drives),
+                                                        exo_stops_, solver);
   if (arm_) {
+    if (w.joint_limits) arm_stops_ = Stops(*arm_, *arm_urdf);
     arm_solver_ = std::make_unique<JointConstraintSolver>(
-        arm_->multibody(), std::vector<JointDriveModel*>{},
-        w.joint_limits ? Stops(*arm_, *arm_urdf) : std::vector<JointStop>{}, solver);
+        arm_->multibody(), std::vector<JointDriveModel*>{}, arm_stops_, solver);
   }
   world_->SetVelocityHook(
       [](void* context, double dt) noexcept {
@@ -188,17 +188,40 @@ void SimWorld::Refresh() noexcept {
   }
 }
 
-void SimWorld::SetExoState(std::span<const double> q, std::span<const double> qd) noexcept {
+bool SimWorld::StateFits(const UrdfMultiBody& body, const std::vector<JointStop>& stops,
+                         std::span<const double> q, std::span<const double> qd) noexcept {
+  for (const double v : qd) {
+    if (!std::isfinite(v)) return false;
+  }
+  const std::size_t n = std::min(q.size(), static_cast<std::size_t>(body.num_joints()));
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!std::isfinite(q[j])) return false;
+    const int link = body.joint_link(static_cast<int>(j));
+    for (const JointStop& s : stops) {
+      if (s.link == link && (q[j] < s.lower_rad - kStateLimitTolerance ||
+                             q[j] > s.upper_rad + kStateLimitTolerance)) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+bool SimWorld::SetExoState(std::span<const double> q, std::span<const double> qd) noexcept {
+  if (!StateFits(*exo_, exo_stops_, q, qd)) return false;
   exo_->SetJointPositions(q);
   exo_->SetJointVelocities(qd);
   Refresh();
+  return true;
 }
 
-void SimWorld::SetArmState(std::span<const double> q, std::span<const double> qd) noexcept {
-  if (!arm_) return;
+bool SimWorld::SetArmState(std::span<const double> q, std::span<const double> qd) noexcept {
+  if (!arm_) return true;
+  if (!StateFits(*arm_, arm_stops_, q, qd)) return false;
   arm_->SetJointPositions(q);
   arm_->SetJointVelocities(qd);
   Refresh();
+  return true;
 }
 
 namespace {

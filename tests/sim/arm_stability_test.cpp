@@ -77,7 +77,7 @@ TEST(ArmStabilityTest, ShoulderAbductionThroughTheSingularity) {
       q0[j] = start.q(i);
       qd0[j] = start.qd(i);
     }
-    world.SetArmState(q0, qd0);
+    EXPECT_TRUE(world.SetArmState(q0, qd0));
     world.SetArmTorqueSource(&source);
     world.Step(static_cast<int>(std::lround(task.duration / p.world.sub_step_s)));
     std::printf("abduction 10..150 deg at %.1f rad/s: reached %.1f deg, max joint error %.4f deg\n",

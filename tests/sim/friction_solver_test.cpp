@@ -161,7 +161,7 @@ TEST(JointConstraintSolverTest, HoldsAllJointsTogetherBelowBreakaway) {
     SceneParams p;
     p.world.gravity = btVector3(0, 0, 0);
     SimWorld world(*test::ExoUrdf(), nullptr, p);
-    world.SetExoState(kPose, std::array<double, 9>{});
+    EXPECT_TRUE(world.SetExoState(kPose, std::array<double, 9>{}));
     double travel = 0.0, speed = 0.0;
     for (int k = 0; k < 2000; ++k) {
       for (int j = 0; j < 9; ++j) {
@@ -310,7 +310,7 @@ TEST(JointConstraintSolverTest, FrictionAndStopOnOneJoint) {
   SceneParams p;
   p.world.gravity = btVector3(0, 0, 0);
   SimWorld world(*test::ExoUrdf(), nullptr, p);
-  world.SetExoState(std::array<double, 9>{}, std::array<double, 9>{});
+  EXPECT_TRUE(world.SetExoState(std::array<double, 9>{}, std::array<double, 9>{}));
   JointDriveModel& el2 = world.drive(5);
   const double lower = test::ExoUrdf()->getJoint("EL2")->limits->lower;
   const double fs = el2.params().friction.stiction_nm;

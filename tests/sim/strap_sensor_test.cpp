@@ -93,8 +93,10 @@ TEST(StrapTest, WrenchAndSensorReadingMatchIndependentKinematics) {
   Vector9 q_exo, q_arm;
   q_exo << 0.02, -0.01, 0.03, 0.02, -0.02, 0.04, 0.01, -0.02, 0.01;
   q_arm << 0.01, 0.01, 0.02, -0.03, 0.01, 0.03, -0.02, 0.01, 0.02;
-  world.SetExoState(InBulletOrder(world.exo(), exo_model, q_exo), std::array<double, 9>{});
-  world.SetArmState(InBulletOrder(world.arm(), arm_model, q_arm), std::array<double, 9>{});
+  EXPECT_TRUE(
+      world.SetExoState(InBulletOrder(world.exo(), exo_model, q_exo), std::array<double, 9>{}));
+  EXPECT_TRUE(
+      world.SetArmState(InBulletOrder(world.arm(), arm_model, q_arm), std::array<double, 9>{}));
   const char* sensors[3] = {"ft_ua", "ft_fa", "ft_ha"};
   for (int i = 0; i < 3; ++i) {
     const StrapParams& s = world.strap(i).params();

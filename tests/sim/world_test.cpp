@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -65,7 +66,7 @@ EnergyRun RunEnergy(double sub_step, double seconds, bool limits,
   SimWorld world(*test::ExoUrdf(), nullptr, p);
   const Model9 model = Model9::FromUrdf(*test::ExoUrdf(), "exoskeleton");
   model::Data<9> data;
-  world.SetExoState(start, std::array<double, 9>{});
+  EXPECT_TRUE(world.SetExoState(start, std::array<double, 9>{}));
   Vector9 q, v;
   test::ReadState(world.exo(), model, q, v);
   const double e0 = test::MechanicalEnergy(model, data, q, v);
@@ -204,7 +205,7 @@ TEST(SimWorldTest, SmallSwingAboutTheHangingPoseKeepsItsEnergyForTenSeconds) {
     start[static_cast<std::size_t>(j)] =
         rest(j) + (kSwinging[static_cast<std::size_t>(j)] ? kSwingAmplitude : 0.0);
   }
-  world.SetExoState(start, std::array<double, 9>{});
+  EXPECT_TRUE(world.SetExoState(start, std::array<double, 9>{}));
   Vector9 q, v;
   test::ReadState(world.exo(), model, q, v);
   const double e0 = test::MechanicalEnergy(model, data, q, v);
@@ -279,7 +280,7 @@ TEST(SimWorldTest, SmallSwingAboutTheHangingPoseKeepsItsEnergyForTenSeconds) {
 /// any joint during the run [rad/s].
 std::pair<double, double> RunTorque(const SceneParams& p, int j, double tau, double seconds) {
   SimWorld world(*test::ExoUrdf(), nullptr, p);
-  world.SetExoState(kRaised, std::array<double, 9>{});
+  EXPECT_TRUE(world.SetExoState(kRaised, std::array<double, 9>{}));
   const double q0 = world.drive(j).position_rad();
   double max_speed = 0.0;
   for (int k = 0; k < static_cast<int>(seconds / p.world.sub_step_s); ++k) {
@@ -340,7 +341,7 @@ TEST(FrictionTest, SlidingJointFeelsCoulombFrictionAndSticksAgain) {
   SceneParams p;
   p.world.gravity = btVector3(0, 0, 0);
   SimWorld world(*test::ExoUrdf(), nullptr, p);
-  world.SetExoState(kRaised, std::array<double, 9>{});
+  EXPECT_TRUE(world.SetExoState(kRaised, std::array<double, 9>{}));
   JointDriveModel& el2 = world.drive(5);
   const double fc = el2.params().friction.coulomb_nm;
   for (int k = 0; k < 300; ++k) {
@@ -397,7 +398,7 @@ TEST(SimWorldTest, HardStopHoldsTheJointAtItsLimit) {
   SceneParams p = Frictionless();
   p.world.gravity = btVector3(0, 0, 0);
   SimWorld world(*test::ExoUrdf(), nullptr, p);
-  world.SetExoState(std::array<double, 9>{}, std::array<double, 9>{});
+  EXPECT_TRUE(world.SetExoState(std::array<double, 9>{}, std::array<double, 9>{}));
   const double lower = test::ExoUrdf()->getJoint("EL2")->limits->lower;
   double lowest = 0.0;
   for (int k = 0; k < 1000; ++k) {
@@ -409,6 +410,37 @@ TEST(SimWorldTest, HardStopHoldsTheJointAtItsLimit) {
               world.drive(5).position_rad());
   EXPECT_GT(lowest, lower - 1e-12);
   EXPECT_NEAR(world.drive(5).position_rad(), lower, 1e-12);
+}
+
+// A pose to start from must lie within the hard stops (the stop would throw the joint back at
+// once, the very first sub-step) and be finite; a refused one leaves the world as it was.
+TEST(SimWorldTest, SetExoStateRefusesAPosePastAStopOrNotFinite) {
+  SimWorld world(*test::ExoUrdf(), nullptr, Frictionless());
+  const int el2 = world.exo().JointIndex("EL2");
+  const double lower = test::ExoUrdf()->getJoint("EL2")->limits->lower;
+  const double upper = test::ExoUrdf()->getJoint("EL2")->limits->upper;
+  std::array<double, 9> q{};
+  const std::array<double, 9> qd{};
+  q[static_cast<std::size_t>(el2)] = upper;  // at the limit: accepted
+  ASSERT_TRUE(world.SetExoState(q, qd));
+  EXPECT_DOUBLE_EQ(world.drive(el2).position_rad(), upper);
+  q[static_cast<std::size_t>(el2)] = upper + 1e-6;  // a micro-radian past it
+  EXPECT_FALSE(world.SetExoState(q, qd));
+  q[static_cast<std::size_t>(el2)] = lower - 0.1;
+  EXPECT_FALSE(world.SetExoState(q, qd));
+  q[static_cast<std::size_t>(el2)] = std::nan("");
+  EXPECT_FALSE(world.SetExoState(q, qd));
+  q[static_cast<std::size_t>(el2)] = 0.5;
+  std::array<double, 9> bad_qd{};
+  bad_qd[0] = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(world.SetExoState(q, bad_qd));
+  EXPECT_DOUBLE_EQ(world.drive(el2).position_rad(), upper) << "a refused pose changed the world";
+  // Without hard stops the URDF limits do not bind.
+  SceneParams free = Frictionless();
+  free.world.joint_limits = false;
+  SimWorld unlimited(*test::ExoUrdf(), nullptr, free);
+  q[static_cast<std::size_t>(el2)] = upper + 0.1;
+  EXPECT_TRUE(unlimited.SetExoState(q, qd));
 }
 
 class CountingSource : public ArmTorqueSource {

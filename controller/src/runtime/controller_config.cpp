@@ -128,8 +128,8 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
   const Handlers log = {
       {"path",
        [&](const YAML::Node& n, const std::string& k) {
-         const std::string t = r.String(n, k);
-         c.log_path = t.empty() ? std::filesystem::path() : std::filesystem::path(t);
+         // Relative to the file's folder, as every other path of the file ("" = none).
+         c.log_path = r.String(n, k).empty() ? std::filesystem::path() : r.Path(n, k);
        }},
       {"capacity",
        [&](const YAML::Node& n, const std::string& k) {

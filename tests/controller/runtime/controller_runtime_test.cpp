@@ -8,17 +8,35 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include "allocation_counter.hpp"
 #include "exo/model/dynamics.hpp"
 #include "exo/model/exoskeleton_config.hpp"
 #include "runtime_bench.hpp"
+#include "scratch_dir.hpp"
 
 namespace exo::controller {
 namespace {
 
 using testing::Bench;
 using testing::SourceDir;
+
+// Every relative path of the file, log.path included, is relative to the file's folder, not to
+// the working directory of whoever starts the controller.
+TEST(ControllerConfigTest, RelativeLogPathResolvesAgainstTheFilesFolder) {
+  const std::filesystem::path dir = ::exo::test::ScratchDir() / "cfg";
+  std::filesystem::create_directories(dir);
+  const auto load = [&](const std::string& log_line) {
+    std::ofstream(dir / "controller.yaml") << "bus_map: can/bus_map.yaml\nlog:\n" << log_line;
+    return LoadControllerConfig(dir / "controller.yaml");
+  };
+  const ControllerConfig c = load("  path: logs/signals.csv\n");
+  EXPECT_EQ(c.log_path, dir / "logs/signals.csv");
+  EXPECT_EQ(c.bus_map, dir / "can/bus_map.yaml");
+  EXPECT_EQ(load("  path: /tmp/abs.csv\n").log_path, std::filesystem::path("/tmp/abs.csv"));
+  EXPECT_TRUE(load("  path: \"\"\n").log_path.empty());
+}
 
 TEST(ControllerRuntimeTest, CyclesWithoutAllocatingAndSendsGravityCompensationAtRest) {
   ControllerConfig config = LoadControllerConfig(SourceDir() / "config/controller.yaml");

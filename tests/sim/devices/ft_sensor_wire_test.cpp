@@ -209,8 +209,10 @@ TEST(SimBusSensorTest, StaticPoseReadingsOnTheWireAreTheAnalyticStrapWrenchPerSe
   // of every sensor stays inside the range (HA's Fz -35 N of 50 N is the largest).
   q_exo << 0.002, -0.001, 0.003, 0.002, -0.002, 0.004, 0.001, -0.002, 0.001;
   q_arm << 0.001, 0.001, 0.002, -0.003, 0.001, 0.003, -0.002, 0.001, 0.002;
-  world.SetExoState(InBulletOrder(world.exo(), exo_model, q_exo), std::array<double, 9>{});
-  world.SetArmState(InBulletOrder(world.arm(), arm_model, q_arm), std::array<double, 9>{});
+  EXPECT_TRUE(
+      world.SetExoState(InBulletOrder(world.exo(), exo_model, q_exo), std::array<double, 9>{}));
+  EXPECT_TRUE(
+      world.SetArmState(InBulletOrder(world.arm(), arm_model, q_arm), std::array<double, 9>{}));
 
   hil::VirtualBus vbus("vcan0");
   auto host = vbus.Open();

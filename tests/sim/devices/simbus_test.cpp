@@ -101,7 +101,7 @@ TEST(SimDrivePlantTest, ScalesTorqueThroughTheGearAndQuantisesTheEncoder) {
   std::array<double, 9> qd{};
   q[static_cast<std::size_t>(j)] = 0.5;
   qd[static_cast<std::size_t>(j)] = -0.25;
-  world.SetExoState(q, qd);
+  EXPECT_TRUE(world.SetExoState(q, qd));
   hil::cia402::PlantState st;
   plant.OnSync({hil::cia402::DriveFunction::kFollowTarget, 500}, st);
   // 500 per mille x 0.2 N m x 100 = 10 N m at the joint.

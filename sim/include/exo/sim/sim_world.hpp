@@ -181,9 +181,15 @@ class SimWorld {
 
   /// Sets the exoskeleton's joint positions [rad] and velocities [rad/s] (joint order of
   /// exo().joint_name(); a shorter span leaves the rest) and refreshes kinematics and straps.
-  void SetExoState(std::span<const double> q, std::span<const double> qd) noexcept;
-  /// The same for the arm (no-op without one).
-  void SetArmState(std::span<const double> q, std::span<const double> qd) noexcept;
+  /// @returns false, and changes nothing, when a value is not finite or a position lies outside
+  /// its joint's hard stops (the URDF limits, with joint_limits on) by more than
+  /// kStateLimitTolerance: the stops would throw such a joint back at once.
+  [[nodiscard]] bool SetExoState(std::span<const double> q, std::span<const double> qd) noexcept;
+  /// The same for the arm (true and no-op without one).
+  [[nodiscard]] bool SetArmState(std::span<const double> q, std::span<const double> qd) noexcept;
+  /// How far SetExoState()/SetArmState() accept a position past a stop [rad] (rounding of a
+  /// pose at the limit; a stop's own penetration in a run is far smaller than a degree).
+  static constexpr double kStateLimitTolerance = 1e-9;
   /// Refreshes both bodies' kinematics and recomputes the straps (after editing Bullet state
   /// directly).
   void Refresh() noexcept;
@@ -232,6 +238,8 @@ class SimWorld {
  private:
   /// Hard stops of every revolute joint of `body` with URDF limits.
   static std::vector<JointStop> Stops(const UrdfMultiBody& body, const urdf::ModelInterface& urdf);
+  static bool StateFits(const UrdfMultiBody& body, const std::vector<JointStop>& stops,
+                        std::span<const double> q, std::span<const double> qd) noexcept;
 
   SceneParams params_;
   std::unique_ptr<btDefaultCollisionConfiguration> configuration_;
@@ -246,6 +254,8 @@ class SimWorld {
   std::vector<std::unique_ptr<JointDriveModel>> drives_;
   std::unique_ptr<JointConstraintSolver> exo_solver_;
   std::unique_ptr<JointConstraintSolver> arm_solver_;
+  std::vector<JointStop> exo_stops_;  // the solvers' stops, for SetExoState()/SetArmState()
+  std::vector<JointStop> arm_stops_;
   std::vector<StrapModel> straps_;
   std::vector<double> arm_tau_;
   ArmTorqueSource* arm_source_ = nullptr;

@@ -58,8 +58,9 @@ struct ControllerConfig {
   int sensor_start_cycles = 20;
   int quick_stop_cycles = 40;
   int disable_cycles = 20;
-  std::filesystem::path log_path;  ///< empty = no signal log
-  int log_capacity = 4096;         ///< records buffered for the log writer thread
+  std::filesystem::path
+      log_path;             ///< empty = no signal log; as read, relative to the file's folder
+  int log_capacity = 4096;  ///< records buffered for the log writer thread
 };
 
 /// Reads and checks config/controller.yaml (not the signals/safety sections, nor the law's
