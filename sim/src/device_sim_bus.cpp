@@ -233,6 +233,7 @@ void SimBus::Service(std::int64_t now_ns) noexcept {
         const hil::ReceivedFrame& rf = bus.rx[bus.rx_next++];
         if (rf.own) continue;  // our own frame back (for the bus log): not for the devices
         progress = true;
+        last_master_frame_ns_ = now_ns;  // not ours: the master (or another node) is there
         ++stats_.frames_received;
         bus.meter.Add(rf.frame);
         Dispatch(b, rf.frame, now_ns);
@@ -479,6 +480,7 @@ bool SimBus::DropSync(std::size_t b) noexcept {
     ++bus.syncs_dropped;
     ++stats_.syncs_dropped;
   }
+  sync_dropped_ = drop;
   return drop;
 }
 
@@ -486,7 +488,11 @@ void SimBus::SuperviseSync(std::int64_t now_ns) noexcept {
   if (params_.master_loss_periods <= 0 || last_cycle_ns_ < 0) return;
   const std::int64_t period = params_.cycle_period_ns;
   if (!sync_lost_) {
-    if (now_ns - last_cycle_ns_ <= std::int64_t{params_.master_loss_periods} * period) return;
+    const std::int64_t window = std::int64_t{params_.master_loss_periods} * period;
+    // A lock-step master waiting for a late frame sends no SYNC either, but its heartbeat (or
+    // any other frame) shows it is there; a sync_loss fault is a master loss whatever else comes.
+    if (now_ns - last_cycle_ns_ <= window) return;
+    if (!sync_dropped_ && now_ns - last_master_frame_ns_ <= window) return;
     sync_lost_ = true;
     ++stats_.master_losses;
     next_free_cycle_ns_ = last_cycle_ns_ + period;  // when the SYNC after the last was due

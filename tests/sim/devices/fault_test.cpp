@@ -779,6 +779,15 @@ TEST(SimMasterLossTest, PhysicsRunsOnItsOwnClockAndTheDrivesReactOnAMovingArm) {
     last_heartbeat = rig.now();
     rig.Wait(12'500'000);
   }
+  // A lock-step master waiting 500 ms for a late frame: no SYNC, but its heartbeat every 100 ms
+  // shows it is there, so the physics waits (no cycle runs without SYNC).
+  for (int i = 0; i < 5; ++i) {
+    rig.Wait(100'000'000);
+    rig.Send(CanFrame::Classic(0x77F, {0x05}));
+    last_heartbeat = rig.now();
+  }
+  EXPECT_FALSE(rig.bus().SyncLost());
+  EXPECT_EQ(rig.bus().stats().cycles_without_sync, 0U) << "a waiting master is not a lost one";
   // One more SYNC closes the last cycle; then the master is gone.
   for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, n == 6 ? 150 : 0);
   rig.Sync();

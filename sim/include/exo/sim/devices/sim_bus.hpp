@@ -27,7 +27,9 @@
 ///
 /// Master loss (SimBusParams::master_loss_periods = N > 0; docs/simulator.md "Master loss"):
 /// when no SYNC has closed a cycle for longer than N cycle periods of the clock given to
-/// Service()/Poll(), the simulator stops waiting for the master and runs on its own clock, as
+/// Service()/Poll() and no frame at all has come from outside the simulator for as long (a
+/// lock-step master waiting for a late frame still sends its heartbeat), or a sync_loss fault
+/// drops the SYNCs, the simulator stops waiting for the master and runs on its own clock, as
 /// the real arm goes on moving when the master dies. The SYNC after the last one is taken as
 /// due at t_last + T; at detection the cycles due since then are run at once (the catch-up),
 /// then one cycle per period T of the clock as it passes (real time). A cycle without SYNC:
@@ -296,6 +298,8 @@ class SimBus {
   SimBusStats stats_;
   // Master loss (see the file comment).
   std::int64_t last_cycle_ns_ = -1;  // clock time of the last cycle closed by SYNC; -1: none yet
+  std::int64_t last_master_frame_ns_ = -1;  // clock time of the last frame not from our devices
+  bool sync_dropped_ = false;               // the last SYNC was dropped by a sync_loss fault
   bool sync_lost_ = false;
   std::int64_t next_free_cycle_ns_ = 0;  // when the next cycle without SYNC is due
   std::uint64_t cycles_since_sync_ = 0;
