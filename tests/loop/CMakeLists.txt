@@ -1,7 +1,8 @@
 # The closed loop's I/O over real SocketCAN (label `vcan`, through scripts/vcan-run):
 # - the bus logs exo-sim and exo-controller write themselves equal candump's capture of the same
 #   run (a bus log without a third process);
-# - two loops side by side on vcan0 and vcan1, each seeing only its own frames (parallel runs).
+# - two loops side by side on vcan0 and vcan1, each seeing only its own frames (parallel runs);
+# - determinism (two runs byte-identical, exo-candiff) and replaying a log to the controller.
 include(${PROJECT_SOURCE_DIR}/tests/vcan/VcanTest.cmake)
 
 exo_add_vcan_test(NAME exo_loop_buslog_matches_candump
@@ -14,3 +15,20 @@ exo_add_vcan_test(NAME exo_loop_parallel_loops
                           $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>
                           ${PROJECT_SOURCE_DIR}
                   COUNT 2 TIMEOUT 420)
+
+# Determinism end to end: two closed-loop runs with the same seed are byte-identical from the
+# first enabled cycle (exo-candiff exit 0); a run with one law gain changed is not (exit 1).
+exo_add_vcan_test(NAME exo_determinism_vcan
+                  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism_vcan.sh
+                          $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>
+                          $<TARGET_FILE:exo_candecode> $<TARGET_FILE:exo_candiff>
+                          ${PROJECT_SOURCE_DIR}
+                  COUNT 1 TIMEOUT 900)
+# A recorded run's device frames replayed with canplayer (scripts/replay-devices) to a fresh
+# exo-controller: it completes, and its frames equal the recorded ones (exo-candiff exit 0).
+exo_add_vcan_test(NAME exo_replay_controller_vcan
+                  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/replay_controller_vcan.sh
+                          $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>
+                          $<TARGET_FILE:exo_candecode> $<TARGET_FILE:exo_candiff>
+                          ${PROJECT_SOURCE_DIR}
+                  COUNT 1 TIMEOUT 600)
