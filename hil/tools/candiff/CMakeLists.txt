@@ -22,11 +22,11 @@ if(EXO_BUILD_TESTS)
   # The tool on the logs of testdata/: exit status and the report's lines.
   set(data ${CMAKE_CURRENT_SOURCE_DIR}/testdata)
   function(exo_candiff_cli_test name rc regex)
-    add_test(NAME CandiffCli_${name}
+    add_test(NAME exo_candiff_cli_${name}
              COMMAND ${CMAKE_COMMAND} -DTOOL=$<TARGET_FILE:exo_candiff> -DEXPECT_RC=${rc}
                      "-DEXPECT_REGEX=${regex}" "-DARGS=${ARGN}"
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.cmake)
-    set_tests_properties(CandiffCli_${name} PROPERTIES LABELS "unit")
+    set_tests_properties(exo_candiff_cli_${name} PROPERTIES LABELS "unit")
   endfunction()
   exo_candiff_cli_test(identical 0
     "verdict: identical: 6 cycles byte-identical from the first enabled cycle \\(A SYNC 2, B SYNC 3\\)"

@@ -139,10 +139,11 @@ std::string KeyText(IdKey key) {
   return Hex(key & ~kExtendedFlag, 8);
 }
 
-bool IsAsynchronous(const CanFrame& frame) noexcept {
-  if (frame.error || frame.extended) return false;
-  return frame.id == 0x000 || (frame.id >= 0x701 && frame.id <= 0x77F);
+bool IsAsynchronousId(IdKey key) noexcept {
+  return key == 0x000 || (key >= 0x701 && key <= 0x77F);  // flagged keys are above 0x7FF
 }
+
+bool IsAsynchronous(const CanFrame& frame) noexcept { return IsAsynchronousId(KeyOf(frame)); }
 
 Log ReadLog(std::istream& in, const std::string& source) {
   Log log;
@@ -346,8 +347,7 @@ void PrintReport(std::ostream& out, const Comparison& c, const Log& a, const Log
   for (const IdRow& r : c.ids) {
     const auto ta = cells(r.a);
     const auto tb = cells(r.b);
-    const bool async = (r.key & (kExtendedFlag | kErrorFlag)) == 0 &&
-                       (r.key == 0 || (r.key >= 0x701 && r.key <= 0x77F));
+    const bool async = IsAsynchronousId(r.key);
     std::snprintf(
         buf.data(), buf.size(), "%-8s %-24s | %7llu %9s %8s %8s | %7llu %9s %8s %8s | %6s\n",
         KeyText(r.key).c_str(), r.name.c_str(), static_cast<unsigned long long>(r.a.frames),

@@ -39,8 +39,10 @@ IdKey KeyOf(const CanFrame& frame) noexcept;
 /// The key as candump prints the identifier: 3 hex digits for a base frame, 8 otherwise.
 std::string KeyText(IdKey key);
 
-/// True for the frames left out of the cycle comparison: NMT (0x000) and heartbeat / boot-up
+/// True for the ids left out of the cycle comparison: NMT (0x000) and heartbeat / boot-up
 /// (0x701..0x77F), base format, not error frames.
+bool IsAsynchronousId(IdKey key) noexcept;
+/// IsAsynchronousId() of the frame's key.
 bool IsAsynchronous(const CanFrame& frame) noexcept;
 
 /// One candump log, read whole, with the line number of every record.
