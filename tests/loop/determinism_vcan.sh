@@ -5,13 +5,16 @@
 # which every drive is Operation enabled (exit 0), whatever the wall-clock timing of the
 # bring-up; a third run with one control-law gain changed (bas.gain of EL2, 0.2 -> 0.4, in a
 # copy of config/controller_law.yaml) is found divergent (exit 1) with a first divergent cycle.
+# The second run has another wall-clock timing on purpose: exo-controller starts 1 s later
+# (a wrapper sleeps before it) and a busy loop competes for the CPU throughout.
 # Runs inside scripts/vcan-run (label vcan).
 # Usage: determinism_vcan.sh EXO_SIM EXO_CONTROLLER EXO_CANDECODE EXO_CANDIFF SOURCE_DIR
 set -uo pipefail
 export EXO_SIM=${1:?usage} EXO_CONTROLLER=${2:?usage} EXO_CANDECODE=${3:?usage}
 candiff=${4:?usage} src=${5:?usage}
 work=$(mktemp -d /tmp/exo-determinism.XXXXXX)
-trap 'rm -rf "$work"' EXIT
+hog=
+trap '[ -n "$hog" ] && kill "$hog" 2>/dev/null; rm -rf "$work"' EXIT
 fail=0
 t0=$(date +%s)
 
@@ -39,7 +42,13 @@ run() {  # run LABEL [closed-loop args]
   grep -E '^closed-loop: [^ ]+ on ' "$work/$label.out" | sed "s/^closed-loop:/$label ($(( $(date +%s) - s )) s):/"
 }
 run first
-run second
+# The second run: a late controller and a loaded CPU.
+printf '#!/bin/sh\nsleep 1\nexec "%s" "$@"\n' "$EXO_CONTROLLER" > "$work/late-controller"
+chmod +x "$work/late-controller"
+sh -c 'while :; do :; done' &
+hog=$!
+EXO_CONTROLLER="$work/late-controller" run second
+kill "$hog"; wait "$hog" 2>/dev/null; hog=
 run gain --config "$work/gain/controller.yaml"
 [ "$fail" -eq 0 ] || exit 1
 
