@@ -12,6 +12,8 @@
 set -uo pipefail
 export EXO_SIM=${1:?usage} EXO_CONTROLLER=${2:?usage} EXO_CANDECODE=${3:?usage}
 candiff=${4:?usage} src=${5:?usage}
+# On failure the logs stay for a look in the test's working directory (the build tree).
+keep=$PWD/determinism_vcan.failed
 work=$(mktemp -d /tmp/exo-determinism.XXXXXX)
 hog=
 trap '[ -n "$hog" ] && kill "$hog" 2>/dev/null; rm -rf "$work"' EXIT
@@ -50,7 +52,9 @@ hog=$!
 EXO_CONTROLLER="$work/late-controller" run second
 kill "$hog"; wait "$hog" 2>/dev/null; hog=
 run gain --config "$work/gain/controller.yaml"
-[ "$fail" -eq 0 ] || exit 1
+if [ "$fail" -ne 0 ]; then
+  rm -rf "$keep"; cp -r "$work" "$keep" && echo "logs kept in $keep"; exit 1
+fi
 
 "$candiff" "$work/first/candump.log" "$work/second/candump.log" > "$work/same.txt" 2>&1
 same_rc=$?
@@ -74,5 +78,7 @@ if ! grep -qE '^first divergent cycle: [0-9]+ from the first enabled cycle' "$wo
   echo "FAIL: exo-candiff names no first divergent cycle for the changed gain"; fail=1
 fi
 echo "determinism, three closed-loop runs: $(( $(date +%s) - t0 )) s"
-[ "$fail" -eq 0 ] || exit 1
+if [ "$fail" -ne 0 ]; then
+  rm -rf "$keep"; cp -r "$work" "$keep" && echo "logs kept in $keep"; exit 1
+fi
 echo "same seed: byte-identical from the first enabled cycle; one gain changed: divergent"

@@ -5,9 +5,11 @@
 # devices' frames of that log with canplayer onto vcan0, in lock-step with a fresh exo-controller.
 # Asserted: the controller completes bring-up and its 200 cycles (exit 0), the replay fed every
 # device frame and every master frame the controller sent equals the recorded one in order (the
-# replay's exit 0), and exo-candiff finds the controller's own bus log of the replay
-# byte-identical to the recording from the first enabled cycle (exit 0): the same inputs give
-# the same RPDOs. Then the same replay to a controller whose law has one gain changed (bas.gain of
+# replay's exit 0), and exo-candiff, comparing the controller's own bus log of the replay with
+# the recording, finds as many cycles from the first enabled one in both and no differing frame
+# of the controller's (SYNC, RPDOs, SDO requests, sensor commands) in any: the same inputs give
+# the same RPDOs. (Usually the whole log is identical, exit 0; device frames of the first cycle
+# after the bring-up can fall behind the next SYNC, see below.) Then the same replay to a controller whose law has one gain changed (bas.gain of
 # EL2 0.2 -> 0.4): the replay reports master frames that differ from the recording (exit 1) and
 # exo-candiff a first divergent cycle (exit 1), so the comparison above can fail.
 # Runs inside scripts/vcan-run (label vcan).
@@ -15,6 +17,8 @@
 set -uo pipefail
 export EXO_SIM=${1:?usage} EXO_CONTROLLER=${2:?usage} EXO_CANDECODE=${3:?usage}
 candiff=${4:?usage} src=${5:?usage}
+# On failure the logs stay for a look in the test's working directory (the build tree).
+keep=$PWD/replay_controller_vcan.failed
 work=$(mktemp -d /tmp/exo-replay-ctl.XXXXXX)
 pids=()
 trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; rm -rf "$work"' EXIT
@@ -63,8 +67,29 @@ fi
 grep -qE 'summary: method .* 200 cycles' "$work/replayed.ctl.out" ||
   { echo "FAIL: the controller did not report 200 cycles"; fail=1; }
 [ "$replay_rc" -eq 0 ] || { echo "FAIL: replay-devices exit $replay_rc"; fail=1; }
-if [ "$diff_rc" -ne 0 ]; then
-  echo "FAIL: the replayed controller's log is not identical to the recording"; cat "$work/replayed.diff.txt"; fail=1
+# exo-candiff's per-id rows of the master's frames (SYNC, RPDOs, SDO requests, sensor commands)
+# with frames that differ in the compared cycles.
+master_diffs() {
+  awk -F'|' 'NF == 4 { id = substr($1, 1, 8); name = substr($1, 10); d = $4; gsub(/ /, "", d)
+    gsub(/ +$/, "", id); gsub(/ +$/, "", name)
+    if ((name ~ /^(SYNC|RPDO|SDO request)/ || name ~ /command$/) && d != "0") print id " " name ": " d }' "$1"
+}
+same_cycles() {  # the first enabled cycle in both, as many cycles from it in both
+  grep -qE '^cycles from it: A ([0-9]+), B \1;' "$1"
+}
+# The controller's frames must equal the recorded ones in every compared cycle. The devices'
+# frames may not: after the bring-up the controller sends its first SYNC as soon as every
+# drive's statusword says Operation enabled, without waiting for the rest of that cycle's
+# frames; exo-sim sent them in one sendmmsg, canplayer sends them one by one, and the rest can
+# then land after that SYNC (docs/simulator.md "Replaying a recorded log").
+same_cycles "$work/replayed.diff.txt" ||
+  { echo "FAIL: the replayed log has not the recording's cycles from the first enabled one"; fail=1; }
+if [ -n "$(master_diffs "$work/replayed.diff.txt")" ]; then
+  echo "FAIL: the replayed controller's frames differ from the recorded ones:"
+  master_diffs "$work/replayed.diff.txt"; cat "$work/replayed.diff.txt"; fail=1
+elif [ "$diff_rc" -ne 0 ]; then
+  echo "note: the controller's frames are as recorded in every cycle; device frames fell into other cycles:"
+  grep -E '^  [0-9A-F]{3} ' "$work/replayed.diff.txt" | head -10
 fi
 
 # The negative control: one gain changed.
@@ -83,7 +108,11 @@ grep -q 'first master frame not as recorded' "$work/gain.replay.err" ||
 [ "$diff_rc" -eq 1 ] || { echo "FAIL: gain: exo-candiff exit $diff_rc, expected 1"; fail=1; }
 grep -qE '^first divergent cycle: [0-9]+ ' "$work/gain.diff.txt" ||
   { echo "FAIL: gain: exo-candiff names no first divergent cycle"; fail=1; }
+master_diffs "$work/gain.diff.txt" | grep -q '^206 RPDO1 node 6 (EL2): [1-9]' ||
+  { echo "FAIL: gain: exo-candiff counts no differing RPDO1 of node 6"; fail=1; }
 
 echo "record and replay: $(( $(date +%s) - t0 )) s"
-[ "$fail" -eq 0 ] || exit 1
-echo "replayed device frames: the controller's frames equal the recorded ones from the first enabled cycle; with one gain changed they do not"
+if [ "$fail" -ne 0 ]; then
+  rm -rf "$keep"; cp -r "$work" "$keep" && echo "logs kept in $keep"; exit 1
+fi
+echo "replayed device frames: the controller's frames equal the recorded ones in every cycle from the first enabled one; with one gain changed they do not"
