@@ -8,7 +8,6 @@
 #include <istream>
 #include <map>
 #include <ostream>
-#include <span>
 #include <stdexcept>
 
 #include "exo/hil/cia402/pdo_codec.hpp"
