@@ -4,12 +4,13 @@
 # recorded with exo-sim's --log-bus; then exo-sim is gone and scripts/replay-devices plays the
 # devices' frames of that log with canplayer onto vcan0, in lock-step with a fresh exo-controller.
 # Asserted: the controller completes bring-up and its 200 cycles (exit 0), the replay fed every
-# device frame and every master frame the controller sent equals the recorded one in order (the
+# device frame and every master frame the controller sent equals the recorded one in order per
+# CAN id (the
 # replay's exit 0), and exo-candiff, comparing the controller's own bus log of the replay with
 # the recording, finds as many cycles from the first enabled one in both and no differing frame
 # of the controller's (SYNC, RPDOs, SDO requests, sensor commands) in any: the same inputs give
-# the same RPDOs. (Usually the whole log is identical, exit 0; device frames of the first cycle
-# after the bring-up can fall behind the next SYNC, see below.) Then the same replay to a controller whose law has one gain changed (bas.gain of
+# the same RPDOs, and the whole log identical (exit 0). Then the same replay to a controller
+# whose law has one gain changed (bas.gain of
 # EL2 0.2 -> 0.4): the replay reports master frames that differ from the recording (exit 1) and
 # exo-candiff a first divergent cycle (exit 1), so the comparison above can fail.
 # Runs inside scripts/vcan-run (label vcan).
@@ -77,19 +78,19 @@ master_diffs() {
 same_cycles() {  # the first enabled cycle in both, as many cycles from it in both
   grep -qE '^cycles from it: A ([0-9]+), B \1;' "$1"
 }
-# The controller's frames must equal the recorded ones in every compared cycle. The devices'
-# frames may not: after the bring-up the controller sends its first SYNC as soon as every
-# drive's statusword says Operation enabled, without waiting for the rest of that cycle's
-# frames; exo-sim sent them in one sendmmsg, canplayer sends them one by one, and the rest can
-# then land after that SYNC (docs/simulator.md "Replaying a recorded log").
+# The controller's frames must equal the recorded ones in every compared cycle, and the devices'
+# frames must land in their cycles too: in lock-step the controller sends a cycle's SYNC only
+# once every drive's TPDO1 and every streaming sensor's reading of the previous one are in, in
+# the bring-up's walk as in the run (before that fix the walk waited for the TPDO1s alone, and
+# canplayer's frame-by-frame replay let sensor frames fall behind the next SYNC in 2 of 9 runs).
 same_cycles "$work/replayed.diff.txt" ||
   { echo "FAIL: the replayed log has not the recording's cycles from the first enabled one"; fail=1; }
 if [ -n "$(master_diffs "$work/replayed.diff.txt")" ]; then
   echo "FAIL: the replayed controller's frames differ from the recorded ones:"
   master_diffs "$work/replayed.diff.txt"; cat "$work/replayed.diff.txt"; fail=1
 elif [ "$diff_rc" -ne 0 ]; then
-  echo "note: the controller's frames are as recorded in every cycle; device frames fell into other cycles:"
-  grep -E '^  [0-9A-F]{3} ' "$work/replayed.diff.txt" | head -10
+  echo "FAIL: the controller's frames are as recorded, but device frames fell into other cycles:"
+  grep -E '^  [0-9A-F]{3} ' "$work/replayed.diff.txt" | head -10; fail=1
 fi
 
 # The negative control: one gain changed.

@@ -130,6 +130,20 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
     FlushAll();  // the bring-up's SDO requests, NMT commands and cycles go out before the wait
     if (failed) break;
   }
+  // Lock-step: the walk's last cycle is complete (every TPDO and every streaming sensor's
+  // reading in, BusFramesIn()) before the run's first SYNC, as every later cycle is, so no frame
+  // of it lands in the run's first cycle whatever the wall-clock timing of the bring-up.
+  if (failure_.empty() && options_.lock_step) {
+    const std::int64_t start = clock.Now();
+    const auto complete = [&] {
+      return std::all_of(buses_.begin(), buses_.end(),
+                         [&](const auto& b) { return !b->bringup || BusFramesIn(*b); });
+    };
+    while (!complete() && clock.Now() - start < options_.frame_timeout_ns) {
+      clock.Wait(*this, 200'000);
+      Spin(clock.Now());
+    }
+  }
   if (!failure_.empty()) {
     Deactivate(clock);
     return false;

@@ -21,20 +21,36 @@ namespace exo::controller {
 using namespace hardware_detail;  // NOLINT(google-build-using-namespace): this file's own details
 
 bool ExoskeletonHardware::BusFramesIn(const Bus& bus) const noexcept {
-  for (const auto& [node, count] : bus.tpdo1_at_cycle) {
-    if (bus.master->TpdoStatus(node, 1).received == count) return false;
+  for (const Bus::TpdoCounts& t : bus.tpdos_at_cycle) {
+    if (bus.master->TpdoStatus(t.node, 1).received == t.tpdo1) return false;
+    if (t.has_tpdo2 && bus.master->TpdoStatus(t.node, 2).received == t.tpdo2) return false;
+  }
+  // A streaming sensor's reading belongs to the cycle too: without it the next SYNC could go out
+  // before the reading of this one came, and land it in the wrong cycle (a lock-step run would
+  // then depend on the wall-clock timing of the bring-up).
+  for (const auto& [cuff, count] : bus.readings_at_cycle) {
+    if (sensors_[static_cast<std::size_t>(cuff)]->cycle.decode.readings == count) return false;
   }
   return true;
 }
 
 void ExoskeletonHardware::NoteBusCycle(Bus& bus) {
-  bus.tpdo1_at_cycle.clear();
-  bus.tpdo1_at_cycle.reserve(joints_.size());
+  bus.tpdos_at_cycle.clear();
+  bus.tpdos_at_cycle.reserve(joints_.size());
   for (const auto& j : joints_) {
     if (buses_[static_cast<std::size_t>(j->layout.bus)].get() == &bus) {
-      bus.tpdo1_at_cycle.emplace_back(j->layout.entry->node,
-                                      bus.master->TpdoStatus(j->layout.entry->node, 1).received);
+      const std::uint8_t node = j->layout.entry->node;
+      bus.tpdos_at_cycle.push_back(
+          {node, bus.master->TpdoStatus(node, 1).received,
+           j->layout.has_tpdo2 ? bus.master->TpdoStatus(node, 2).received : 0,
+           j->layout.has_tpdo2});
     }
+  }
+  bus.readings_at_cycle.clear();
+  bus.readings_at_cycle.reserve(bus.sensors.size());
+  for (const int cuff : bus.sensors) {
+    const std::uint64_t n = sensors_[static_cast<std::size_t>(cuff)]->cycle.decode.readings;
+    if (n > 0) bus.readings_at_cycle.emplace_back(cuff, n);
   }
 }
 

@@ -60,7 +60,16 @@ struct ExoskeletonHardware::Bus {
   // between two reads (a lock-step cycle waits up to its frame timeout) must still reach the
   // supervisor, which tests/faults proves with a 0.2 s bus-off.
   hil::BusState worst_state = hil::BusState::kErrorActive;
-  std::vector<std::pair<std::uint8_t, std::uint64_t>> tpdo1_at_cycle;  // node, count at it
+  // The bring-up's cycle (lock-step gate, BusFramesIn()): each drive's TPDO counts at it.
+  struct TpdoCounts {
+    std::uint8_t node = 0;
+    std::uint64_t tpdo1 = 0;
+    std::uint64_t tpdo2 = 0;
+    bool has_tpdo2 = false;
+  };
+  std::vector<TpdoCounts> tpdos_at_cycle;
+  // Sensors of this bus already streaming at the bring-up's cycle: cuff, readings at it.
+  std::vector<std::pair<int, std::uint64_t>> readings_at_cycle;
 };
 
 // One drive, in chain order.
