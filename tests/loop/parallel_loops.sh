@@ -8,7 +8,9 @@
 # scripts/vcan-run (label vcan).
 # Usage: parallel_loops.sh EXO_SIM EXO_CONTROLLER SOURCE_DIR [CYCLES]
 set -uo pipefail
-sim=$1 ctl=$2 src=$3 cycles=${4:-300}
+# 1200 cycles (about 4 s of lock-step each): with 300 the two bring-ups, started together, were
+# once 1.3 s apart on a loaded machine, and the steady parts (about 1 s each) did not overlap.
+sim=$1 ctl=$2 src=$3 cycles=${4:-1200}
 work=$(mktemp -d /tmp/exo-parallel.XXXXXX)
 pids=()
 trap 'for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; rm -rf "$work"' EXIT
