@@ -50,3 +50,8 @@ report:
 #   faults: ["emcy=0x2310:EL2@2.5", "no_heartbeat:SH1@4+0.5", "sensor_stuck:UA@3+1",
 #            "bus_off:vcan0@6+0.2"]
 faults: []
+
+# Mixed HIL (docs/simulator.md "Mixed HIL"): drives of the bus map that a real drive on the same
+# bus plays (joint names or node ids). exo-sim does not emulate them and moves their simulated
+# joints from the real drives' TPDOs (position, velocity). exo-sim --hardware adds to these.
+hardware_drives: []

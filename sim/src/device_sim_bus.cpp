@@ -53,8 +53,10 @@ struct SimBus::Bus final : hil::canopen::FlushListener {
   Sink sink;
   hil::canopen::BatchingSink batch;
   BusLoadMeter meter;
-  std::vector<std::size_t> drives;   // indices into drives_
-  std::vector<std::size_t> sensors;  // indices into sensors_
+  std::vector<std::size_t> drives;    // indices into drives_
+  std::vector<std::size_t> sensors;   // indices into sensors_
+  std::vector<std::size_t> hardware;  // drives_ played by hardware (Mixed HIL), not in `drives`
+  double sync_time_s = 0.0;           // simulated time at this bus's last SYNC
   std::uint64_t syncs = 0;
   std::uint64_t syncs_dropped = 0;  // SYNCs a sync_loss fault kept from the devices
   std::uint64_t tx_failed = 0;
@@ -123,6 +125,31 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
                                e.what() + ")");
     }
     slot.plant = std::make_unique<SimDrivePlant>(DriveScaling::FromEntry(d), world.drive(joint));
+    slot.joint = joint;
+    for (const std::string& h : params.hardware_drives) {
+      slot.hardware = slot.hardware || h == d.joint || h == std::to_string(d.node);
+    }
+    if (slot.hardware) {
+      // Where the drive's TPDOs carry 0x6064 and 0x606C (CiA 301 pre-defined COB-IDs).
+      for (std::size_t pdo = 0; pdo < d.pdos.tpdo.size(); ++pdo) {
+        if (!d.pdos.tpdo[pdo]) continue;
+        std::size_t bit = 0;
+        for (const std::uint32_t m : d.pdos.tpdo[pdo]->mapping) {
+          const std::uint32_t index = m >> 16;
+          const std::uint32_t bits = m & 0xFFU;
+          const DriveSlot::Mapped at{static_cast<std::uint32_t>(0x180U + 0x100U * pdo + d.node),
+                                     bit / 8};
+          if (bits == 32 && bit % 8 == 0 && index == 0x6064) slot.position = at;
+          if (bits == 32 && bit % 8 == 0 && index == 0x606C) slot.velocity = at;
+          bit += bits;
+        }
+      }
+      if (slot.position.cob_id == 0) {
+        throw std::runtime_error(what +
+                                 " is played by hardware, but the bus map's TPDOs carry no "
+                                 "0x6064 position (32 bit) to follow");
+      }
+    }
     const std::filesystem::path eds = eds_dir / d.eds;
     try {
       slot.gate = std::make_unique<DriveOutputGate>(buses_[slot.bus]->sink, d.node);
@@ -140,7 +167,8 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
     }
     od.StoreAsPowerOnValue(0x6076, 0);
     slot.drive->SetPlant(slot.plant.get());
-    buses_[slot.bus]->drives.push_back(drives_.size());
+    (slot.hardware ? buses_[slot.bus]->hardware : buses_[slot.bus]->drives)
+        .push_back(drives_.size());
     drives_.push_back(std::move(slot));
   }
 
@@ -170,6 +198,14 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
     sensors_.push_back(std::move(slot));
   }
   function_at_sync_.assign(drives_.size(), hil::cia402::DriveFunction::kOff);
+  for (const std::string& h : params.hardware_drives) {
+    if (std::none_of(map.drives.begin(), map.drives.end(), [&](const hil::DriveEntry& d) {
+          return h == d.joint || h == std::to_string(d.node);
+        })) {
+      throw std::runtime_error("hardware drive '" + h +
+                               "': no drive with that joint name or node id in the bus map");
+    }
+  }
   if (params.master_loss_periods < 0) {
     throw std::runtime_error("master_loss_periods " + std::to_string(params.master_loss_periods) +
                              ": expected >= 0 (0 = the physics always waits for SYNC)");
@@ -199,7 +235,9 @@ std::int64_t SimBus::DrivePeriodNs(std::size_t i) const noexcept {
 }
 
 void SimBus::Start(std::int64_t now_ns) noexcept {
-  for (DriveSlot& d : drives_) d.drive->Start(now_ns);
+  for (DriveSlot& d : drives_) {
+    if (!d.hardware) d.drive->Start(now_ns);  // a real drive boots by itself
+  }
   for (SensorSlot& s : sensors_) s.sensor->Reset();
   UpdateSensors();
   UpdatePowerStages();
@@ -273,7 +311,9 @@ void SimBus::Poll(std::int64_t now_ns) noexcept {
     ++stats_.faults_ended;
     BeginFault(f, false);
   }
-  for (DriveSlot& d : drives_) d.drive->Poll(now_ns);
+  for (DriveSlot& d : drives_) {
+    if (!d.hardware) d.drive->Poll(now_ns);
+  }
   SuperviseSync(now_ns);
   UpdatePowerStages();
   std::uint64_t failed = 0;
@@ -307,11 +347,13 @@ void SimBus::Dispatch(std::size_t b, const hil::CanFrame& f, std::int64_t now_ns
   }
   for (const std::size_t i : bus.drives) drives_[i].drive->HandleFrame(f, now_ns);
   for (const std::size_t i : bus.sensors) sensors_[i].sensor->HandleFrame(f);
+  for (const std::size_t i : bus.hardware) ReadHardwareDrive(drives_[i], f, bus.sync_time_s);
 }
 
 void SimBus::OnSync(std::size_t b, const hil::CanFrame& f, std::int64_t now_ns) noexcept {
   Bus& bus = *buses_[b];
   ++bus.syncs;
+  bus.sync_time_s = world_->time_s();  // what a real drive on this bus samples now
   if (!faults_.empty()) ApplyFaults(b, bus.syncs, now_ns);
   for (const std::size_t i : bus.drives) drives_[i].drive->HandleFrame(f, now_ns);
   CheckOverCurrent(b);
@@ -345,6 +387,11 @@ void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
         for (std::size_t i = 0; i < drives_.size() && !found; ++i) {
           const hil::DriveEntry& e = drives_[i].entry;
           if (e.joint == spec.target || std::to_string(e.node) == spec.target) {
+            if (drives_[i].hardware) {
+              throw std::invalid_argument("fault '" + spec.text + "': drive '" + spec.target +
+                                          "' is played by hardware: exo-sim cannot inject "
+                                          "into it");
+            }
             f.device = i;
             f.bus = drives_[i].bus;
             found = true;
@@ -511,7 +558,9 @@ void SimBus::SuperviseSync(std::int64_t now_ns) noexcept {
 }
 
 void SimBus::RunCycleWithoutSync(std::int64_t now_ns) noexcept {
-  for (DriveSlot& d : drives_) d.drive->RunWithoutSync(now_ns);
+  for (DriveSlot& d : drives_) {
+    if (!d.hardware) d.drive->RunWithoutSync(now_ns);
+  }
   ++cycles_since_sync_;
   ++stats_.cycles_without_sync;
   if (observer_ != nullptr) {
@@ -556,8 +605,44 @@ void SimBus::TryAdvance(std::int64_t now_ns) noexcept {
   }
 }
 
+void SimBus::ReadHardwareDrive(DriveSlot& d, const hil::CanFrame& f, double sync_time_s) noexcept {
+  if (f.extended || f.remote || f.error) return;
+  const auto value = [&](const DriveSlot::Mapped& m, double& out) {
+    if (m.cob_id == 0 || f.id != m.cob_id || f.len < m.byte + 4) return false;
+    const auto counts =
+        static_cast<std::int32_t>(static_cast<std::uint32_t>(f.data[m.byte]) |
+                                  (static_cast<std::uint32_t>(f.data[m.byte + 1]) << 8) |
+                                  (static_cast<std::uint32_t>(f.data[m.byte + 2]) << 16) |
+                                  (static_cast<std::uint32_t>(f.data[m.byte + 3]) << 24));
+    out = static_cast<double>(counts) / d.plant->scaling().counts_per_rad;
+    return true;
+  };
+  const bool position = value(d.position, d.sample.position_rad);
+  const bool velocity = value(d.velocity, d.sample.velocity_rad_s);
+  if (!position && !velocity) return;
+  ++d.sample.tpdos;
+  if (position) {
+    d.sample.have_position = true;
+    d.sample.sample_time_s = sync_time_s;
+  }
+}
+
+void SimBus::PrescribeHardwareJoints() noexcept {
+  bool any = false;
+  const double t = world_->time_s();
+  for (const DriveSlot& d : drives_) {
+    if (!d.hardware || !d.sample.have_position) continue;
+    const HardwareDriveSample& s = d.sample;
+    world_->PrescribeExoJoint(d.joint, s.position_rad + s.velocity_rad_s * (t - s.sample_time_s),
+                              s.velocity_rad_s);
+    any = true;
+  }
+  if (any) world_->Refresh();
+}
+
 void SimBus::StepPhysics() noexcept {
   for (int k = 0; k < sub_steps_per_cycle_; ++k) {
+    PrescribeHardwareJoints();
     world_->Step(1);
     ++stats_.sub_steps;
     UpdateSensors();

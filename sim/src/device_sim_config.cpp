@@ -40,7 +40,7 @@ SimConfig Parse(const support::YamlReader& r) {
   if (root.IsNull()) return c;
   r.CheckKeys(root, "",
               {"paths", "cycle_period_us", "master_loss_periods", "physics", "human", "sensors",
-               "drives", "report", "faults"});
+               "drives", "report", "faults", "hardware_drives"});
   if (const YAML::Node p = root["paths"]) {
     r.CheckKeys(p, "paths", {"bus_map", "exoskeleton", "subjects", "scenarios"});
     if (p["bus_map"]) c.bus_map = r.Path(p["bus_map"], "paths.bus_map");
@@ -100,6 +100,15 @@ SimConfig Parse(const support::YamlReader& r) {
     if (d["overload_peak_time_s"]) {
       c.i2t.peak_time_s =
           r.Number(d["overload_peak_time_s"], "drives.overload_peak_time_s", 0, 3600);
+    }
+  }
+  if (const YAML::Node h = root["hardware_drives"]) {
+    if (!h.IsSequence()) {
+      r.Fail(h, "hardware_drives", "expected a list of joint names or node ids, e.g. [EL2]");
+    }
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      c.hardware_drives.push_back(
+          r.NonEmptyString(h[i], "hardware_drives[" + std::to_string(i) + "]"));
     }
   }
   if (const YAML::Node f = root["faults"]) {

@@ -215,6 +215,13 @@ bool SimWorld::SetExoState(std::span<const double> q, std::span<const double> qd
   return true;
 }
 
+void SimWorld::PrescribeExoJoint(int j, double q, double qd) noexcept {
+  if (j < 0 || j >= exo_->num_joints() || !std::isfinite(q) || !std::isfinite(qd)) return;
+  btMultiBody& mb = exo_->multibody();
+  mb.setJointPos(exo_->joint_link(j), q);
+  mb.setJointVel(exo_->joint_link(j), qd);
+}
+
 bool SimWorld::SetArmState(std::span<const double> q, std::span<const double> qd) noexcept {
   if (!arm_) return true;
   if (!StateFits(*arm_, arm_stops_, q, qd)) return false;

@@ -39,6 +39,7 @@ constexpr exo::cli::ToolText kText{
     .synopsis = R"(exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
                [--log-truth FILE] [--log-bus FILE] [--seed N] [--duration S]
                [--fault SPEC]... [--scheduling batch|normal] [--master-loss-periods N]
+               [--hardware JOINT]...
                [--load-state FILE] [--save-state FILE [--save-state-at S]])",
     .description =
         R"(Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
@@ -104,10 +105,11 @@ struct Options {
   std::vector<std::string> ifaces;
   double duration_s = -1.0;
   bool batch_scheduling = true;
-  std::filesystem::path load_state;  ///< start from this saved state (empty: power-on)
-  std::filesystem::path save_state;  ///< write the state here (empty: none)
-  double save_state_at_s = -1.0;     ///< at this simulated time [s]; < 0: at the end of the run
-  int master_loss_periods = -1;      ///< overrides the configuration's when >= 0
+  std::filesystem::path load_state;   ///< start from this saved state (empty: power-on)
+  std::filesystem::path save_state;   ///< write the state here (empty: none)
+  double save_state_at_s = -1.0;      ///< at this simulated time [s]; < 0: at the end of the run
+  int master_loss_periods = -1;       ///< overrides the configuration's when >= 0
+  std::vector<std::string> hardware;  ///< drives played by hardware, added to the configuration's
 };
 
 /// The options of `o` on `app`; o's members hold the defaults.
@@ -158,6 +160,12 @@ void AddOptions(CLI::App& app, Options& o, std::vector<std::string>& faults) {
       ->type_name("S")
       ->transform(cli::NumberIn(0.0, 1e9))
       ->needs(save);
+  cli::Repeatable(app.add_option("--hardware", o.hardware,
+                                 "a drive of the bus map that a real drive on the bus plays\n"
+                                 "(joint name or node id; repeatable; added to the\n"
+                                 "configuration's hardware_drives): not emulated, its joint\n"
+                                 "follows that drive's TPDOs (docs/simulator.md \"Mixed HIL\")"))
+      ->type_name("JOINT");
   app.add_option("--master-loss-periods", o.master_loss_periods,
                  "cycle periods without SYNC after which the physics runs on its own clock\n"
                  "(real time; config master_loss_periods, default 16); 0 = always wait for SYNC")
@@ -253,6 +261,7 @@ int Run(int argc, char** argv) {
     return 2;
   }
   if (opt.master_loss_periods >= 0) config.master_loss_periods = opt.master_loss_periods;
+  for (const std::string& h : opt.hardware) config.hardware_drives.push_back(h);
 
   boost::asio::io_context io;
   exo::hil::SocketCanPoller poller;
@@ -343,6 +352,13 @@ int Run(int argc, char** argv) {
     }
   }
 
+  for (std::size_t i = 0; i < bus.num_drives(); ++i) {
+    if (!bus.IsHardware(i)) continue;
+    std::fprintf(stderr,
+                 "exo-sim: node %u %s is played by hardware: not emulated; its joint follows "
+                 "that drive's TPDOs\n",
+                 unsigned{bus.drive_entry(i).node}, bus.drive_entry(i).joint.c_str());
+  }
   for (const dev::ScheduledFault& f : bus.faults()) {
     std::fprintf(stderr, "exo-sim: fault %s: SYNC %" PRIu64 " of %s", f.spec.text.c_str(),
                  f.window.first_sync, bus.bus_name(f.bus).c_str());
@@ -492,6 +508,15 @@ int Run(int argc, char** argv) {
   }
   for (std::size_t i = 0; i < bus.num_drives(); ++i) {
     const auto& d = bus.drive(i);
+    if (bus.IsHardware(i)) {
+      const dev::HardwareDriveSample& hs = bus.hardware_sample(i);
+      std::fprintf(stderr,
+                   "  node %u %s: hardware (not emulated): TPDOs read %" PRIu64
+                   ", last position %.4f rad, velocity %.4f rad/s\n",
+                   unsigned{bus.drive_entry(i).node}, bus.drive_entry(i).joint.c_str(), hs.tpdos,
+                   hs.position_rad, hs.velocity_rad_s);
+      continue;
+    }
     std::fprintf(stderr,
                  "  node %u %s: NMT %s, %s, SYNCs %" PRIu64 ", cycles clipped by 0x6072 %" PRIu64
                  ", by the joint's torque limit %" PRIu64 "\n",

@@ -41,3 +41,11 @@ exo_add_vcan_test(NAME exo_sim_rtf_bench
                           --sync $<TARGET_FILE:exo_lockstep_sync> --runs 3 --cycles 400
                   LABELS bench
                   TIMEOUT 900)
+
+# Mixed HIL: WR3 played by exo-drive-emu (a separate process, the "real" drive), the other eight
+# emulated by exo-sim, exo-controller in lock-step over all nine (docs/simulator.md "Mixed HIL").
+exo_add_vcan_test(NAME exo_sim_mixed_hil_vcan
+                  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mixed_hil_vcan.sh
+                          $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_drive_emu>
+                          $<TARGET_FILE:exo_controller_bin> ${PROJECT_SOURCE_DIR}
+                  TIMEOUT 300)

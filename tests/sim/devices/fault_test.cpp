@@ -867,3 +867,77 @@ TEST(SimMasterLossTest, SyncLossFaultKeepsSyncFromTheDevices) {
 
 }  // namespace
 }  // namespace exo::sim::devices
+
+namespace exo::sim::devices {
+namespace {
+
+// Mixed HIL: WR3 (node 9) marked hardware. The host plays the real drive: after each SYNC it
+// sends node 9's TPDO1 (statusword, position, torque) and TPDO2 (velocity) with a motion of its
+// own, q = 0.2 + 0.5 t. exo-sim sends nothing for node 9 and its simulated WR3 follows the
+// measured position, extrapolated with the measured velocity (reference: the motion itself).
+TEST(SimMixedHilTest, HardwareDriveIsNotEmulatedAndItsJointFollowsItsTpdos) {
+  constexpr double kCountsPerRad = 16384.0 * 100.0 / (2.0 * 3.14159265358979323846);
+  SimConfig config = FaultConfig();
+  config.hardware_drives = {"WR3"};
+  Rig rig({}, config);
+  const std::size_t wr3 = 8;
+  ASSERT_TRUE(rig.bus().IsHardware(wr3));
+  EXPECT_FALSE(rig.bus().IsHardware(5));
+  const int joint = rig.bus().world().exo().JointIndex("WR3");
+  const auto put32 = [](std::vector<std::uint8_t>& b, std::int32_t v) {
+    const auto u = static_cast<std::uint32_t>(v);
+    for (int i = 0; i < 4; ++i) b.push_back(static_cast<std::uint8_t>(u >> (8 * i)));
+  };
+  const auto real_drive_answers = [&](double t) {
+    std::vector<std::uint8_t> tpdo1{0x37, 0x12};  // Operation enabled
+    put32(tpdo1, static_cast<std::int32_t>(std::lround((0.2 + 0.5 * t) * kCountsPerRad)));
+    tpdo1.push_back(0);
+    tpdo1.push_back(0);
+    std::vector<std::uint8_t> tpdo2;
+    put32(tpdo2, static_cast<std::int32_t>(std::lround(0.5 * kCountsPerRad)));
+    rig.Send(CanFrame::Classic(0x189, tpdo1));
+    rig.Send(CanFrame::Classic(0x289, tpdo2));
+  };
+  // The bring-up of the emulated drives; node 9's would be answered by the real drive.
+  for (int n = 1; n <= 8; ++n) rig.Sdo(n, 0x6060, 0, 10, 1);
+  rig.Send(CanFrame::Classic(0x000, {0x01, 0x00}));
+  double worst = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    const double t_sync = rig.bus().world().time_s();
+    rig.Sync();
+    real_drive_answers(t_sync);
+    if (k >= 2) {
+      // Stepped at this SYNC from the sample of the one before, extrapolated to the world's time.
+      const double t = rig.bus().world().time_s();
+      worst = std::max(worst,
+                       std::abs(rig.bus().world().drive(joint).position_rad() - (0.2 + 0.5 * t)));
+    }
+  }
+  // The joint is set before every sub-step and then moves freely for one sub-step (0.96 ms):
+  // within the encoder's resolution (3.8e-6 rad) plus what gravity and the straps add in one
+  // sub-step (well under 1e-3 rad).
+  EXPECT_LT(worst, 1e-3) << "WR3 does not follow the measured position";
+  const HardwareDriveSample& s = rig.bus().hardware_sample(wr3);
+  EXPECT_EQ(s.tpdos, 80U);
+  EXPECT_NEAR(s.velocity_rad_s, 0.5, 1e-5);
+  for (const Logged& l : rig.log()) {
+    if (l.frame.error) continue;
+    // Every frame of node 9 on the bus came from the host (the real drive), none from exo-sim:
+    // the only ones are the host's 0x189/0x289, no boot-up 0x709, no SDO answer 0x589.
+    EXPECT_NE(l.frame.id, 0x709U);
+    EXPECT_NE(l.frame.id, 0x589U);
+  }
+  // Faults cannot be injected into a drive exo-sim does not emulate.
+  EXPECT_THROW(rig.bus().SetFaults({ParseFaultSpec("emcy:WR3@1")}), std::invalid_argument);
+  SimConfig unknown = FaultConfig();
+  unknown.hardware_drives = {"XX9"};
+  try {
+    Rig bad({}, unknown);
+    ADD_FAILURE() << "an unknown hardware drive was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("hardware drive 'XX9'"));
+  }
+}
+
+}  // namespace
+}  // namespace exo::sim::devices

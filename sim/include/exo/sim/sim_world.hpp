@@ -193,6 +193,10 @@ class SimWorld {
   /// Refreshes both bodies' kinematics and recomputes the straps (after editing Bullet state
   /// directly).
   void Refresh() noexcept;
+  /// Sets exoskeleton joint j's position [rad] and velocity [rad/s] as a motion source (Mixed
+  /// HIL: a real drive's measured motion), without the checks of SetExoState() and without a
+  /// refresh: call Refresh() after the last one, before Step(). Non-finite values are ignored.
+  void PrescribeExoJoint(int j, double q, double qd) noexcept;
 
   /// The state of the world (allocates: not for the real-time path).
   [[nodiscard]] WorldState State() const;

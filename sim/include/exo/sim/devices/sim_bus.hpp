@@ -56,6 +56,16 @@
 /// whose controller is bus-off cannot send the SYNC it would otherwise wait for, as a real
 /// controller restarts after its restart-ms.
 ///
+/// Mixed HIL (SimBusParams::hardware_drives; docs/simulator.md "Mixed HIL"): a drive marked
+/// hardware is not emulated (no dictionary on the bus, no frame sent for it); a real drive
+/// answers for it on the same bus. SimBus reads that drive's TPDOs (0x6064 position, 0x606C
+/// velocity, wherever the bus map maps them) and makes the simulated joint follow them: before
+/// every physics sub-step the joint is set to the last measured position extrapolated with the
+/// measured velocity from the time of the SYNC it answered, q = q_m + qd_m (t - t_m), qd = qd_m.
+/// The joint is a motion source: the simulated arm and straps move with it and load it, but
+/// those loads do not reach the real motor (no dynamometer), and the joint's simulated motor
+/// torque stays 0.
+///
 /// Over-current (SimBusParams::i2t, I2tMonitor): after every drive has answered SYNC k, its
 /// 0x6077 and 0x6072 feed its I²t monitor; a trip calls Cia402Drive::Fault(0x2310) (EMCY after
 /// the TPDOs of SYNC k, Fault in the TPDO of SYNC k + 1) unless the drive is already faulted.
@@ -106,6 +116,17 @@ struct SimBusParams {
   /// Master loss: cycle periods without SYNC after which the physics runs on its own clock
   /// (see the file comment); 0 = never (the physics waits for SYNC however long it takes).
   int master_loss_periods = 16;
+  /// Drives played by real hardware (joint names or node ids; see the file comment).
+  std::vector<std::string> hardware_drives;
+};
+
+/// What SimBus knows of a drive played by hardware (Mixed HIL, see the file comment).
+struct HardwareDriveSample {
+  std::uint64_t tpdos = 0;      ///< TPDOs of the drive decoded
+  bool have_position = false;   ///< a position came
+  double position_rad = 0.0;    ///< last 0x6064 [rad at the joint]
+  double velocity_rad_s = 0.0;  ///< last 0x606C [rad/s at the joint]; 0 until one came
+  double sample_time_s = 0.0;   ///< simulated time of the SYNC it answered [s]
 };
 
 /// Puts one error frame (CanFrame::error, classes can_err::k*) on bus `bus`; returns false when
@@ -237,6 +258,12 @@ class SimBus {
   [[nodiscard]] const hil::DriveEntry& drive_entry(std::size_t i) const noexcept {
     return drives_[i].entry;
   }
+  /// True when drive i is played by hardware (not emulated; see the file comment).
+  [[nodiscard]] bool IsHardware(std::size_t i) const noexcept { return drives_[i].hardware; }
+  /// What came from hardware drive i (nothing for an emulated one).
+  [[nodiscard]] const HardwareDriveSample& hardware_sample(std::size_t i) const noexcept {
+    return drives_[i].sample;
+  }
   /// The cycle period the master wrote to drive i's 0x60C2 (value x 10^index s) [ns]; 0 when it
   /// cannot be represented.
   [[nodiscard]] std::int64_t DrivePeriodNs(std::size_t i) const noexcept;
@@ -264,6 +291,16 @@ class SimBus {
     I2tMonitor i2t;
     hil::canopen::EntryRef<std::int16_t> torque_actual;
     hil::canopen::EntryRef<std::uint16_t> max_torque;
+    // Mixed HIL: played by hardware; where its TPDOs carry position and velocity.
+    bool hardware = false;
+    int joint = -1;  // SimWorld exoskeleton joint
+    struct Mapped {
+      std::uint32_t cob_id = 0;  // 0: not mapped
+      std::size_t byte = 0;      // byte offset of the 32-bit value
+    };
+    Mapped position;
+    Mapped velocity;
+    HardwareDriveSample sample;
   };
   struct SensorSlot {
     std::size_t bus = 0;
@@ -282,6 +319,8 @@ class SimBus {
   void BeginFault(ScheduledFault& f, bool begin) noexcept;
   void CheckOverCurrent(std::size_t bus) noexcept;
   void SuperviseSync(std::int64_t now_ns) noexcept;
+  void ReadHardwareDrive(DriveSlot& d, const hil::CanFrame& frame, double sync_time_s) noexcept;
+  void PrescribeHardwareJoints() noexcept;
   void RunCycleWithoutSync(std::int64_t now_ns) noexcept;
   [[nodiscard]] bool DropSync(std::size_t bus) noexcept;
 

@@ -16,6 +16,7 @@
 /// drives: {sdo_timeout_ms: 1000, overload_continuous_ratio: 1.0, overload_peak_time_s: 1.0}
 /// report: {period_s: 1.0}
 /// faults: []                    # e.g. ["emcy=0x2310:EL2@2.0+0.5", "sensor_stuck:UA@3"]
+/// hardware_drives: []           # Mixed HIL: drives a real drive plays, e.g. [EL2]
 /// ```
 /// Errors throw SimConfigError "<file>:<line>: <key>: <what was expected>".
 
@@ -63,6 +64,8 @@ struct SimConfig {
   I2tParams i2t;
   /// Faults injected on demand (fault_injection.hpp syntax); exo-sim --fault adds to them.
   std::vector<FaultSpec> faults;
+  /// Mixed HIL: drives played by real hardware (joint names or node ids; sim_bus.hpp).
+  std::vector<std::string> hardware_drives;
 
   /// The physics sub-step: T / ceil(T / max_sub_step_s) [s] (a whole number per cycle).
   [[nodiscard]] double SubStep() const noexcept;
