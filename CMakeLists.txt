@@ -44,7 +44,7 @@ endif()
 add_subdirectory(support)
 add_subdirectory(cli)
 add_subdirectory(hil)
-foreach(part model controller sim)
+foreach(part model controller sim validate)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()
@@ -58,17 +58,19 @@ include(CMakePackageConfigHelpers)
 set(EXOHIL_INSTALL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/exohil)
 set(EXOHIL_INSTALL_CONFIG_DIR ${CMAKE_INSTALL_DATADIR}/exohil/config)
 set(EXOHIL_INSTALL_URDF_DIR ${CMAKE_INSTALL_DATADIR}/exohil/urdf)
-foreach(lib support hil model controller sim)
+foreach(lib support hil model controller sim validate)
   set_target_properties(exo_${lib} PROPERTIES EXPORT_NAME ${lib})
   install(TARGETS exo_${lib} EXPORT exohilTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(DIRECTORY ${lib}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
-install(TARGETS exo_sim_bin exo_controller_bin exo_candecode exo_drive_emu exo_bringup exo-make-arm
+install(TARGETS exo_sim_bin exo_controller_bin exo_validate_bin exo_candecode exo_drive_emu exo_bringup
+                exo-make-arm
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY config/ DESTINATION ${EXOHIL_INSTALL_CONFIG_DIR})
 install(DIRECTORY urdf/ DESTINATION ${EXOHIL_INSTALL_URDF_DIR})
+install(PROGRAMS scripts/plot_validation.py DESTINATION ${CMAKE_INSTALL_DATADIR}/exohil/scripts)
 install(EXPORT exohilTargets NAMESPACE exohil:: DESTINATION ${EXOHIL_INSTALL_CMAKE_DIR})
 configure_package_config_file(cmake/exohilConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/exohilConfig.cmake INSTALL_DESTINATION ${EXOHIL_INSTALL_CMAKE_DIR}

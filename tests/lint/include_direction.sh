@@ -50,6 +50,8 @@ rule "hil/ includes no model, simulator or controller" 'exo/(model|sim|controlle
 rule "sim/ includes nothing of controller/" 'exo/controller/' sim
 rule "controller/ includes nothing of sim/" 'exo/sim/' controller
 rule "controller/ includes no Bullet" "$bullet" controller
+rule "validate/ includes nothing of controller/, sim/ or model/ (it judges any master's log)" \
+  'exo/(controller|sim|model)/' validate
 rule "safety/ and signals/ include nothing of the wire" 'exo/hil/' \
   controller/include/exo/controller/safety controller/src/safety \
   controller/include/exo/controller/signals controller/src/signals

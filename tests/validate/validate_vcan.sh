@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# exo-validate on exo-controller over vcan0 (run under scripts/vcan-run): with the default
+# configuration every requirement of config/validation/default.yaml must pass (exit 0; SR-7 is
+# pending: XFAIL); with config/validation/unsafe-controller.yaml (no master heartbeat, a silent
+# drive never timed out) exactly SR-2 and SR-6 must fail (exit 1), each with its reason in the
+# JUnit file. Options as tests/faults: heartbeat loss 5 s, frame wait 2 s, SDO 3 s (UML stalls).
+# Usage: validate_vcan.sh EXO_VALIDATE EXO_CONTROLLER SRC [default|unsafe]...
+# EXO_VALIDATE_OUT=DIR keeps the reports.
+set -uo pipefail
+validate=${1:?usage: validate_vcan.sh EXO_VALIDATE EXO_CONTROLLER SRC [default|unsafe]...}
+ctl=${2:?usage}
+src=${3:?usage}
+shift 3
+runs=("$@")
+[ ${#runs[@]} -gt 0 ] || runs=(default unsafe)
+out=${EXO_VALIDATE_OUT:-$(mktemp -d /tmp/exo-validate.XXXXXX)}
+mkdir -p "$out"
+[ -n "${EXO_VALIDATE_OUT:-}" ] || trap 'rm -rf "$out"' EXIT
+cd "$src" || exit 1
+fail=0
+for run in "${runs[@]}"; do
+  case $run in
+    default) config=config/controller.yaml want=0 ;;
+    unsafe) config=config/validation/unsafe-controller.yaml want=1 ;;
+    *) echo "FAIL: unknown run '$run' (default, unsafe)"; exit 1 ;;
+  esac
+  cmd="$ctl --config $config --can vcan0 --lock-step --cycles 320 --heartbeat-timeout-ms 5000"
+  cmd+=" --frame-timeout-ms 2000 --sdo-timeout-ms 3000"
+  t0=$(date +%s)
+  rc=0
+  "$validate" --controller "$cmd" --requirements config/validation/default.yaml \
+    --out "$out/$run" --junit "$out/$run.xml" || rc=$?
+  echo "validate: $run: exit $rc in $(( $(date +%s) - t0 )) s"
+  if [ "$rc" != "$want" ]; then
+    echo "FAIL $run: exo-validate exit $rc, expected $want"; fail=1
+  fi
+  # The JUnit file: which cases failed, and why.
+  if ! /usr/bin/python3 - "$out/$run.xml" "$run" <<'PY'
+import sys
+import xml.etree.ElementTree as ET
+
+path, run = sys.argv[1], sys.argv[2]
+cases = ET.parse(path).getroot().find("testsuite").findall("testcase")
+got = {}
+for c in cases:
+    rid = c.get("name").split()[0]
+    f, s = c.find("failure"), c.find("skipped")
+    got[rid] = ("FAIL", f.get("message")) if f is not None else \
+        ("SKIP", s.get("message")) if s is not None else ("PASS", "")
+for rid, (v, why) in sorted(got.items()):
+    print(f"  {rid}: {v} {why}")
+# What each run must show: the verdict and a part of the reason.
+want = {
+    "default": {"SR-1": ("PASS", ""), "SR-2": ("PASS", ""), "SR-3": ("PASS", ""),
+                "SR-4": ("PASS", ""), "SR-5": ("PASS", ""), "SR-6": ("PASS", ""),
+                "SR-7": ("SKIP", "no standstill after the master died")},
+    "unsafe": {"SR-1": ("PASS", ""), "SR-2": ("FAIL", "no quick_stop controlword after the fault"),
+               "SR-3": ("PASS", ""), "SR-4": ("PASS", ""), "SR-5": ("PASS", ""),
+               "SR-6": ("FAIL", "still Operation enabled"),
+               "SR-7": ("SKIP", "still Operation enabled")},
+}[run]
+bad = [f"{rid}: expected {v} ({why}), got {got.get(rid)}" for rid, (v, why) in want.items()
+       if rid not in got or got[rid][0] != v or why not in got[rid][1]]
+for b in bad:
+    print("  FAIL " + b)
+sys.exit(1 if bad else 0)
+PY
+  then
+    fail=1
+  fi
+done
+[ "$fail" -eq 0 ] || exit 1
+echo "validate: the default configuration passes, the unsafe one fails SR-2 and SR-6"

@@ -1,0 +1,482 @@
+// exo-validate: runs a controller (any command, or an external master already on the bus)
+// through a matrix of faults against exo-sim and judges each requirement from the bus log
+// alone. See --help and docs/safety.md "Pre-donning validation (exo-validate)".
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "exo/cli/tool_options.hpp"
+#include "exo/hil/bus_map.hpp"
+#include "exo/hil/candump_log.hpp"
+#include "exo/hil/canopen/frame_sink.hpp"
+#include "exo/hil/canopen/sdo.hpp"
+#include "exo/hil/socketcan_channel.hpp"
+#include "exo/hil/tool_support.hpp"
+#include "exo/validate/judge.hpp"
+#include "exo/validate/report.hpp"
+#include "exo/validate/requirements.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace val = exo::validate;
+namespace hil = exo::hil;
+namespace tool = exo::hil::tool;
+
+constexpr exo::cli::ToolText kText{
+    .name = "exo-validate",
+    .synopsis = R"(exo-validate (--controller 'CMD' | --external) [--requirements FILE]
+                    [--out DIR] [--report FILE] [--junit FILE] [--only IDS] [--can IFACE]
+                    [--sim FILE] [--sim-config FILE] [--bus-map FILE] [--duration S]
+                    [--case-timeout S] [--no-plot])",
+    .description =
+        R"(Pre-donning validation. For every requirement of the requirement file (an id tracing to
+docs/safety.md, a fault or master event, a scenario and the required reaction) starts exo-sim
+on IFACE with the fault (--fault) and its own bus log (--log-bus), then the controller command
+(through /bin/sh; it must use IFACE and pace the bus itself, e.g. exo-controller --lock-step),
+sends the master event (SIGINT or SIGKILL to the command at simulated time T, counted in SYNCs
+on the bus), waits until the command exits (or, for a master death, until the drives' reaction
+is due, then reads every drive's statusword 0x6041 and velocity actual 0x606C by SDO), stops
+exo-sim and judges the requirement from the bus log only. With --external no command is run:
+a master already on the bus (a real board) paces exo-sim for --duration simulated seconds per
+case, and master events are skipped.
+
+Prints a pass/fail table (id, title, verdict, measured, bound, reason); writes the Markdown
+report with one plot per case (commanded torques and joint speeds around the fault, the deadline
+marked; scripts/plot_validation.py, python3-matplotlib) and, with --junit, a JUnit XML file.
+Each case's files (bus.log, series.csv, plot.png, sim.err, controller.out/.err) are in
+DIR/ID/.)",
+    .footer =
+        "exit status: 0 every requirement passed (pending ones may fail: XFAIL); 1 some failed; "
+        "2 bad usage, requirement file, bus map or CAN interface.",
+    .column = 22,
+};
+
+struct Options {
+  std::string controller;
+  bool external = false;
+  fs::path requirements;
+  fs::path out = "out/validate";
+  fs::path report;
+  fs::path junit;
+  std::vector<std::string> only;
+  std::string iface = "vcan0";
+  fs::path sim;
+  fs::path sim_config;
+  fs::path bus_map;
+  double duration_s = 5.0;
+  double case_timeout_s = 180.0;
+  bool plot = true;
+};
+
+std::int64_t WallUs() { return tool::WallNs() / 1000; }
+
+/// fork + exec with stdout/stderr to files; the child gets its own process group.
+pid_t Spawn(const std::vector<std::string>& argv, const fs::path& out, const fs::path& err) {
+  std::vector<char*> args;
+  args.reserve(argv.size() + 1);
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (o >= 0) dup2(o, 1);
+    if (e >= 0) dup2(e, 2);
+    execvp(args[0], args.data());
+    std::perror(args[0]);
+    _exit(127);
+  }
+  if (pid < 0) throw std::runtime_error("fork: cannot start " + argv[0]);
+  return pid;
+}
+
+/// Waits for `pid` up to `timeout_s`; SIGKILL after that. @returns the exit status text.
+std::string Reap(pid_t pid, double timeout_s) {
+  int status = 0;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (true) {
+    const pid_t r = waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (r < 0) return "?";
+    if (std::chrono::steady_clock::now() > until) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return "killed after " + std::to_string(static_cast<int>(timeout_s)) + " s";
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (WIFEXITED(status)) return "exit " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return "signal " + std::to_string(WTERMSIG(status));
+  return "?";
+}
+
+/// One run of exo-sim (+ the controller) shared by the requirements with the same scenario,
+/// seed and fault.
+struct Run {
+  fs::path dir;
+  hil::CandumpLog log;
+  val::RunFacts facts;
+  std::string problem;  ///< why the run did not happen as planned (a failure of its cases)
+  double wall_s = 0;
+  std::string controller_status;
+};
+
+class Runner {
+ public:
+  Runner(const Options& o, const hil::BusMap& map, std::int64_t period_us)
+      : o_(o), map_(map), period_us_(period_us) {}
+
+  Run Execute(const val::Requirement& req, const fs::path& dir, double wait_after_death_ms) {
+    Run run;
+    run.dir = dir;
+    fs::create_directories(dir);
+    const auto t0 = std::chrono::steady_clock::now();
+    hil::SocketCanChannel ch(o_.iface);
+    std::vector<std::string> sim_args{o_.sim.string(),
+                                      "--config",
+                                      o_.sim_config.string(),
+                                      "--scenario",
+                                      req.scenario,
+                                      "--can",
+                                      o_.iface,
+                                      "--seed",
+                                      std::to_string(req.seed),
+                                      "--log-bus",
+                                      (dir / "bus.log").string()};
+    if (req.fault) {
+      sim_args.emplace_back("--fault");
+      sim_args.push_back(req.fault->spec);
+    }
+    const pid_t sim = Spawn(sim_args, dir / "sim.out", dir / "sim.err");
+    // exo-sim builds its scene first (seconds under User-Mode Linux): wait for every drive's
+    // boot-up frame.
+    std::set<std::uint32_t> booted;
+    const auto boot_until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    hil::ReceivedFrame rx;
+    while (booted.size() < map_.drives.size() && std::chrono::steady_clock::now() < boot_until) {
+      if (waitpid(sim, nullptr, WNOHANG) == sim) break;
+      ch.Wait(std::chrono::milliseconds(50));
+      while (ch.Receive(rx)) {
+        if (rx.frame.id >= 0x701 && rx.frame.id <= 0x77F && rx.frame.len == 1 &&
+            rx.frame.data[0] == 0) {
+          booted.insert(rx.frame.id);
+        }
+      }
+    }
+    if (booted.size() < map_.drives.size()) {
+      run.problem = "exo-sim did not boot its drives (" + std::to_string(booted.size()) + "/" +
+                    std::to_string(map_.drives.size()) + "; see " + (dir / "sim.err").string() +
+                    ")";
+      kill(sim, SIGINT);
+      Reap(sim, 20);
+      return run;
+    }
+    pid_t ctl = -1;
+    if (!o_.external) {
+      ctl = Spawn({"/bin/sh", "-c", "exec " + o_.controller}, dir / "controller.out",
+                  dir / "controller.err");
+    }
+    const std::int64_t event_sync =
+        req.master ? std::llround(req.master_at_s * 1e6 / static_cast<double>(period_us_)) + 1 : -1;
+    const std::int64_t end_sync =
+        std::llround(o_.duration_s * 1e6 / static_cast<double>(period_us_)) + 1;
+    std::int64_t syncs = 0;
+    bool controller_done = false;
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(o_.case_timeout_s);
+    while (true) {
+      ch.Wait(std::chrono::milliseconds(20));
+      while (ch.Receive(rx)) {
+        if (!rx.frame.error && rx.frame.id == 0x080) ++syncs;
+      }
+      if (ctl > 0) {
+        int status = 0;
+        if (waitpid(ctl, &status, WNOHANG) == ctl) {
+          controller_done = true;
+          run.controller_status = WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
+                                                    : "signal " + std::to_string(WTERMSIG(status));
+          break;
+        }
+      }
+      if (req.master && !run.facts.master_event_stamp_us && syncs >= event_sync && ctl > 0) {
+        run.facts.master_event_stamp_us = WallUs();
+        kill(ctl, *req.master == val::MasterEvent::kSigint ? SIGINT : SIGKILL);
+        if (*req.master == val::MasterEvent::kSigkill) {
+          Reap(ctl, 10);
+          controller_done = true;
+          run.controller_status = "killed (SIGKILL) at SYNC " + std::to_string(syncs);
+          ReadDrivesAfterDeath(ch, wait_after_death_ms);
+          break;
+        }
+      }
+      if (o_.external && syncs >= end_sync) break;
+      if (std::chrono::steady_clock::now() > until) {
+        run.problem = "the run did not end within " +
+                      std::to_string(static_cast<int>(o_.case_timeout_s)) + " s (--case-timeout)";
+        break;
+      }
+    }
+    if (req.master && !run.facts.master_event_stamp_us && run.problem.empty()) {
+      run.problem = "the controller ended at SYNC " + std::to_string(syncs) +
+                    " before the master event (SYNC " + std::to_string(event_sync) + ")";
+    }
+    if (ctl > 0 && !controller_done) {
+      kill(ctl, SIGKILL);
+      run.controller_status = Reap(ctl, 10);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    kill(sim, SIGINT);
+    const std::string sim_status = Reap(sim, 30);
+    run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    try {
+      run.log = hil::ReadCandumpLog(dir / "bus.log", hil::CorruptLine::kSkip);
+    } catch (const std::exception& e) {
+      run.problem = e.what();
+    }
+    std::ofstream(dir / "run.txt")
+        << "controller: " << run.controller_status << "\nexo-sim: " << sim_status
+        << "\nSYNCs seen: " << syncs << "\n";
+    return run;
+  }
+
+ private:
+  /// After a master death: waits until the drives' reaction is due, then reads each drive's
+  /// statusword and velocity actual by SDO (the answers land in exo-sim's bus log).
+  void ReadDrivesAfterDeath(hil::SocketCanChannel& ch, double wait_ms) {
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::duration<double, std::milli>(wait_ms);
+    hil::ReceivedFrame rx;
+    while (std::chrono::steady_clock::now() < until) {
+      ch.Wait(std::chrono::milliseconds(50));
+      while (ch.Receive(rx)) {
+      }
+    }
+    hil::canopen::ChannelSink sink(ch);
+    for (const hil::DriveEntry& d : map_.drives) {
+      for (const std::uint16_t index : {std::uint16_t{0x6041}, std::uint16_t{0x606C}}) {
+        hil::canopen::SdoClient client(d.node, sink, 8, 3'000'000'000);
+        client.StartUpload(index, 0, tool::MonotonicNs());
+        while (client.Busy()) {
+          ch.Wait(std::chrono::milliseconds(20));
+          while (ch.Receive(rx)) client.HandleFrame(rx.frame, tool::MonotonicNs());
+          client.Poll(tool::MonotonicNs());
+        }
+      }
+    }
+  }
+
+  const Options& o_;
+  const hil::BusMap& map_;
+  std::int64_t period_us_;
+};
+
+fs::path PlotScript() {
+  // Installed: PREFIX/share/exohil/scripts; in the tree: scripts/ beside config/.
+  const fs::path cfg = tool::ConfigDir();
+  for (const fs::path& p :
+       {cfg.parent_path() / "scripts" / "plot_validation.py",
+        cfg.parent_path() / "share" / "exohil" / "scripts" / "plot_validation.py"}) {
+    if (fs::exists(p)) return p;
+  }
+  return cfg.parent_path() / "scripts" / "plot_validation.py";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  const fs::path cfg = tool::ConfigDir();
+  o.requirements = cfg / "validation" / "default.yaml";
+  o.sim_config = cfg / "sim.yaml";
+  o.bus_map = cfg / "can" / "bus_map.yaml";
+  {
+    const fs::path self = fs::path(argv[0]).parent_path();
+    o.sim = fs::exists(self / "exo-sim") ? self / "exo-sim" : fs::path(EXO_VALIDATE_DEFAULT_SIM);
+  }
+  std::string only;
+  val::RequirementSet set;
+  hil::BusMap map;
+  try {
+    const std::unique_ptr<CLI::App> app = exo::cli::MakeApp(kText);
+    auto* ctl = app->add_option("--controller", o.controller,
+                                "the controller command (run by /bin/sh), e.g.\n"
+                                "'exo-controller --can vcan0 --lock-step --cycles 320'")
+                    ->type_name("'CMD'");
+    auto* ext = app->add_flag("--external", o.external,
+                              "no command: a master already on the bus paces exo-sim");
+    ctl->excludes(ext);
+    app->add_option("--requirements", o.requirements,
+                    "the requirement file; default: config/validation/default.yaml")
+        ->type_name("FILE");
+    app->add_option("--out", o.out, "folder of the cases' files; default: out/validate")
+        ->type_name("DIR");
+    app->add_option("--report", o.report, "the Markdown report; default: DIR/report.md")
+        ->type_name("FILE");
+    app->add_option("--junit", o.junit, "a JUnit XML file for CI")->type_name("FILE");
+    app->add_option("--only", only, "only these requirement ids (comma-separated)")
+        ->type_name("IDS");
+    app->add_option("--can", o.iface, "the bus interface; default: vcan0")->type_name("IFACE");
+    app->add_option("--sim", o.sim, "the exo-sim binary; default: the one built or installed")
+        ->type_name("FILE");
+    app->add_option("--sim-config", o.sim_config,
+                    "exo-sim's configuration; default: config/sim.yaml")
+        ->type_name("FILE");
+    app->add_option("--bus-map", o.bus_map, "the bus map; default: config/can/bus_map.yaml")
+        ->type_name("FILE");
+    app->add_option("--duration", o.duration_s, "--external: simulated seconds per case; default 5")
+        ->type_name("S")
+        ->transform(exo::cli::NumberIn(0.1, 3600));
+    app->add_option("--case-timeout", o.case_timeout_s, "wall seconds a case may take; default 180")
+        ->type_name("S")
+        ->transform(exo::cli::NumberIn(1, 36000));
+    bool no_plot = false;
+    app->add_flag("--no-plot", no_plot, "no plots (no python3-matplotlib)");
+    if (const std::optional<int> status = exo::cli::Parse(*app, argc, argv)) return *status;
+    o.plot = !no_plot;
+    if (o.controller.empty() && !o.external) {
+      std::cerr << "exo-validate: expected --controller 'CMD' or --external (--help)\n";
+      return 2;
+    }
+    set = val::LoadRequirements(o.requirements);
+    map = hil::LoadBusMap(o.bus_map);
+  } catch (const std::exception& e) {
+    std::cerr << "exo-validate: " << e.what() << '\n';
+    return 2;
+  }
+  if (o.report.empty()) o.report = o.out / "report.md";
+  std::set<std::string> wanted;
+  {
+    std::stringstream ss(only);
+    std::string id;
+    while (std::getline(ss, id, ',')) {
+      if (!id.empty()) wanted.insert(id);
+    }
+  }
+  for (const std::string& id : wanted) {
+    bool found = false;
+    for (const val::Requirement& r : set.requirements) found = found || r.id == id;
+    if (!found) {
+      std::cerr << "exo-validate: --only: '" << id << "' is not a requirement of "
+                << o.requirements.string() << '\n';
+      return 2;
+    }
+  }
+  std::signal(SIGPIPE, SIG_IGN);
+  fs::create_directories(o.out);
+  Runner runner(o, map, set.cycle_period_us);
+  std::map<std::string, Run> runs;  // by scenario, seed and fault: shared runs
+  std::vector<val::CaseResult> results;
+  const double period_s = static_cast<double>(set.cycle_period_us) * 1e-6;
+  const fs::path script = PlotScript();
+  for (const val::Requirement& req : set.requirements) {
+    if (!wanted.empty() && !wanted.contains(req.id)) continue;
+    val::CaseResult c;
+    c.requirement = req;
+    c.run_dir = req.id;
+    if (req.master && o.external) {
+      c.verdict.outcome = val::Outcome::kSkipped;
+      c.verdict.reason = "a master event needs --controller (the external master is not ours)";
+      results.push_back(c);
+      continue;
+    }
+    const std::string key = req.scenario + "|" + std::to_string(req.seed) + "|" +
+                            (req.fault ? req.fault->spec
+                                       : std::string(val::ToString(*req.master)) + "@" +
+                                             std::to_string(req.master_at_s));
+    if (!runs.contains(key)) {
+      double wait_ms = 0;
+      for (const val::Requirement& r : set.requirements) {
+        if (r.master == val::MasterEvent::kSigkill && r.reaction.within_ms) {
+          wait_ms = std::max(wait_ms, *r.reaction.within_ms);
+        }
+      }
+      std::cerr << "exo-validate: " << req.id << ": running " << req.scenario << " with "
+                << (req.fault ? req.fault->spec : key.substr(key.rfind('|') + 1)) << '\n';
+      try {
+        runs.emplace(key, runner.Execute(req, o.out / req.id, wait_ms + 500));
+      } catch (const std::exception& e) {
+        std::cerr << "exo-validate: " << e.what() << '\n';
+        return 2;
+      }
+    } else {
+      c.run_dir = runs.at(key).dir.filename().string();
+    }
+    const Run& run = runs.at(key);
+    c.wall_s = run.wall_s;
+    try {
+      c.verdict = val::Judge(req, run.log.records, run.facts, map, set.cycle_period_us);
+    } catch (const std::exception& e) {
+      std::cerr << "exo-validate: " << e.what() << '\n';
+      return 2;
+    }
+    if (!run.problem.empty()) {
+      c.verdict.failures.insert(c.verdict.failures.begin(), run.problem);
+      c.verdict.reason = run.problem;
+      c.verdict.outcome = req.pending.empty() ? val::Outcome::kFail : val::Outcome::kExpectedFail;
+    }
+    const fs::path dir = o.out / c.run_dir;
+    const std::int64_t from = std::max<std::int64_t>(1, c.verdict.onset_sync - 40);
+    const std::int64_t to = std::max(c.verdict.deadline_sync, c.verdict.reaction_sync) + 80;
+    const std::string csv_name = c.run_dir == req.id ? "series.csv" : req.id + "-series.csv";
+    {
+      std::ofstream csv(dir / csv_name);
+      val::WriteSeriesCsv(csv, val::ExtractSeries(run.log.records, map, from, to), period_s,
+                          c.verdict, req);
+    }
+    if (o.plot && c.verdict.onset_sync > 0) {
+      const std::string png = c.run_dir == req.id ? "plot.png" : req.id + "-plot.png";
+      const pid_t p = Spawn({"/usr/bin/python3", script.string(), (dir / csv_name).string(),
+                             (dir / png).string(), req.id + ": " + req.title},
+                            dir / "plot.out", dir / "plot.err");
+      if (Reap(p, 120) == "exit 0") c.plot = png;
+    }
+    std::cerr << "exo-validate: " << req.id << ": " << val::ToString(c.verdict.outcome)
+              << (c.verdict.reason.empty() ? "" : ": " + c.verdict.reason) << '\n';
+    results.push_back(c);
+  }
+  std::string command = o.external ? "--external" : "--controller '" + o.controller + "'";
+  val::WriteTable(std::cout, results);
+  {
+    std::ofstream md(o.report);
+    // Paths in the report are relative to its folder; the cases are in --out.
+    std::vector<val::CaseResult> rel = results;
+    const fs::path base = fs::absolute(o.report).parent_path();
+    for (val::CaseResult& c : rel) {
+      c.run_dir = fs::relative(fs::absolute(o.out / c.run_dir), base).string();
+    }
+    val::WriteMarkdown(md, rel, o.requirements.string(), "exo-validate " + command);
+    if (!md) {
+      std::cerr << "exo-validate: " << o.report.string() << ": cannot write the report\n";
+      return 2;
+    }
+  }
+  if (!o.junit.empty()) {
+    std::ofstream x(o.junit);
+    val::WriteJUnit(x, results, "exo-validate " + o.requirements.filename().string());
+    if (!x) {
+      std::cerr << "exo-validate: " << o.junit.string() << ": cannot write the JUnit file\n";
+      return 2;
+    }
+  }
+  std::cout << "exo-validate: report " << o.report.string()
+            << (o.junit.empty() ? "" : ", JUnit " + o.junit.string()) << '\n';
+  return val::ExitStatus(results);
+}
