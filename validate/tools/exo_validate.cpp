@@ -149,7 +149,16 @@ class Runner {
     run.dir = dir;
     fs::create_directories(dir);
     const auto t0 = std::chrono::steady_clock::now();
-    hil::SocketCanChannel ch(o_.iface);
+    // Only what the runner needs (SYNC to count, boot-ups, SDO answers), in a large buffer: a
+    // lock-step loop outruns a reader that also takes every PDO.
+    hil::SocketCanOptions copt;
+    copt.rcvbuf = std::size_t{4} << 20;
+    hil::SocketCanChannel ch(o_.iface, copt);
+    constexpr std::uint32_t kFlags = hil::CanFilter::kFilterEff | hil::CanFilter::kFilterRtr;
+    const std::vector<hil::CanFilter> filters{hil::CanFilter::Exact(0x080),
+                                              {0x700, 0x780 | kFlags, false},
+                                              {0x580, 0x780 | kFlags, false}};
+    ch.SetFilters(filters);
     std::vector<std::string> sim_args{o_.sim.string(),
                                       "--config",
                                       o_.sim_config.string(),
