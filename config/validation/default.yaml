@@ -24,8 +24,8 @@ requirements:
 
   - id: SR-2
     trace: docs/safety.md 3.3 (drive timeout)
-    title: A silent drive quick-stops every drive within N+1 cycles of its last frame
-    fault: drive_silent:SH2@1.5+0.05
+    title: A drive without TPDOs quick-stops every drive within N+1 cycles of its last TPDO1
+    fault: no_tpdo:SH2@1.5+0.05   # TPDOs stop, heartbeat goes on: only the drive timeout sees it
     reaction:
       safe_state: quick_stop
       within_cycles: 2            # N+1 = 3 after the last TPDO1 (SYNC k0-1) = 2 after k0
@@ -34,6 +34,17 @@ requirements:
       no_enable_until: end
 
   - id: SR-3
+    trace: docs/safety.md 3.3 (drive timeout, heartbeat lost)
+    title: A silent drive (no frames, no heartbeat) quick-stops every drive within N+1 cycles
+    fault: drive_silent:SH2@1.5+0.05
+    reaction:
+      safe_state: quick_stop
+      within_cycles: 2            # N+1 = 3 after the last TPDO1 (SYNC k0-1) = 2 after k0
+      max_torque_per_mille_after: 0
+      max_joint_speed_after: 5.0
+      no_enable_until: end
+
+  - id: SR-4
     trace: docs/safety.md 3.3 (sensor timeout)
     title: A silent F/T sensor brings the arm to hold with the drives enabled
     fault: sensor_silent:FA@1.5+0.05
@@ -44,7 +55,7 @@ requirements:
       max_torque_per_mille_after: 1000   # the drives' rated torque (SC1's gravity is ~650)
       max_joint_speed_after: 5.0
 
-  - id: SR-4
+  - id: SR-5
     trace: docs/safety.md 3.3 (bus off)
     title: A bus-off quick-stops every drive as soon as the bus is back
     fault: bus_off:vcan0@1.5+3
@@ -55,7 +66,7 @@ requirements:
       max_joint_speed_after: 5.0
       no_enable_until: end
 
-  - id: SR-5
+  - id: SR-6
     trace: docs/safety.md 3.1 (shutdown request)
     title: SIGINT to the master brings every drive to quick stop, torque 0
     master: sigint@3.0
@@ -66,7 +77,7 @@ requirements:
       max_joint_speed_after: 5.0
       no_enable_until: end
 
-  - id: SR-6
+  - id: SR-7
     trace: docs/safety.md "Master failure on the bench"
     title: When the master dies every drive leaves Operation enabled within the heartbeat timeout
     master: sigkill@3.0
@@ -75,7 +86,7 @@ requirements:
       within_ms: 6000             # heartbeat timeout 5000 ms under UML + 1000 ms scheduling
       max_torque_per_mille_after: 0
 
-  - id: SR-7
+  - id: SR-8
     trace: docs/safety.md "Master failure on the bench"
     title: When the master dies every joint comes to a standstill
     master: sigkill@3.0

@@ -2,7 +2,7 @@
 # negative run (tests/validate, docs/safety.md "Pre-donning validation (exo-validate)"): the
 # master sends no heartbeat (master.heartbeat_ms 0: the drives' 0x1016 consumer is not set, a
 # dead master goes unnoticed) and the supervisor tolerates 1000 missed frames (a silent drive is
-# never timed out). exo-validate must fail SR-2 and SR-6 on it. Never use it on hardware.
+# never timed out). exo-validate must fail SR-2 and SR-7 on it. Never use it on hardware.
 # exo-controller configuration (docs/controller.md documents every key; read by
 # exo::controller::LoadControllerConfig, controller/include/exo/controller/runtime/
 # controller_config.hpp). Paths are relative to this file's folder. Every key is optional (the

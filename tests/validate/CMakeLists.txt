@@ -6,8 +6,8 @@ exo_target_warnings(exo_validate_tests)
 gtest_discover_tests(exo_validate_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 
 include(${PROJECT_SOURCE_DIR}/tests/vcan/VcanTest.cmake)
-# Both runs (default configuration: exit 0; unsafe configuration: exit 1 with SR-2 and SR-6
-# failing, checked in the JUnit file). Under User-Mode Linux about 2 x 7 runs.
+# Both runs (default configuration: exit 0; unsafe configuration: exit 1 with SR-2 and SR-7
+# failing, checked in the JUnit file). Under User-Mode Linux 2 x 7 runs, about 5 min.
 exo_add_vcan_test(NAME exo_validate_vcan
                   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/validate_vcan.sh
                           $<TARGET_FILE:exo_validate_bin> $<TARGET_FILE:exo_controller_bin>

@@ -2,7 +2,7 @@
 # exo-validate on exo-controller over vcan0 (run under scripts/vcan-run): with the default
 # configuration every requirement of config/validation/default.yaml must pass (exit 0; SR-7 is
 # pending: XFAIL); with config/validation/unsafe-controller.yaml (no master heartbeat, a silent
-# drive never timed out) exactly SR-2 and SR-6 must fail (exit 1), each with its reason in the
+# drive never timed out) exactly SR-2 and SR-7 must fail (exit 1), each with its reason in the
 # JUnit file. Options as tests/faults: heartbeat loss 5 s, frame wait 2 s, SDO 3 s (UML stalls).
 # Usage: validate_vcan.sh EXO_VALIDATE EXO_CONTROLLER SRC [default|unsafe]...
 # EXO_VALIDATE_OUT=DIR keeps the reports.
@@ -53,11 +53,15 @@ for rid, (v, why) in sorted(got.items()):
 want = {
     "default": {"SR-1": ("PASS", ""), "SR-2": ("PASS", ""), "SR-3": ("PASS", ""),
                 "SR-4": ("PASS", ""), "SR-5": ("PASS", ""), "SR-6": ("PASS", ""),
-                "SR-7": ("SKIP", "no standstill after the master died")},
-    "unsafe": {"SR-1": ("PASS", ""), "SR-2": ("FAIL", "no quick_stop controlword after the fault"),
+                "SR-7": ("PASS", ""),
+                "SR-8": ("SKIP", "no standstill after the master died")},
+    # SR-3 (drive_silent) passes even so: the silent drive's heartbeat is lost too, and the
+    # master's heartbeat consumer quick-stops within the 2 cycles (each waits 2 s for frames).
+    "unsafe": {"SR-1": ("PASS", ""), "SR-2": ("FAIL", "too late: the last drive's quick_stop came"),
                "SR-3": ("PASS", ""), "SR-4": ("PASS", ""), "SR-5": ("PASS", ""),
-               "SR-6": ("FAIL", "still Operation enabled"),
-               "SR-7": ("SKIP", "still Operation enabled")},
+               "SR-6": ("PASS", ""),
+               "SR-7": ("FAIL", "still Operation enabled"),
+               "SR-8": ("SKIP", "still Operation enabled")},
 }[run]
 bad = [f"{rid}: expected {v} ({why}), got {got.get(rid)}" for rid, (v, why) in want.items()
        if rid not in got or got[rid][0] != v or why not in got[rid][1]]
@@ -70,4 +74,4 @@ PY
   fi
 done
 [ "$fail" -eq 0 ] || exit 1
-echo "validate: the default configuration passes, the unsafe one fails SR-2 and SR-6"
+echo "validate: the default configuration passes, the unsafe one fails SR-2 and SR-7"
