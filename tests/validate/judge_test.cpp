@@ -244,6 +244,9 @@ TEST(JudgeTest, MasterDeathJudgedFromTheDrivesSide) {
   const Verdict ok =
       JudgeIt(DeathRequirement(), MakeLog(20, QuickStopAt(1 << 30), 0, tail(0x0240, 0, true)), f);
   EXPECT_EQ(ok.outcome, Outcome::kPass) << ok.reason;
+  EXPECT_EQ(ok.onset_sync, 20);
+  EXPECT_EQ(ok.deadline_sync, 20);  // the deadline is on the drives' clock: the onset is marked
+  EXPECT_NE(ok.measured.find("3000 ms"), std::string::npos) << ok.measured;
   const Verdict alive =
       JudgeIt(DeathRequirement(), MakeLog(20, QuickStopAt(1 << 30), 0, tail(0x0637, 0, false)), f);
   EXPECT_EQ(alive.outcome, Outcome::kFail);

@@ -368,6 +368,9 @@ void JudgeHold(const Requirement& req, const std::vector<Event>& ev, std::size_t
 void JudgeMasterDeath(const Requirement& req, const std::vector<Event>& ev, std::size_t onset,
                       std::int64_t kill_us, const hil::BusMap& map, Verdict& v, Checker& c) {
   const Reaction& r = req.reaction;
+  // No SYNC after the death: the deadline is on the drives' clock, within_ms after the kill; the
+  // plot marks the onset.
+  v.deadline_sync = v.onset_sync;
   double worst_ms = -1;
   double peak_qd = 0;
   bool all = true;

@@ -175,7 +175,7 @@ RequirementSet ParseRequirements(const std::string& yaml_text, const std::string
         n, key,
         {"id", "trace", "title", "scenario", "seed", "fault", "master", "reaction", "pending"});
     Requirement q;
-    q.line = static_cast<std::size_t>(n.Mark().line + 1);
+    q.line = static_cast<std::size_t>(n.Mark().line) + 1;
     q.id = r.NonEmptyString(r.Required(n, key, "id", "an id such as SR-1"),
                             YamlReader::Child(key, "id"));
     if (!ids.insert(q.id).second) {

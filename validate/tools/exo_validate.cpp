@@ -310,7 +310,9 @@ fs::path PlotScript() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int Main(int argc, char** argv) {
   Options o;
   const fs::path cfg = tool::ConfigDir();
   o.requirements = cfg / "validation" / "default.yaml";
@@ -488,4 +490,19 @@ int main(int argc, char** argv) {
   std::cout << "exo-validate: report " << o.report.string()
             << (o.junit.empty() ? "" : ", JUnit " + o.junit.string()) << '\n';
   return val::ExitStatus(results);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Main(argc, argv);
+  } catch (const std::exception& e) {
+    // A file that cannot be written, a process that cannot be started: not a verdict.
+    std::cerr << "exo-validate: " << e.what() << '\n';
+    return 2;
+  } catch (...) {
+    std::cerr << "exo-validate: unknown error\n";
+    return 2;
+  }
 }
