@@ -13,3 +13,25 @@ exo_add_vcan_test(NAME exo_validate_vcan
                           $<TARGET_FILE:exo_validate_bin> $<TARGET_FILE:exo_controller_bin>
                           ${PROJECT_SOURCE_DIR}
                   COUNT 1 TIMEOUT 840)
+
+# The command line: --help, and the usage and configuration errors (exit 2, naming what is
+# wrong) before anything is started.
+add_test(NAME ValidateHelp COMMAND exo_validate_bin --help)
+set_tests_properties(ValidateHelp PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "usage: exo-validate \\(--controller 'CMD' \\| --external\\)")
+add_test(NAME ValidateNeedsAController COMMAND exo_validate_bin)
+set_tests_properties(ValidateNeedsAController PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "expected --controller 'CMD' or --external")
+add_test(NAME ValidateControllerExcludesExternal
+         COMMAND exo_validate_bin --controller true --external)
+set_tests_properties(ValidateControllerExcludesExternal PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "--controller excludes --external")
+add_test(NAME ValidateBadRequirementFile
+         COMMAND exo_validate_bin --external --requirements ${PROJECT_SOURCE_DIR}/config/sim.yaml)
+set_tests_properties(ValidateBadRequirementFile PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "sim.yaml:[0-9]+: [a-z_]+: unknown key \\(expected one of: cycle_period_us, defaults, requirements\\)")
+add_test(NAME ValidateUnknownOnlyId
+         COMMAND exo_validate_bin --external --only SR-99
+                 --requirements ${PROJECT_SOURCE_DIR}/config/validation/default.yaml)
+set_tests_properties(ValidateUnknownOnlyId PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "--only: 'SR-99' is not a requirement of")

@@ -4,7 +4,9 @@
 # pending: XFAIL); with config/validation/unsafe-controller.yaml (no master heartbeat, a silent
 # drive never timed out) exactly SR-2 and SR-7 must fail (exit 1), each with its reason in the
 # JUnit file. Options as tests/faults: heartbeat loss 5 s, frame wait 2 s, SDO 3 s (UML stalls).
-# Usage: validate_vcan.sh EXO_VALIDATE EXO_CONTROLLER SRC [default|unsafe]...
+# With --external (an exo-controller started on its own as the master) SR-1 passes and SR-6, a
+# master event, is skipped.
+# Usage: validate_vcan.sh EXO_VALIDATE EXO_CONTROLLER SRC [default|unsafe|external]...
 # EXO_VALIDATE_OUT=DIR keeps the reports.
 set -uo pipefail
 validate=${1:?usage: validate_vcan.sh EXO_VALIDATE EXO_CONTROLLER SRC [default|unsafe]...}
@@ -12,13 +14,39 @@ ctl=${2:?usage}
 src=${3:?usage}
 shift 3
 runs=("$@")
-[ ${#runs[@]} -gt 0 ] || runs=(default unsafe)
+[ ${#runs[@]} -gt 0 ] || runs=(default unsafe external)
 out=${EXO_VALIDATE_OUT:-$(mktemp -d /tmp/exo-validate.XXXXXX)}
 mkdir -p "$out"
 [ -n "${EXO_VALIDATE_OUT:-}" ] || trap 'rm -rf "$out"' EXIT
 cd "$src" || exit 1
 fail=0
 for run in "${runs[@]}"; do
+  if [ "$run" = external ]; then
+    # --external: the master is not exo-validate's. Here a stand-in for a board: exo-controller
+    # started on its own once exo-sim runs (its "exo-sim: scenario" line, as scripts/closed-loop
+    # waits). SR-1 only (EMCY; the case ends when the controller stops sending SYNC) and SR-6 (a
+    # master event: SKIP with --external).
+    ( for ((i = 0; i < 1200; i++)); do
+        grep -qs '^exo-sim: scenario' "$out/external/SR-1/sim.err" && break
+        sleep 0.1
+      done
+      exec "$ctl" --config config/controller.yaml --can vcan0 --lock-step --cycles 300 \
+        --heartbeat-timeout-ms 5000 --frame-timeout-ms 2000 --sdo-timeout-ms 3000 \
+        > "$out/external-controller.log" 2>&1 ) &
+    board=$!
+    rc=0
+    "$validate" --external --duration 3.5 --only SR-1,SR-6 \
+      --requirements config/validation/default.yaml --out "$out/external" \
+      --junit "$out/external.xml" || rc=$?
+    wait "$board"
+    echo "validate: external: exit $rc"
+    if [ "$rc" != 0 ] || ! grep -q '<skipped message="a master event needs --controller' \
+        "$out/external.xml" || ! grep -q 'name="SR-1 [^"]*" time="[0-9.]*">' "$out/external.xml" \
+        || grep -q '<failure' "$out/external.xml"; then
+      echo "FAIL external: exit $rc, expected 0 with SR-1 passed and SR-6 skipped"; fail=1
+    fi
+    continue
+  fi
   case $run in
     default) config=config/controller.yaml want=0 ;;
     unsafe) config=config/validation/unsafe-controller.yaml want=1 ;;
@@ -74,4 +102,4 @@ PY
   fi
 done
 [ "$fail" -eq 0 ] || exit 1
-echo "validate: the default configuration passes, the unsafe one fails SR-2 and SR-7"
+echo "validate: the default configuration passes, the unsafe one fails SR-2 and SR-7, --external works"

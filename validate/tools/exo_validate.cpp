@@ -45,7 +45,7 @@ constexpr exo::cli::ToolText kText{
     .synopsis = R"(exo-validate (--controller 'CMD' | --external) [--requirements FILE]
                     [--out DIR] [--report FILE] [--junit FILE] [--only IDS] [--can IFACE]
                     [--sim FILE] [--sim-config FILE] [--bus-map FILE] [--duration S]
-                    [--case-timeout S] [--no-plot])",
+                    [--quiet S] [--case-timeout S] [--no-plot])",
     .description =
         R"(Pre-donning validation. For every requirement of the requirement file (an id tracing to
 docs/safety.md, a fault or master event, a scenario and the required reaction) starts exo-sim
@@ -55,8 +55,9 @@ sends the master event (SIGINT or SIGKILL to the command at simulated time T, co
 on the bus), waits until the command exits (or, for a master death, until the drives' reaction
 is due, then reads every drive's statusword 0x6041 and velocity actual 0x606C by SDO), stops
 exo-sim and judges the requirement from the bus log only. With --external no command is run:
-a master already on the bus (a real board) paces exo-sim for --duration simulated seconds per
-case, and master events are skipped.
+a master already on the bus (a real board, which must bring the drives up again when they boot)
+paces exo-sim for --duration simulated seconds per case or until it sends no SYNC for --quiet
+wall seconds, and master events are skipped.
 
 Prints a pass/fail table (id, title, verdict, measured, bound, reason); writes the Markdown
 report with one plot per case (commanded torques and joint speeds around the fault, the deadline
@@ -83,6 +84,7 @@ struct Options {
   fs::path bus_map;
   double duration_s = 5.0;
   double case_timeout_s = 180.0;
+  double quiet_s = 3.0;
   bool plot = true;
 };
 
@@ -211,10 +213,14 @@ class Runner {
     bool controller_done = false;
     const auto until =
         std::chrono::steady_clock::now() + std::chrono::duration<double>(o_.case_timeout_s);
+    auto last_sync = std::chrono::steady_clock::now();
     while (true) {
       ch.Wait(std::chrono::milliseconds(20));
       while (ch.Receive(rx)) {
-        if (!rx.frame.error && rx.frame.id == 0x080) ++syncs;
+        if (!rx.frame.error && rx.frame.id == 0x080) {
+          ++syncs;
+          last_sync = std::chrono::steady_clock::now();
+        }
       }
       if (ctl > 0) {
         int status = 0;
@@ -236,7 +242,13 @@ class Runner {
           break;
         }
       }
-      if (o_.external && syncs >= end_sync) break;
+      // An external master ends the case after --duration, or when it stops sending SYNC (a
+      // trip that ends its run): what it sent until then is judged.
+      if (o_.external &&
+          (syncs >= end_sync || (syncs > 0 && std::chrono::steady_clock::now() - last_sync >
+                                                  std::chrono::duration<double>(o_.quiet_s)))) {
+        break;
+      }
       if (std::chrono::steady_clock::now() > until) {
         run.problem = "the run did not end within " +
                       std::to_string(static_cast<int>(o_.case_timeout_s)) + " s (--case-timeout)";
@@ -298,14 +310,9 @@ class Runner {
 };
 
 fs::path PlotScript() {
-  // Installed: PREFIX/share/exohil/scripts; in the tree: scripts/ beside config/.
-  const fs::path cfg = tool::ConfigDir();
-  for (const fs::path& p :
-       {cfg.parent_path() / "scripts" / "plot_validation.py",
-        cfg.parent_path() / "share" / "exohil" / "scripts" / "plot_validation.py"}) {
-    if (fs::exists(p)) return p;
-  }
-  return cfg.parent_path() / "scripts" / "plot_validation.py";
+  // config/ and scripts/ are siblings both in the source tree and installed
+  // (PREFIX/share/exohil/{config,scripts}).
+  return tool::ConfigDir().parent_path() / "scripts" / "plot_validation.py";
 }
 
 }  // namespace
@@ -358,6 +365,10 @@ int Main(int argc, char** argv) {
     app->add_option("--case-timeout", o.case_timeout_s, "wall seconds a case may take; default 180")
         ->type_name("S")
         ->transform(exo::cli::NumberIn(1, 36000));
+    app->add_option("--quiet", o.quiet_s,
+                    "--external: a case ends when no SYNC came for S wall seconds; default 3")
+        ->type_name("S")
+        ->transform(exo::cli::NumberIn(0.1, 3600));
     bool no_plot = false;
     app->add_flag("--no-plot", no_plot, "no plots (no python3-matplotlib)");
     if (const std::optional<int> status = exo::cli::Parse(*app, argc, argv)) return *status;
