@@ -1,6 +1,6 @@
 # exo::validate: the requirement loader's errors and the judge on small synthetic bus logs
 # (unit), and exo-validate on exo-controller over vcan (exo_validate_vcan, label vcan).
-add_executable(exo_validate_tests requirements_test.cpp judge_test.cpp)
+add_executable(exo_validate_tests requirements_test.cpp judge_test.cpp report_test.cpp)
 target_link_libraries(exo_validate_tests PRIVATE exo::validate GTest::gtest GTest::gtest_main)
 exo_target_warnings(exo_validate_tests)
 gtest_discover_tests(exo_validate_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")

@@ -16,11 +16,15 @@ std::string FaultText(const Requirement& r) {
   return buf;
 }
 
-std::string Cell(std::string s) {
-  for (char& ch : s) {
-    if (ch == '|') ch = '/';
+/// Text for a Markdown table cell: '|' escaped.
+std::string Cell(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (const char ch : s) {
+    if (ch == '|') out += '\\';
+    out += ch;
   }
-  return s;
+  return out;
 }
 
 std::string Pad(const std::string& s, std::size_t w) {
