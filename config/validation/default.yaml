@@ -95,5 +95,8 @@ requirements:
       within_ms: 6000
       max_joint_speed_after: 0.05 # |velocity actual 0x606C| read by SDO after the reaction
     pending: >-
-      exo-sim stepping the physics while SYNC has stopped (SYNC is its clock, docs/simulator.md
-      "Time"): until then 0x606C keeps the last sampled speed
+      a decision on the drives' stop after a master death: exo-sim now steps the physics when
+      SYNC stops (docs/simulator.md "Master loss") and the drives do brake the joints to a
+      standstill, but with the EDS default 0x605A = 2 they then disable the power stage and the
+      person moves the released joint on (1.1 rad/s read at the deadline); a standstill at the
+      read needs 0x605A = 5..8 (brake and hold) or a scenario in which the person rests

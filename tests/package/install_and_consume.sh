@@ -12,7 +12,8 @@ rm -f "$prefix.log"
 for f in lib/cmake/exohil/exohilConfig.cmake lib/libexo_hil.a include/exo/hil/can_channel.hpp \
          include/exo/model/model.hpp share/exohil/config/can/exohil.dbc \
          share/exohil/config/devices/cst_drive.eds share/exohil/urdf/exoskeleton.urdf bin/exo-sim \
-         bin/exo-controller bin/exo-candecode bin/exo-candiff; do
+         bin/exo-controller bin/exo-candecode bin/exo-candiff bin/exo-validate lib/libexo_validate.a \
+         share/exohil/scripts/plot_validation.py; do
   [ -e "$prefix/$f" ] || { echo "FAIL: $f not installed"; exit 1; }
 done
 echo "installed into $prefix: $(find "$prefix" -type f | wc -l) files"
