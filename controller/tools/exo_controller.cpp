@@ -28,7 +28,7 @@ constexpr cli::ToolText kText{
     .synopsis = R"(exo-controller [--config FILE] [--can IFACE[,IFACE...]] [--method M]
                       [--duration S | --cycles N] [--log FILE] [--log-bus FILE]
                       [--lock-step | --real-time]
-                      [--heartbeat-timeout-ms N] [--frame-timeout-ms N]
+                      [--heartbeat-timeout-ms N] [--rpdo-timeout-ms N] [--frame-timeout-ms N]
                       [--sdo-timeout-ms N] [--allow-fault-reset] [--passive])",
     .description =
         R"(The exoskeleton controller. As a CANopen master it brings up every drive of the bus map (boot-up,
@@ -58,6 +58,7 @@ struct Options {
   std::filesystem::path bus_log;
   int pacing = -1;  // -1 config, 0 lock-step, 1 real-time
   int heartbeat_timeout_ms = -1;
+  int rpdo_timeout_ms = -1;
   int frame_timeout_ms = -1;
   int sdo_timeout_ms = -1;
   bool allow_fault_reset = false;
@@ -101,6 +102,12 @@ void AddOptions(CLI::App& app, Options& o) {
                  "heartbeat loss time, both ways [ms] (config bringup.heartbeat_timeout_ms)")
       ->type_name("N")
       ->transform(cli::IntegerIn(0, 0xFFFF));
+  app.add_option("--rpdo-timeout-ms", o.rpdo_timeout_ms,
+                 "the drives' RPDO deadline 0x1400:5 [ms], 0 = off (config\n"
+                 "bringup.rpdo_timeout_ms; default: the bus map's event_timer_ms,\n"
+                 "in lock-step the heartbeat timeout)")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(0, 0xFFFF));
   app.add_option("--frame-timeout-ms", o.frame_timeout_ms,
                  "lock-step: longest wait for a cycle's frames [ms] (config\n"
                  "cycle.frame_timeout_ms)")
@@ -134,6 +141,7 @@ int main(int argc, char** argv) {
     if (opt.heartbeat_timeout_ms >= 0) {
       config.heartbeat_timeout_ms = static_cast<std::uint16_t>(opt.heartbeat_timeout_ms);
     }
+    if (opt.rpdo_timeout_ms >= 0) config.rpdo_timeout_ms = opt.rpdo_timeout_ms;
     if (opt.frame_timeout_ms > 0) {
       config.frame_timeout_ms = static_cast<std::uint32_t>(opt.frame_timeout_ms);
     }

@@ -98,8 +98,12 @@ class Parser {
   double Positive(const YAML::Node& n, const std::string& key) const { return r_.Positive(n, key); }
 
   PdoLayout Pdo(const YAML::Node& n, const std::string& key) const {
-    CheckMap(n, key, {"transmission", "map"});
+    CheckMap(n, key, {"transmission", "map", "event_timer_ms"});
     PdoLayout p;
+    if (n["event_timer_ms"]) {
+      p.event_timer_ms = static_cast<std::uint16_t>(
+          Unsigned(n["event_timer_ms"], key + ".event_timer_ms", 0, 0xFFFF));
+    }
     const YAML::Node t = Required(n, key, "transmission");
     p.transmission = static_cast<std::uint8_t>(Unsigned(t, key + ".transmission", 0, 255));
     if (p.transmission > 240 && p.transmission < 252) {
@@ -271,12 +275,15 @@ BusMap DefaultBusMap() {
   using canopen::MappingWord;
   namespace idx = cia402::idx;
   pdos.rpdo[0] =
-      PdoLayout{1, {MappingWord(idx::kControlword, 0, 16), MappingWord(idx::kTargetTorque, 0, 16)}};
+      PdoLayout{1,
+                {MappingWord(idx::kControlword, 0, 16), MappingWord(idx::kTargetTorque, 0, 16)},
+                kDefaultRpdo1EventTimerMs};
   pdos.tpdo[0] =
       PdoLayout{1,
                 {MappingWord(idx::kStatusword, 0, 16), MappingWord(idx::kPositionActual, 0, 32),
-                 MappingWord(idx::kTorqueActual, 0, 16)}};
-  pdos.tpdo[1] = PdoLayout{1, {MappingWord(idx::kVelocityActual, 0, 32)}};
+                 MappingWord(idx::kTorqueActual, 0, 16)},
+                std::nullopt};
+  pdos.tpdo[1] = PdoLayout{1, {MappingWord(idx::kVelocityActual, 0, 32)}, std::nullopt};
   // Shoulder joints carry the arm: larger motors; wrist joints small ones (see bus_map.yaml).
   constexpr std::array<std::uint32_t, 9> kRated = {300, 300, 300, 300, 200, 200, 50, 50, 50};
   for (std::size_t i = 0; i < kDefaultJoints.size(); ++i) {

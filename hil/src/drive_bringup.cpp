@@ -365,6 +365,10 @@ void DriveBringup::QueueConfiguration(NodeRun& n) {
       cfg.cob_id = (rx ? 0x200U : 0x180U) + 0x100U * i + n.node;
       cfg.transmission_type = layout->transmission;
       cfg.mapping = layout->mapping;
+      cfg.event_timer_ms = layout->event_timer_ms;
+      if (rx && layout->event_timer_ms && options_.rpdo_timeout_ms) {
+        cfg.event_timer_ms = options_.rpdo_timeout_ms;
+      }
       master_.ConfigureRemotePdo(n.node, rx ? PdoDirection::kRpdo : PdoDirection::kTpdo, i + 1,
                                  cfg);
     }

@@ -14,7 +14,7 @@ struct KindName {
   std::string_view name;
 };
 
-constexpr std::array<KindName, 11> kKinds{{
+constexpr std::array<KindName, 20> kKinds{{
     {FaultKind::kDriveEmcy, "emcy"},
     {FaultKind::kDriveSilent, "drive_silent"},
     {FaultKind::kDriveNoTpdo, "no_tpdo"},
@@ -26,6 +26,15 @@ constexpr std::array<KindName, 11> kKinds{{
     {FaultKind::kBusWarning, "bus_warning"},
     {FaultKind::kBusPassive, "bus_passive"},
     {FaultKind::kBusOff, "bus_off"},
+    {FaultKind::kRpdoLoss, "rpdo_loss"},
+    {FaultKind::kTpdoDelay, "tpdo_delay"},
+    {FaultKind::kTpdoDuplicate, "tpdo_duplicate"},
+    {FaultKind::kTpdoLength, "tpdo_length"},
+    {FaultKind::kDriveReboot, "drive_reboot"},
+    {FaultKind::kHardStop, "hard_stop"},
+    {FaultKind::kJerk, "jerk"},
+    {FaultKind::kSensorDrift, "sensor_drift"},
+    {FaultKind::kSensorSwap, "sensor_swap"},
 }};
 
 std::string KindList() {
@@ -54,6 +63,97 @@ double Seconds(std::string_view text, std::string_view part, const char* what) {
   return v;
 }
 
+/// A number in [lo, hi] (and not 0 when `nonzero`), the whole of `c`.
+double Number(std::string_view text, const std::string& c, double lo, double hi, bool nonzero,
+              const std::string& what) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(c, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (c.empty() || used != c.size() || !std::isfinite(v) || v < lo || v > hi ||
+      (nonzero && v == 0.0)) {
+    Bad(text, "CODE: expected " + what + ", got '" + c + "'");
+  }
+  return v;
+}
+
+/// An integer in [lo, hi], the whole of `c`.
+int Integer(std::string_view text, const std::string& c, int lo, int hi, const std::string& what) {
+  std::size_t used = 0;
+  long v = 0;
+  try {
+    v = std::stol(c, &used, 10);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (c.empty() || used != c.size() || v < lo || v > hi) {
+    Bad(text, "CODE: expected " + what + ", got '" + c + "'");
+  }
+  return static_cast<int>(v);
+}
+
+/// The =CODE of `kind` (`has_code`: the spelling had '='), into `f`.
+void ParseCode(std::string_view text, FaultSpec& f, bool has_code, const std::string& c) {
+  const std::string name(ToString(f.kind));
+  const auto required = [&](const char* what) {
+    if (!has_code) Bad(text, name + " needs =CODE: " + what);
+  };
+  switch (f.kind) {
+    case FaultKind::kDriveEmcy: {
+      if (!has_code) return;
+      std::size_t used = 0;
+      unsigned long v = 0;
+      try {
+        v = std::stoul(c, &used, 0);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (c.empty() || used != c.size() || v > 0xFFFF || v == 0) {
+        Bad(text, "CODE: expected an EMCY error code 0x0001..0xFFFF, got '" + c + "'");
+      }
+      f.code = static_cast<std::uint16_t>(v);
+      return;
+    }
+    case FaultKind::kTpdoDelay:
+      f.value = has_code ? Integer(text, c, 1, DriveOutputGate::kMaxDelayCycles,
+                                   "a delay of 1.." +
+                                       std::to_string(DriveOutputGate::kMaxDelayCycles) + " SYNCs")
+                         : 1.0;
+      return;
+    case FaultKind::kTpdoLength:
+      required("the DLC 0..8 the TPDOs go out with");
+      f.value = Integer(text, c, 0, 8, "a DLC 0..8");
+      return;
+    case FaultKind::kHardStop:
+      required("the torque on the joint [N m], + towards its upper limit");
+      f.value = Number(text, c, -200.0, 200.0, true, "a torque [N m] in [-200, 200], not 0");
+      return;
+    case FaultKind::kJerk:
+      required("the person's torque pulse [N m]");
+      f.value = Number(text, c, -100.0, 100.0, true, "a torque [N m] in [-100, 100], not 0");
+      return;
+    case FaultKind::kSensorDrift:
+      required("the drift rate of the force bias [N/s]");
+      f.value = Number(text, c, -1000.0, 1000.0, true, "a rate [N/s] in [-1000, 1000], not 0");
+      return;
+    case FaultKind::kSensorSwap:
+      required("the other sensor's name (e.g. sensor_swap=UA:FA@2)");
+      if (c.empty()) Bad(text, "CODE: expected the other sensor's name, got ''");
+      f.other = c;
+      return;
+    default:
+      if (has_code) {
+        Bad(text,
+            "only emcy, tpdo_delay, tpdo_length, hard_stop, jerk, sensor_drift and "
+            "sensor_swap take =CODE");
+      }
+      return;
+  }
+}
+
 }  // namespace
 
 std::string_view ToString(FaultKind kind) noexcept {
@@ -68,11 +168,20 @@ FaultTargetKind TargetKindOf(FaultKind kind) noexcept {
     case FaultKind::kDriveEmcy:
     case FaultKind::kDriveSilent:
     case FaultKind::kDriveNoTpdo:
-    case FaultKind::kDriveNoHeartbeat: return FaultTargetKind::kDrive;
+    case FaultKind::kDriveNoHeartbeat:
+    case FaultKind::kRpdoLoss:
+    case FaultKind::kTpdoDelay:
+    case FaultKind::kTpdoDuplicate:
+    case FaultKind::kTpdoLength:
+    case FaultKind::kDriveReboot:
+    case FaultKind::kHardStop:
+    case FaultKind::kJerk: return FaultTargetKind::kDrive;
     case FaultKind::kSensorSilent:
     case FaultKind::kSensorStuck:
     case FaultKind::kSensorSaturated:
-    case FaultKind::kSensorGarbage: return FaultTargetKind::kSensor;
+    case FaultKind::kSensorGarbage:
+    case FaultKind::kSensorDrift:
+    case FaultKind::kSensorSwap: return FaultTargetKind::kSensor;
     case FaultKind::kBusWarning:
     case FaultKind::kBusPassive:
     case FaultKind::kBusOff: return FaultTargetKind::kBus;
@@ -100,21 +209,7 @@ FaultSpec ParseFaultSpec(std::string_view text) {
     Bad(text, "unknown kind '" + std::string(kind) + "' (expected one of: " + KindList() + ")");
   }
   f.kind = k->kind;
-  if (!code.empty() || text.substr(0, colon).find('=') != std::string_view::npos) {
-    if (f.kind != FaultKind::kDriveEmcy) Bad(text, "only emcy takes =CODE");
-    const std::string c(code);
-    std::size_t used = 0;
-    unsigned long v = 0;
-    try {
-      v = std::stoul(c, &used, 0);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (c.empty() || used != c.size() || v > 0xFFFF || v == 0) {
-      Bad(text, "CODE: expected an EMCY error code 0x0001..0xFFFF, got '" + c + "'");
-    }
-    f.code = static_cast<std::uint16_t>(v);
-  }
+  ParseCode(text, f, text.substr(0, colon).find('=') != std::string_view::npos, std::string(code));
   f.target = std::string(text.substr(colon + 1, at - colon - 1));
   if (f.target.empty()) Bad(text, "empty TARGET");
   const std::string_view when = text.substr(at + 1);
@@ -123,6 +218,13 @@ FaultSpec ParseFaultSpec(std::string_view text) {
   if (plus != std::string_view::npos) {
     f.duration_s = Seconds(text, when.substr(plus + 1), "DURATION");
     if (f.duration_s <= 0.0) Bad(text, "DURATION: expected seconds > 0");
+    if (f.kind == FaultKind::kDriveReboot) {
+      Bad(text, "drive_reboot is an event: no DURATION (the drive boots once, at START)");
+    }
+  }
+  if (f.kind == FaultKind::kJerk && f.duration_s < 0.0) f.duration_s = kJerkDefaultDurationS;
+  if (f.kind == FaultKind::kSensorSwap && f.other == f.target) {
+    Bad(text, "sensor_swap: expected another sensor than the target, got '" + f.other + "' twice");
   }
   return f;
 }

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -52,12 +53,13 @@ SimFtSensor::SimFtSensor(const hil::SensorEntry& entry, FtSensorParams model,
   wide.force_range_n = kFullScaleN;
   wide.torque_range_nm = kFullScaleNm;
   garbage_encoder_ = std::make_unique<hil::rft::RobotousRft>(wide);
+  wire_ = profile_.get();
 }
 
 SimFtSensor::~SimFtSensor() = default;
 
 bool SimFtSensor::HandleFrame(const hil::CanFrame& frame) noexcept {
-  switch (profile_->DecodeCommand(frame)) {
+  switch (wire_->DecodeCommand(frame)) {
     case hil::rft::SensorCommand::kNotForThisSensor: return false;
     case hil::rft::SensorCommand::kStart:
       ++stats_.start_commands;
@@ -74,14 +76,22 @@ bool SimFtSensor::HandleFrame(const hil::CanFrame& frame) noexcept {
 
 void SimFtSensor::Update(double time_s, const Wrench& true_wrench) noexcept {
   true_wrench_ = true_wrench;
-  model_.Update(time_s, true_wrench);
+  if (drift_rate_ == 0.0) {
+    drift_n_ = 0.0;
+    model_.Update(time_s, true_wrench);
+    return;
+  }
+  drift_n_ = drift_rate_ * std::max(0.0, time_s - drift_t0_);
+  Wrench w = true_wrench;
+  for (std::size_t a = 0; a < 3; ++a) w[a] += drift_n_;
+  model_.Update(time_s, w);
 }
 
 void SimFtSensor::SetFault(SensorFault fault) noexcept {
   if (fault == SensorFault::kStuck && fault_ != SensorFault::kStuck && last_frames_ == 0) {
     // Nothing sent yet: the sensor sticks at the reading it holds now.
     const FtSample& held = model_.output();
-    last_frames_ = profile_->EncodeReading(held.wrench, held.overload_mask, last_).frames;
+    last_frames_ = wire_->EncodeReading(held.wrench, held.overload_mask, last_).frames;
   }
   fault_ = fault;
 }
@@ -102,7 +112,7 @@ void SimFtSensor::OnSync() noexcept {
       const double range = a < 3 ? entry_.rft.force_range_n : entry_.rft.torque_range_nm;
       w[a] = (held[a] < 0.0 ? -2.0 : 2.0) * range;  // far beyond: the encoder clips and flags
     }
-    r = profile_->EncodeReading(w, frames);
+    r = wire_->EncodeReading(w, frames);
   } else if (fault_ == SensorFault::kGarbage) {
     // Every axis beyond its range by a pseudo-random margin, within the wire's int16: encoded
     // with a range of the wire's full scale so no overload flag is set.
@@ -119,7 +129,7 @@ void SimFtSensor::OnSync() noexcept {
   } else {
     // The model's saturation goes out as the profile's overload flags: its clipped values sit
     // exactly at the range, where the encoder alone would not flag them.
-    r = profile_->EncodeReading(held, model_.output().overload_mask, frames);
+    r = wire_->EncodeReading(held, model_.output().overload_mask, frames);
     last_ = frames;
     last_frames_ = r.frames;
   }

@@ -121,6 +121,7 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
       throw std::runtime_error(what + ": the exoskeleton has no joint '" + d.joint + "' (" +
                                e.what() + ")");
     }
+    slot.joint = joint;
     slot.plant = std::make_unique<SimDrivePlant>(DriveScaling::FromEntry(d), world.drive(joint));
     const std::filesystem::path eds = eds_dir / d.eds;
     try {
@@ -296,7 +297,14 @@ void SimBus::Dispatch(std::size_t b, const hil::CanFrame& f, std::int64_t now_ns
     OnSync(b, f, now_ns);
     return;
   }
-  for (const std::size_t i : bus.drives) drives_[i].drive->HandleFrame(f, now_ns);
+  for (const std::size_t i : bus.drives) {
+    DriveSlot& d = drives_[i];
+    if (d.rpdo_loss > 0 && IsRpdoOf(f, d.entry.node)) {
+      ++stats_.rpdos_dropped;  // rpdo_loss: lost before the drive
+      continue;
+    }
+    d.drive->HandleFrame(f, now_ns);
+  }
   for (const std::size_t i : bus.sensors) sensors_[i].sensor->HandleFrame(f);
 }
 
@@ -350,6 +358,17 @@ void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
             found = true;
           }
         }
+        if (found && spec.kind == FaultKind::kSensorSwap) {
+          f.other = sensors_.size();
+          for (std::size_t i = 0; i < sensors_.size(); ++i) {
+            if (Lower(sensors_[i].sensor->entry().name) == Lower(spec.other)) f.other = i;
+          }
+          if (f.other == sensors_.size() || f.other == f.device || sensors_[f.other].bus != f.bus) {
+            throw std::invalid_argument("fault '" + spec.text + "': other sensor '" + spec.other +
+                                        "': expected another sensor of the bus map on the "
+                                        "target's bus");
+          }
+        }
         break;
       case FaultTargetKind::kBus:
         for (std::size_t i = 0; i < buses_.size() && !found; ++i) {
@@ -364,6 +383,11 @@ void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
                                       "': bus faults need an error-frame emitter");
         }
         break;
+    }
+    if (found && spec.kind == FaultKind::kJerk && !world_->has_arm()) {
+      throw std::invalid_argument("fault '" + spec.text +
+                                  "': jerk is the person's torque: it needs the arm "
+                                  "(human.enabled: true)");
     }
     if (!found) {
       const char* what = TargetKindOf(spec.kind) == FaultTargetKind::kDrive
@@ -380,6 +404,9 @@ void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
 }
 
 void SimBus::ApplyFaults(std::size_t b, std::uint64_t sync, std::int64_t now_ns) noexcept {
+  // tpdo_delay: the delay lines count this bus's SYNCs (and release what is due, before the
+  // drives answer this SYNC and before a delay that ends now lets the held frames go).
+  for (const std::size_t i : buses_[b]->drives) drives_[i].gate->OnSync(sync);
   for (ScheduledFault& f : faults_) {
     if (f.bus != b || f.done) continue;
     if (!f.active && sync >= f.window.first_sync && sync < f.window.end_sync) {
@@ -395,6 +422,17 @@ void SimBus::ApplyFaults(std::size_t b, std::uint64_t sync, std::int64_t now_ns)
       ++stats_.faults_ended;
       BeginFault(f, false);
     }
+    // drive_reboot is an event: over once the drive has booted.
+    if (f.active && f.spec.kind == FaultKind::kDriveReboot) {
+      f.active = false;
+      f.done = true;
+      ++stats_.faults_ended;
+    }
+  }
+  // A delay that ended at this SYNC: its held frames go out now (OnSync releases all).
+  for (const std::size_t i : buses_[b]->drives) {
+    DriveOutputGate& g = *drives_[i].gate;
+    if (g.tpdo_delay <= 0 && g.held() > 0) g.OnSync(sync);
   }
 }
 
@@ -442,6 +480,43 @@ void SimBus::BeginFault(ScheduledFault& f, bool begin) noexcept {
       error_frame(begin ? hil::can_err::kBusOff : hil::can_err::kRestarted, 0);
       buses_[f.bus]->muted = begin;
       break;
+    case FaultKind::kRpdoLoss: drives_[f.device].rpdo_loss += step; break;
+    case FaultKind::kTpdoDelay:
+      // Nested delays: the latest one that began rules while it lasts.
+      drives_[f.device].gate->tpdo_delay = begin ? static_cast<int>(f.spec.value) : 0;
+      break;
+    case FaultKind::kTpdoDuplicate: drives_[f.device].gate->tpdo_duplicate += step; break;
+    case FaultKind::kTpdoLength:
+      drives_[f.device].gate->tpdo_length = begin ? static_cast<int>(f.spec.value) : -1;
+      break;
+    case FaultKind::kDriveReboot: {
+      if (!begin) break;
+      // A reset of the drive's processor: what NMT reset node does (SlaveNode: boot-up
+      // 0x700 + n #00, the dictionary at its power-on values, pre-operational; the state
+      // machine back to Not ready / Switch on disabled, the power stage off).
+      DriveSlot& d = drives_[f.device];
+      ++stats_.drive_reboots;
+      d.drive->HandleFrame(hil::CanFrame::Classic(0x000, {0x81, d.entry.node}), f.began_ns);
+      d.plant->SetPowered(false);
+      break;
+    }
+    case FaultKind::kHardStop:
+      world_->SetExtraTorque(false, drives_[f.device].joint, begin ? f.spec.value : 0.0);
+      break;
+    case FaultKind::kJerk:
+      // The person's joint at the same chain position (EL2: elbow_flexion; docs/simulator.md).
+      world_->SetExtraTorque(true, drives_[f.device].joint, begin ? f.spec.value : 0.0);
+      break;
+    case FaultKind::kSensorDrift:
+      sensors_[f.device].sensor->SetDrift(begin ? f.spec.value : 0.0, world_->time_s());
+      break;
+    case FaultKind::kSensorSwap: {
+      SimFtSensor& a = *sensors_[f.device].sensor;
+      SimFtSensor& o = *sensors_[f.other].sensor;
+      a.SetWireProfile(begin ? &o.profile() : nullptr);
+      o.SetWireProfile(begin ? &a.profile() : nullptr);
+      break;
+    }
   }
 }
 

@@ -96,7 +96,9 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
     arm_ = std::make_unique<UrdfMultiBody>(*arm_urdf, arm_urdf->getName(), options);
     world_->addMultiBody(&arm_->multibody());
     arm_tau_.assign(static_cast<std::size_t>(arm_->num_joints()), 0.0);
+    arm_extra_tau_.assign(static_cast<std::size_t>(arm_->num_joints()), 0.0);
   }
+  exo_extra_tau_.assign(static_cast<std::size_t>(exo_->num_joints()), 0.0);
   // Drives.
   const int n = exo_->num_joints();
   if (!params_.drives.empty() && static_cast<int>(params_.drives.size()) != n) {
@@ -267,12 +269,20 @@ void SimWorld::SetState(const WorldState& s) {
   Refresh();
 }
 
+void SimWorld::SetExtraTorque(bool arm, int joint, double torque_nm) noexcept {
+  std::vector<double>& tau = arm ? arm_extra_tau_ : exo_extra_tau_;
+  if (joint >= 0 && static_cast<std::size_t>(joint) < tau.size()) {
+    tau[static_cast<std::size_t>(joint)] = torque_nm;
+  }
+}
+
 void SimWorld::Step(int sub_steps) noexcept {
   const double dt = params_.world.sub_step_s;
   for (int k = 0; k < sub_steps; ++k) {
     if (arm_) {
       std::fill(arm_tau_.begin(), arm_tau_.end(), 0.0);
       if (arm_source_ != nullptr) arm_source_->ComputeArmTorques(*this, time_s_, dt, arm_tau_);
+      for (std::size_t j = 0; j < arm_tau_.size(); ++j) arm_tau_[j] += arm_extra_tau_[j];
       btMultiBody& mb = arm_->multibody();
       for (int j = 0; j < arm_->num_joints(); ++j) {
         const double tau = arm_tau_[static_cast<std::size_t>(j)];
@@ -281,6 +291,10 @@ void SimWorld::Step(int sub_steps) noexcept {
       for (const StrapModel& s : straps_) s.Apply(*arm_kin_, *exo_kin_);
     }
     for (auto& d : drives_) d->BeforeSubStep(dt);
+    for (int j = 0; j < exo_->num_joints(); ++j) {
+      const double tau = exo_extra_tau_[static_cast<std::size_t>(j)];
+      if (tau != 0.0) exo_->multibody().addJointTorque(exo_->joint_link(j), tau);
+    }
     world_->stepSimulation(dt, 0, dt);
     ++sub_steps_;
     time_s_ = static_cast<double>(sub_steps_) * dt;

@@ -218,7 +218,7 @@ TEST_F(DriveBringupTest, RefusesBadOptionsAtConstruction) {
 TEST_F(DriveBringupTest, RefusesAtConstructionAPdoTheEdsCannotMapAndLeavesTheMasterAlone) {
   // EL1's TPDO2 maps 0x60FF target velocity, which cst_drive.eds does not have: the drive would
   // refuse the remap halfway through the bring-up, so the bring-up refuses the map up front.
-  map_.drives[4].pdos.tpdo[1] = PdoLayout{1, {0x60FF0020U}};
+  map_.drives[4].pdos.tpdo[1] = PdoLayout{1, {0x60FF0020U}, std::nullopt};
   try {
     DriveBringup b(master_, map_, "vbus0", SourceDir() / "config/can", {});
     FAIL() << "a bring-up was built with an unmappable PDO";
@@ -236,7 +236,7 @@ TEST_F(DriveBringupTest, RefusesAtConstructionAPdoTheEdsCannotMapAndLeavesTheMas
 }
 
 TEST_F(DriveBringupTest, RefusesAMapWithoutTheStatuswordInTpdo1) {
-  map_.drives[0].pdos.tpdo[0] = PdoLayout{1, {0x60640020U}};  // position only
+  map_.drives[0].pdos.tpdo[0] = PdoLayout{1, {0x60640020U}, std::nullopt};  // position only
   try {
     DriveBringup b(master_, map_, "vbus0", SourceDir() / "config/can", {});
     FAIL() << "a bring-up was built without a statusword in TPDO1";

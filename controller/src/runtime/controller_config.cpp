@@ -104,6 +104,10 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
        [&](const YAML::Node& n, const std::string& k) {
          c.heartbeat_timeout_ms = Integer<std::uint16_t>(r, n, k, 0, kU16);
        }},
+      {"rpdo_timeout_ms",
+       [&](const YAML::Node& n, const std::string& k) {
+         c.rpdo_timeout_ms = Integer<int>(r, n, k, 0, kU16);
+       }},
       {"sdo_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
          c.sdo_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 60'000);

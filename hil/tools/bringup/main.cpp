@@ -27,8 +27,8 @@ namespace cli = exo::cli;
 constexpr cli::ToolText kText{
     .name = "exo-bringup",
     .synopsis = R"(exo-bringup --can IFACE [--bus-map FILE] [--nodes LIST] [--cycle-us N]
-                   [--hold S] [--heartbeat-timeout-ms N] [--allow-fault-reset]
-                   [--no-reset] [--lock-step])",
+                   [--hold S] [--heartbeat-timeout-ms N] [--rpdo-timeout-ms N]
+                   [--allow-fault-reset] [--no-reset] [--lock-step])",
     .description =
         R"(Brings up the CiA 402 drives of the bus map on bus IFACE as the controller does: NMT reset
 communication, wait for every boot-up, read and check each drive's device type and identity
@@ -50,6 +50,7 @@ struct Options {
   BringupOptions bringup;
   double hold_s = 0.5;
   bool lock_step = false;
+  int rpdo_timeout_ms = -1;
 };
 
 /// The options of `o` on `app`; o's members hold the defaults.
@@ -69,6 +70,11 @@ void AddOptions(CLI::App& app, Options& o) {
       ->transform(cli::NumberIn(0, 1e6));
   app.add_option("--heartbeat-timeout-ms", o.bringup.heartbeat_timeout_ms,
                  "heartbeat loss time, both ways; default 3 heartbeat periods (300 ms)")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(0, 0xFFFF));
+  app.add_option("--rpdo-timeout-ms", o.rpdo_timeout_ms,
+                 "the drives' RPDO deadline 0x1400:5 [ms], 0 = off; default: the bus map's\n"
+                 "event_timer_ms")
       ->type_name("N")
       ->transform(cli::IntegerIn(0, 0xFFFF));
   app.add_flag("--allow-fault-reset", o.bringup.allow_fault_reset,
@@ -117,6 +123,9 @@ int main(int argc, char** argv) {
     const std::unique_ptr<CLI::App> app = cli::MakeApp(kText);
     AddOptions(*app, opt);
     if (const std::optional<int> status = cli::Parse(*app, argc, argv)) return *status;
+    if (opt.rpdo_timeout_ms >= 0) {
+      opt.bringup.rpdo_timeout_ms = static_cast<std::uint16_t>(opt.rpdo_timeout_ms);
+    }
     map = LoadBusMap(opt.bus_map);
     map.drives = tool::SelectDrives(map, opt.iface, opt.nodes, opt.bus_map.string());
   } catch (const std::exception& e) {

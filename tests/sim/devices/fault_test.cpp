@@ -754,3 +754,315 @@ TEST(SimFaultTest, LockStepRunsWithFaultsAreIdenticalFrameForFrame) {
 
 }  // namespace
 }  // namespace exo::sim::devices
+
+// ---- issue 13: RPDO loss, TPDO delay / duplicate / length, reboot, sensors, hard stop, jerk --
+
+namespace exo::sim::devices {
+namespace {
+
+std::string ErrorOf(const std::string& s) {
+  try {
+    ParseFaultSpec(s);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(FaultSpecTest, ParsesTheIssue13KindsAndTheirParameters) {
+  EXPECT_EQ(ParseFaultSpec("rpdo_loss:EL2@1").kind, FaultKind::kRpdoLoss);
+  const FaultSpec d = ParseFaultSpec("tpdo_delay=3:6@1+0.5");
+  EXPECT_EQ(d.kind, FaultKind::kTpdoDelay);
+  EXPECT_DOUBLE_EQ(d.value, 3.0);
+  EXPECT_DOUBLE_EQ(ParseFaultSpec("tpdo_delay:6@1").value, 1.0);  // default: one SYNC
+  EXPECT_EQ(ParseFaultSpec("tpdo_duplicate:SH1@1").kind, FaultKind::kTpdoDuplicate);
+  EXPECT_DOUBLE_EQ(ParseFaultSpec("tpdo_length=4:WR1@1").value, 4.0);
+  EXPECT_DOUBLE_EQ(ParseFaultSpec("tpdo_length=0:WR1@1").value, 0.0);
+  const FaultSpec r = ParseFaultSpec("drive_reboot:EL2@1.5");
+  EXPECT_EQ(r.kind, FaultKind::kDriveReboot);
+  EXPECT_LT(r.duration_s, 0.0);
+  EXPECT_DOUBLE_EQ(ParseFaultSpec("hard_stop=-7.5:EL2@1").value, -7.5);
+  const FaultSpec j = ParseFaultSpec("jerk=15:EL2@2");
+  EXPECT_DOUBLE_EQ(j.value, 15.0);
+  EXPECT_DOUBLE_EQ(j.duration_s, kJerkDefaultDurationS);  // 0.1 s unless given
+  EXPECT_DOUBLE_EQ(ParseFaultSpec("jerk=15:EL2@2+0.05").duration_s, 0.05);
+  EXPECT_DOUBLE_EQ(ParseFaultSpec("sensor_drift=2.5:UA@1").value, 2.5);
+  const FaultSpec s = ParseFaultSpec("sensor_swap=UA:FA@1+2");
+  EXPECT_EQ(s.kind, FaultKind::kSensorSwap);
+  EXPECT_EQ(s.other, "UA");
+  EXPECT_EQ(s.target, "FA");
+  EXPECT_EQ(TargetKindOf(FaultKind::kJerk), FaultTargetKind::kDrive);
+  EXPECT_EQ(TargetKindOf(FaultKind::kSensorSwap), FaultTargetKind::kSensor);
+  EXPECT_EQ(ToString(FaultKind::kTpdoLength), "tpdo_length");
+
+  EXPECT_THAT(ErrorOf("rpdo_loss=1:EL2@1"), HasSubstr("only emcy, tpdo_delay, tpdo_length"));
+  EXPECT_THAT(ErrorOf("tpdo_delay=0:EL2@1"), HasSubstr("CODE: expected a delay of 1..16 SYNCs"));
+  EXPECT_THAT(ErrorOf("tpdo_delay=17:EL2@1"), HasSubstr("got '17'"));
+  EXPECT_THAT(ErrorOf("tpdo_delay=1.5:EL2@1"), HasSubstr("CODE: expected a delay"));
+  EXPECT_THAT(ErrorOf("tpdo_length:EL2@1"), HasSubstr("tpdo_length needs =CODE: the DLC"));
+  EXPECT_THAT(ErrorOf("tpdo_length=9:EL2@1"), HasSubstr("CODE: expected a DLC 0..8, got '9'"));
+  EXPECT_THAT(ErrorOf("drive_reboot:EL2@1+1"), HasSubstr("drive_reboot is an event: no DURATION"));
+  EXPECT_THAT(ErrorOf("hard_stop:EL2@1"), HasSubstr("hard_stop needs =CODE: the torque"));
+  EXPECT_THAT(ErrorOf("hard_stop=0:EL2@1"), HasSubstr("in [-200, 200], not 0, got '0'"));
+  EXPECT_THAT(ErrorOf("hard_stop=300:EL2@1"), HasSubstr("got '300'"));
+  EXPECT_THAT(ErrorOf("jerk=abc:EL2@1"), HasSubstr("CODE: expected a torque [N m] in [-100, 100]"));
+  EXPECT_THAT(ErrorOf("sensor_drift:UA@1"), HasSubstr("sensor_drift needs =CODE: the drift rate"));
+  EXPECT_THAT(ErrorOf("sensor_drift=nan:UA@1"), HasSubstr("CODE: expected a rate [N/s]"));
+  EXPECT_THAT(ErrorOf("sensor_swap:UA@1"), HasSubstr("sensor_swap needs =CODE: the other"));
+  EXPECT_THAT(ErrorOf("sensor_swap=UA:UA@1"), HasSubstr("another sensor than the target"));
+  EXPECT_EQ(ErrorOf("sensor_swap=UA:FA@1"), "no error");
+  EXPECT_THAT(ErrorOf("emcy=1.5:EL2@1"), HasSubstr("CODE: expected an EMCY error code"));
+  for (const char* bad : {"sensor_swap=XX:FA@1", "rpdo_loss:EL9@1"}) {
+    try {
+      Rig rig({bad});
+      ADD_FAILURE() << bad << ": no error";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_THAT(e.what(), HasSubstr(std::string("fault '") + bad + "'"));
+    }
+  }
+  // jerk is the person's: the exoskeleton alone refuses it.
+  try {
+    Rig rig({"jerk=5:EL2@1"});
+    ADD_FAILURE() << "jerk without the arm: no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr("it needs the arm (human.enabled: true)"));
+  }
+}
+
+// The drive's own deadline (0x1400:5) is what catches lost commands: rpdo_loss drops node 6's
+// RPDO1s before the drive from SYNC 9 on while SYNCs and every other RPDO go on; the drive's
+// wall clock here is the rig's (12.5 ms per cycle).
+TEST(SimFaultTest, RpdoLossTripsTheDrivesDeadlineAndItsAbortConnectionOption) {
+  Rig rig({"rpdo_loss:EL2@0.1"});  // SYNC 9 on
+  rig.StartAll();
+  rig.Sdo(6, 0x1400, 5, 50, 2);  // RPDO1 deadline 50 ms, as config/can/bus_map.yaml
+  rig.Sdo(6, 0x6007, 0, 3, 2);   // abort connection: quick stop (the bring-up's value)
+  rig.EnableAll();
+  for (int k = 4; k <= 20; ++k) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+    rig.Sync();
+    rig.Wait(12'500'000);
+  }
+  // The last RPDO1 node 6 took: the one before SYNC 9; every later one was dropped.
+  std::int64_t last_taken = -1;
+  std::int64_t emcy_at = -1;
+  std::uint64_t emcy_sync = 0;
+  int emcys = 0;
+  for (const Logged& l : rig.log()) {
+    if (l.frame.id == 0x206 && l.sync < 9) last_taken = l.time_ns;
+    if (Hex(l.frame) == "086#5082110000000000") {
+      ++emcys;
+      emcy_at = l.time_ns;
+      emcy_sync = l.sync;
+    }
+  }
+  ASSERT_EQ(emcys, 1);
+  ASSERT_GE(last_taken, 0);
+  // 50 ms after the last RPDO1 it took, within the rig's 1 ms timer steps.
+  EXPECT_GT(emcy_at - last_taken, 50'000'000);
+  EXPECT_LE(emcy_at - last_taken, 52'000'000);
+  EXPECT_EQ(emcy_sync, 12U);  // 4 cycles after the last command
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(12, 6)));
+  const int after = rig.Statusword(13, 6);
+  EXPECT_TRUE(IsSwitchOnDisabled(after) || IsQuickStopActive(after)) << std::hex << after;
+  EXPECT_TRUE(IsSwitchOnDisabled(rig.Statusword(20, 6))) << std::hex << rig.Statusword(20, 6);
+  for (int n = 1; n <= 9; ++n) {
+    if (n != 6) {
+      EXPECT_TRUE(IsOperationEnabled(rig.Statusword(20, n))) << "node " << n;
+    }
+  }
+  EXPECT_EQ(rig.After(15, 0x186).size(), 1U);  // it still answers: not a silent drive
+  EXPECT_EQ(rig.bus().drive(5).stats().rpdo_timeouts, 1U);
+  EXPECT_EQ(rig.bus().stats().rpdos_dropped, 11U);  // those sent before SYNCs 10..20
+}
+
+/// Node `id`'s frames after each SYNC 1..`syncs` of a run with `faults` while EL2 is driven
+/// (so its TPDOs change every SYNC), as text.
+std::vector<std::vector<std::string>> TpdoRun(const std::vector<std::string>& faults,
+                                              std::uint32_t id, int syncs) {
+  Rig rig(faults);
+  rig.StartAll();
+  rig.EnableAll();
+  for (int k = 4; k <= syncs; ++k) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, n == 6 || n == 3 || n == 7 ? 100 : 0);
+    rig.Sync();
+  }
+  std::vector<std::vector<std::string>> out(static_cast<std::size_t>(syncs) + 1);
+  for (std::uint64_t k = 1; k <= static_cast<std::uint64_t>(syncs); ++k) {
+    for (const CanFrame& f : rig.After(k, id)) out[k].push_back(Hex(f));
+  }
+  return out;
+}
+
+TEST(SimFaultTest, TpdoDelayDuplicateAndLengthChangeOnlyThoseFrames) {
+  const std::vector<std::string> faults{"tpdo_delay=2:EL2@0.1+0.05", "tpdo_duplicate:SH1@0.1+0.05",
+                                        "tpdo_length=4:WR1@0.1+0.05"};  // SYNC 9 .. 12
+  const auto ref6 = TpdoRun({}, 0x186, 16);
+  const auto got6 = TpdoRun(faults, 0x186, 16);
+  for (int k = 1; k <= 16; ++k) ASSERT_EQ(ref6[k].size(), 1U) << "reference SYNC " << k;
+  EXPECT_NE(ref6[9], ref6[10]) << "EL2 moves: its TPDO1 changes every SYNC";
+  for (int k = 1; k <= 8; ++k) EXPECT_EQ(got6[k], ref6[k]) << "SYNC " << k;
+  EXPECT_TRUE(got6[9].empty());
+  EXPECT_TRUE(got6[10].empty());
+  EXPECT_EQ(got6[11], ref6[9]);  // the TPDO1 of SYNC 9, two SYNCs late
+  EXPECT_EQ(got6[12], ref6[10]);
+  // SYNC 13, the delay over: the held TPDO1s of SYNC 11 and 12, then SYNC 13's own.
+  EXPECT_EQ(got6[13], (std::vector<std::string>{ref6[11][0], ref6[12][0], ref6[13][0]}));
+  for (int k = 14; k <= 16; ++k) EXPECT_EQ(got6[k], ref6[k]) << "SYNC " << k;
+
+  const auto ref3 = TpdoRun({}, 0x183, 14);
+  const auto got3 = TpdoRun(faults, 0x183, 14);
+  for (int k = 1; k <= 14; ++k) {
+    const bool on = k >= 9 && k <= 12;
+    ASSERT_EQ(got3[k].size(), on ? 2U : 1U) << "SYNC " << k;
+    EXPECT_EQ(got3[k][0], ref3[k][0]);
+    if (on) {
+      EXPECT_EQ(got3[k][1], ref3[k][0]) << "the same bytes twice";
+    }
+  }
+  const auto ref7 = TpdoRun({}, 0x187, 14);
+  const auto got7 = TpdoRun(faults, 0x187, 14);
+  for (int k = 1; k <= 14; ++k) {
+    const bool on = k >= 9 && k <= 12;
+    ASSERT_EQ(got7[k].size(), 1U);
+    // candump text: "187#" + 2 hex digits per byte; DLC 4 keeps the statusword and half of
+    // the position.
+    EXPECT_EQ(got7[k][0], on ? ref7[k][0].substr(0, 4 + 8) : ref7[k][0]) << "SYNC " << k;
+    EXPECT_EQ(ref7[k][0].size(), 4U + 16U);
+  }
+}
+
+TEST(SimFaultTest, DriveRebootBootsUpWithThePowerOnDictionaryMidRun) {
+  Rig rig({"drive_reboot:EL2@0.1"});  // SYNC 9
+  rig.StartAll();
+  rig.Sdo(6, 0x1017, 0, 20, 2);  // heartbeat 20 ms (EDS power-on: 0)
+  rig.Sdo(6, 0x6007, 0, 3, 2);   // the bring-up's value (EDS power-on: 1)
+  rig.Sdo(6, 0x1400, 5, 50, 2);  // RPDO1 deadline (EDS power-on: 0)
+  rig.EnableAll();
+  for (int k = 4; k <= 14; ++k) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+    rig.Sync();
+  }
+  // SYNC 9: the boot-up frame, then no PDO of node 6 (pre-operational) while the others answer.
+  EXPECT_EQ(rig.After(9, 0x706).size(), 1U);
+  EXPECT_EQ(Hex(rig.After(9, 0x706).at(0)), "706#00");
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(8, 6)));
+  for (std::uint64_t k = 9; k <= 14; ++k) {
+    EXPECT_TRUE(rig.After(k, 0x186).empty()) << "SYNC " << k;
+    EXPECT_TRUE(IsOperationEnabled(rig.Statusword(k, 5))) << "SYNC " << k;
+  }
+  EXPECT_EQ(rig.bus().stats().drive_reboots, 1U);
+  hil::canopen::ObjectDictionary& od = rig.bus().drive(5).od();
+  EXPECT_EQ(od.Get<std::uint16_t>(0x1017, 0).value_or(99), 0);
+  EXPECT_EQ(od.Get<std::int16_t>(0x6007, 0).value_or(99), 1);
+  EXPECT_EQ(od.Get<std::uint16_t>(0x1400, 5).value_or(99), 0);
+  EXPECT_EQ(od.Get<std::uint32_t>(0x6076, 0).value_or(0), 200U);  // stored as power-on value
+  EXPECT_TRUE(IsSwitchOnDisabled(rig.bus().drive(5).Statusword()));
+  EXPECT_EQ(rig.bus().drive(5).LastCommand().function, hil::cia402::DriveFunction::kOff);
+  // The master can bring it back: configure it again (CST), NMT start, then the walk.
+  rig.Sdo(6, 0x6060, 0, 10, 1);
+  rig.Send(CanFrame::Classic(0x000, {0x01, 0x06}));
+  for (const int cw : {0x06, 0x07, 0x0F}) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, cw, 0);
+    rig.Sync();
+  }
+  EXPECT_TRUE(IsOperationEnabled(rig.Statusword(rig.syncs(), 6)));
+}
+
+TEST(SimFaultTest, SensorDriftRampsTheForceBiasAndSwapExchangesTheIds) {
+  // HA drifts fast from the start (a marker), UA at 20 N/s from SYNC 9; FA and HA swap their
+  // ids for SYNC 9 .. 12.
+  Rig rig({"sensor_drift=100:HA@0", "sensor_drift=20:UA@0.1", "sensor_swap=HA:FA@0.1+0.05"});
+  const hil::BusMap& map = hil::DefaultBusMap();
+  const hil::SensorEntry& ua = map.sensors[0];
+  const hil::SensorEntry& fa = map.sensors[1];
+  const hil::SensorEntry& ha = map.sensors[2];
+  for (const hil::SensorEntry& s : map.sensors) {
+    rig.Send(hil::rft::RobotousRft(s.rft).StartCommand());
+  }
+  for (int k = 1; k <= 240; ++k) rig.Sync();
+  // UA: Fx, Fy, Fz = 20 N/s x (time since the onset) + noise (0.05 N std; 0.3 N = 6 sigma, plus
+  // the 1 ms sample-and-hold: 0.02 N); torques untouched. The reading of SYNC k is the state at
+  // (k - 1) T; the onset at SYNC 9 is simulated time 8 T.
+  for (std::uint64_t k = 8; k <= 60; ++k) {
+    const Decoded d = DecodeAfter(rig, k, ua);
+    ASSERT_TRUE(d.ok) << "SYNC " << k;
+    const double want = k <= 9 ? 0.0 : 20.0 * static_cast<double>(k - 9) * kT;
+    for (std::size_t a = 0; a < 3; ++a) {
+      EXPECT_NEAR(d.reading.wrench[a], want, 0.3) << "SYNC " << k << " axis " << a;
+    }
+    for (std::size_t a = 3; a < 6; ++a) EXPECT_NEAR(d.reading.wrench[a], 0.0, 0.05);
+  }
+  // At 50 N (2.5 s = 200 cycles after the onset) the sensor saturates and flags it.
+  const Decoded sat = DecodeAfter(rig, 230, ua);
+  ASSERT_TRUE(sat.ok);
+  EXPECT_DOUBLE_EQ(sat.reading.wrench[0], 50.0);
+  EXPECT_EQ(sat.reading.overload_mask & 0x07, 0x07);
+  EXPECT_NEAR(rig.bus().sensor(0).drift_n(), 20.0 * (240 - 8) * kT, 1e-9);  // t = 240 T
+  // Swap: HA's ramp (about 100 N/s x t) on FA's ids during SYNC 9 .. 12, FA's zero on HA's.
+  for (std::uint64_t k = 6; k <= 15; ++k) {
+    const bool on = k >= 9 && k <= 12;
+    const Decoded on_fa = DecodeAfter(rig, k, fa);
+    const Decoded on_ha = DecodeAfter(rig, k, ha);
+    ASSERT_TRUE(on_fa.ok && on_ha.ok) << "SYNC " << k;
+    const double ramp = 100.0 * static_cast<double>(k - 1) * kT;
+    EXPECT_NEAR(on_fa.reading.wrench[0], on ? ramp : 0.0, 0.3) << "SYNC " << k;
+    EXPECT_NEAR(on_ha.reading.wrench[0], on ? 0.0 : ramp, 0.3) << "SYNC " << k;
+  }
+}
+
+/// Node n's joint position [rad] in its TPDO1 after SYNC k (bus map scaling: 16384 counts x
+/// 100); NaN when there is none.
+double Position(const Rig& rig, std::uint64_t k, int node = 6) {
+  const auto f = rig.After(k, 0x180 + static_cast<std::uint32_t>(node));
+  if (f.size() != 1) return std::nan("");
+  const auto c = static_cast<std::int32_t>(static_cast<std::uint32_t>(f[0].data[2]) |
+                                           static_cast<std::uint32_t>(f[0].data[3]) << 8U |
+                                           static_cast<std::uint32_t>(f[0].data[4]) << 16U |
+                                           static_cast<std::uint32_t>(f[0].data[5]) << 24U);
+  return static_cast<double>(c) * 2.0 * M_PI / (16384.0 * 100.0);
+}
+
+TEST(SimFaultTest, HardStopTorqueDrivesTheJointIntoItsStopAndNoFurther) {
+  // EL2's URDF limits: [-0.0873, 2.7053] rad. 5 N m upwards from SYNC 9, the drives enabled at
+  // zero torque: the joint ends on its upper stop; -5 N m on EL1 ends on EL1's lower stop.
+  constexpr double kEl2Upper = 2.70526034059121;
+  Rig rig({"hard_stop=5:EL2@0.1", "hard_stop=-5:EL1@0.1"});
+  rig.StartAll();
+  rig.EnableAll();
+  for (int k = 4; k <= 240; ++k) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+    rig.Sync();
+  }
+  EXPECT_NEAR(Position(rig, 8), 0.0, 1e-3) << "at rest before the fault";
+  double most = -10.0;
+  for (std::uint64_t k = 9; k <= 240; ++k) most = std::max(most, Position(rig, k));
+  EXPECT_NEAR(Position(rig, 240), kEl2Upper, 0.005) << "on its stop";
+  EXPECT_LE(most, kEl2Upper + 0.01) << "the stop holds";
+  EXPECT_NEAR(Position(rig, 240, 5), -3.31612557878923, 0.005) << "EL1 on its lower stop";
+}
+
+TEST(SimFaultTest, JerkIsThePersonsTorquePulseAtTheElbow) {
+  SimConfig with_arm = FaultConfig();
+  with_arm.human = true;
+  const auto run = [&](const std::vector<std::string>& faults) {
+    Rig rig(faults, with_arm);
+    rig.StartAll();
+    rig.EnableAll();
+    for (int k = 4; k <= 60; ++k) {
+      for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+      rig.Sync();
+    }
+    std::vector<double> q;
+    for (std::uint64_t k = 1; k <= 60; ++k) q.push_back(Position(rig, k));
+    return q;
+  };
+  const auto ref = run({});
+  const auto got = run({"jerk=10:EL2@0.3"});  // SYNC 25 .. 32 (0.1 s)
+  for (std::size_t k = 0; k < 25; ++k) EXPECT_EQ(got[k], ref[k]) << "SYNC " << k + 1;
+  // 10 N m for 0.1 s flexes the elbow: the strapped exoskeleton's EL2 follows.
+  EXPECT_GT(got[33] - ref[33], 0.05) << "EL2 at SYNC 34: " << got[33] << " vs " << ref[33];
+}
+
+}  // namespace
+}  // namespace exo::sim::devices

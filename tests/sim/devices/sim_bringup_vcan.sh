@@ -41,7 +41,7 @@ cansend vcan0 0F0#0B00000000000000   # UA sensor: start continuous output
 # 5 s heartbeat loss: under User-Mode Linux on a loaded machine exo-sim was seen stalled for 1.8 s
 # (real-time factor 0.15), which tripped 1.5 s. The bench default (300 ms) is for real hardware.
 if ! "$bringup" --can vcan0 --bus-map "$src/config/can/bus_map.yaml" --heartbeat-timeout-ms 5000 \
-  --hold 1.5 > "$work/bringup.out" 2>&1; then
+  --rpdo-timeout-ms 5000 --hold 1.5 > "$work/bringup.out" 2>&1; then
   echo "FAIL: exo-bringup refused"; cat "$work/bringup.out"; echo "--- exo-sim:"; cat "$work/sim.err"
   exit 1
 fi

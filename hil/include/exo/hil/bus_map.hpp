@@ -8,7 +8,7 @@
 /// buses:                       # at least one
 ///   - {name: vcan0, bitrate: 1000000}          # interface name, [bit/s]
 /// pdos:                        # PDO layout of every drive (a drive may override with `pdos`)
-///   rpdo1: {transmission: 1, map: [0x60400010, 0x60710010]}
+///   rpdo1: {transmission: 1, map: [0x60400010, 0x60710010], event_timer_ms: 50}
 ///   tpdo1: {transmission: 1, map: [0x60410010, 0x60640020, 0x60770010]}
 ///   tpdo2: {transmission: 1, map: [0x606C0020]}
 /// drives:
@@ -18,6 +18,10 @@
 ///   - {name: UA, profile: robotous-rft, bus: vcan0, ids: [0xF0, 0xF1, 0xF2],
 ///      force_range_n: 50, torque_range_nm: 5}
 /// ```
+/// `event_timer_ms` (optional, 0..65535, 0 = off) is written to the PDO's 0x1400/0x1800 sub 5:
+/// for an RPDO the drive's deadline (CiA 301: no RPDO for that long triggers the drive's 0x6007
+/// reaction, EMCY 0x8250), for a TPDO its event timer. The default map gives RPDO1 50 ms, four
+/// cycles of the controller's 12.5 ms (a drive tolerates three lost commands).
 /// PDO keys are rpdo1..rpdo4 / tpdo1..tpdo4; a PDO absent from the map is disabled. Mapping
 /// entries are CiA 301 u32 values (index << 16 | sub << 8 | bit length, lengths 8/16/32, at most
 /// 64 bits per PDO); transmission types 0..240 or 252..255. Integers may be decimal or 0x-hex
@@ -45,10 +49,14 @@ namespace exo::hil {
 /// A configuration error in a bus map; what() is "<file>:<line>: <key>: <problem>".
 using BusMapError = support::ConfigError;
 
+/// RPDO1 deadline of the default bus map [ms]: four 12.5 ms cycles (see the file comment).
+inline constexpr std::uint16_t kDefaultRpdo1EventTimerMs = 50;
+
 /// One PDO: transmission type (0x1400/0x1800 sub2) and mapping entries (0x1600/0x1A00 sub1..n).
 struct PdoLayout {
-  std::uint8_t transmission = 1;       ///< 0..240 synchronous, 252..255 RTR / event-driven
-  std::vector<std::uint32_t> mapping;  ///< index << 16 | sub << 8 | bits
+  std::uint8_t transmission = 1;                ///< 0..240 synchronous, 252..255 RTR / event-driven
+  std::vector<std::uint32_t> mapping;           ///< index << 16 | sub << 8 | bits
+  std::optional<std::uint16_t> event_timer_ms;  ///< sub 5 [ms], written when set; 0 = off
   friend bool operator==(const PdoLayout&, const PdoLayout&) = default;
 };
 

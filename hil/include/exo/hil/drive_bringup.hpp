@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -69,6 +70,11 @@ struct BringupOptions {
   /// Master's options.
   std::uint8_t master_node_id = 0;
   std::uint16_t master_heartbeat_ms = 0;
+  /// Overrides the bus map's `event_timer_ms` of every RPDO that has one (0x1400+i:5, the
+  /// drive's deadline) [ms], 0 = off; nullopt: the bus map's value. The drive counts the
+  /// deadline on its own clock (wall time), so a master whose process stalls (User-Mode Linux,
+  /// lock-step) needs it as long as its heartbeat timeout.
+  std::optional<std::uint16_t> rpdo_timeout_ms;
   /// 0x6007 abort connection option code written to each drive: 0 no action, 1 fault, 2 disable
   /// voltage, 3 quick stop (default: a lost master stops the drive).
   std::int16_t abort_connection_option = 3;

@@ -176,6 +176,13 @@ class SimWorld {
 
   /// Advances `sub_steps` sub-steps (see the file comment).
   void Step(int sub_steps) noexcept;
+  /// An extra torque [N m] on joint `joint` of the exoskeleton (`arm` false: exo().joint_name()
+  /// order; a push on the link by something else than its drive, added every sub-step after
+  /// the drives, step 3) or of the arm (`arm` true: arm().joint_name() order; added to the
+  /// ArmTorqueSource's torques, step 1, so arm_torques() includes it) until set again (0:
+  /// none). Fault injection's hard_stop and jerk; an out-of-range joint is ignored. Not part
+  /// of State().
+  void SetExtraTorque(bool arm, int joint, double torque_nm) noexcept;
   /// Sets the hook for the arm's joint torques (null: none); it must outlive its use.
   void SetArmTorqueSource(ArmTorqueSource* source) noexcept { arm_source_ = source; }
 
@@ -248,6 +255,8 @@ class SimWorld {
   std::unique_ptr<JointConstraintSolver> arm_solver_;
   std::vector<StrapModel> straps_;
   std::vector<double> arm_tau_;
+  std::vector<double> arm_extra_tau_;
+  std::vector<double> exo_extra_tau_;
   ArmTorqueSource* arm_source_ = nullptr;
   double time_s_ = 0.0;
   std::uint64_t sub_steps_ = 0;

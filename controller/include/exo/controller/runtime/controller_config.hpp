@@ -6,7 +6,7 @@
 /// Top-level keys: bus_map, exoskeleton, law_config, method, cycle {period_us, pacing,
 /// frame_timeout_ms}, master {node_id, heartbeat_ms}, bringup {reset_communication,
 /// boot_timeout_ms, configure_timeout_ms, start_timeout_ms, enable_timeout_ms,
-/// drive_heartbeat_ms, heartbeat_timeout_ms, sdo_timeout_ms, allow_fault_reset,
+/// drive_heartbeat_ms, heartbeat_timeout_ms, rpdo_timeout_ms, sdo_timeout_ms, allow_fault_reset,
 /// sensor_start_cycles}, shutdown {quick_stop_cycles, disable_cycles}, log {path, capacity},
 /// and the sections `signals:` and `safety:`, which belong to the signal chain
 /// (signals/signal_chain.hpp) and the supervisor (safety/supervisor.hpp) and are read by their
@@ -53,6 +53,11 @@ struct ControllerConfig {
   std::uint32_t enable_timeout_ms = 2000;
   std::uint16_t drive_heartbeat_ms = 100;
   std::uint16_t heartbeat_timeout_ms = 300;
+  /// The drives' RPDO deadline (0x1400:5) [ms], overriding the bus map's event_timer_ms; 0 =
+  /// off; -1: the bus map's in real-time pacing, heartbeat_timeout_ms in lock-step (a lock-step
+  /// cycle lasts as long as both processes take, on the wall clock the drive counts the
+  /// deadline in, as the heartbeat consumers count theirs).
+  int rpdo_timeout_ms = -1;
   std::uint32_t sdo_timeout_ms = 500;
   bool allow_fault_reset = false;
   int sensor_start_cycles = 20;

@@ -95,6 +95,7 @@ struct ScheduledFault {
   FaultWindow window;
   std::size_t bus = 0;     ///< the target's bus
   std::size_t device = 0;  ///< drive, sensor or bus index, by TargetKindOf(spec.kind)
+  std::size_t other = 0;   ///< the other sensor's index (sensor_swap)
   bool active = false;
   bool done = false;
   std::int64_t began_ns = 0;  ///< the service time it began at
@@ -130,6 +131,8 @@ struct SimBusStats {
   std::uint64_t error_frames_rx = 0;      ///< error frames received (not given to devices)
   std::uint64_t error_frames_failed = 0;  ///< error frames the emitter could not send
   std::uint64_t overcurrent_faults = 0;   ///< I²t trips (EMCY 0x2310)
+  std::uint64_t rpdos_dropped = 0;        ///< RPDOs rpdo_loss kept from their drive
+  std::uint64_t drive_reboots = 0;        ///< drive_reboot resets
 };
 
 /// See the file comment. Not copyable or movable (devices hold references into it).
@@ -164,6 +167,10 @@ class SimBus {
   ///         emitter
   void SetFaults(const std::vector<FaultSpec>& faults);
   [[nodiscard]] const std::vector<ScheduledFault>& faults() const noexcept { return faults_; }
+  /// The output gate of drive i (its TPDO fault counters).
+  [[nodiscard]] const DriveOutputGate& gate(std::size_t i) const noexcept {
+    return *drives_[i].gate;
+  }
   /// The I²t monitor of drive i.
   [[nodiscard]] const I2tMonitor& i2t(std::size_t i) const noexcept { return drives_[i].i2t; }
 
@@ -230,6 +237,8 @@ class SimBus {
     I2tMonitor i2t;
     hil::canopen::EntryRef<std::int16_t> torque_actual;
     hil::canopen::EntryRef<std::uint16_t> max_torque;
+    int joint = -1;     // SimWorld exoskeleton joint index
+    int rpdo_loss = 0;  // rpdo_loss faults active (nested)
   };
   struct SensorSlot {
     std::size_t bus = 0;

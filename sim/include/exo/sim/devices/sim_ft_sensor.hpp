@@ -26,6 +26,14 @@
 ///  - kGarbage: implausible values: every axis a pseudo-random value beyond its range (and
 ///    within int16) with the overload flags clear, new values every SYNC (a seeded generator,
 ///    so lock-step runs stay deterministic); byte 0 stays the answered command 0x0B.
+/// And two that change the sensor itself, not one reading:
+///  - SetDrift(rate, t0): the force axes' bias drifts, Fx, Fy and Fz each read
+///    rate x (t - t0) N more at simulated time t (torques unchanged), added to the true wrench
+///    before the model's noise, range clip and quantisation, so a drifting sensor reaches its
+///    range and flags overload as the electronics would; rate 0: no drift.
+///  - SetWireProfile(p): the sensor answers with profile p's CAN ids (its responses go out on
+///    p's response ids, it takes p's commands): a swapped cable or a sensor configured with
+///    another's ids; null: its own.
 
 #include <array>
 #include <cstdint>
@@ -76,6 +84,17 @@ class SimFtSensor {
   /// Injects `fault` from the next OnSync() on (kNone: healthy again).
   void SetFault(SensorFault fault) noexcept;
   [[nodiscard]] SensorFault fault() const noexcept { return fault_; }
+  /// Force-bias drift of `rate_n_per_s` [N/s] from simulated time `t0_s` (see the file comment).
+  void SetDrift(double rate_n_per_s, double t0_s) noexcept {
+    drift_rate_ = rate_n_per_s;
+    drift_t0_ = t0_s;
+  }
+  /// The drift now added to each force axis [N].
+  [[nodiscard]] double drift_n() const noexcept { return drift_n_; }
+  /// Answer with `wire`'s CAN ids (null: the sensor's own); `wire` must outlive its use.
+  void SetWireProfile(const hil::rft::FtSensorProfile* wire) noexcept {
+    wire_ = wire != nullptr ? wire : profile_.get();
+  }
 
   [[nodiscard]] bool streaming() const noexcept { return streaming_; }
   [[nodiscard]] const hil::SensorEntry& entry() const noexcept { return entry_; }
@@ -99,6 +118,11 @@ class SimFtSensor {
   std::size_t last_frames_ = 0;
   std::uint64_t garbage_state_ = 0;                             // splitmix64 state of kGarbage
   std::unique_ptr<hil::rft::FtSensorProfile> garbage_encoder_;  // RFT with the wire's full scale
+  const hil::rft::FtSensorProfile* wire_ =
+      nullptr;               // the ids on the wire (profile_ unless swapped)
+  double drift_rate_ = 0.0;  // [N/s]
+  double drift_t0_ = 0.0;    // [s]
+  double drift_n_ = 0.0;     // the drift of the last Update() [N]
   FtDeviceStats stats_;
 };
 
