@@ -46,6 +46,8 @@ trap 'cleanup; [ -n "${EXO_FAULTS_OUT:-}" ] || rm -rf "$work"' EXIT
 cd "$src" || exit 1
 fail=0
 t_all=$(date +%s)
+# Extra exo-controller options of the next run() (later options win).
+ctl_extra=()
 
 # run CASE CYCLES SIGINT_AT_SYNC FAULT...: one lock-step run; SIGINT_AT_SYNC 0 = no signal.
 run() {
@@ -81,7 +83,7 @@ run() {
   t0=$(date +%s.%N)
   "$ctl_bin" --config config/controller.yaml --can vcan0 --lock-step --cycles "$cycles" \
     --heartbeat-timeout-ms 5000 --frame-timeout-ms 2000 --sdo-timeout-ms 3000 \
-    --log "$d/signals.csv" > "$d/controller.out" 2> "$d/controller.err" &
+    "${ctl_extra[@]}" --log "$d/signals.csv" > "$d/controller.out" 2> "$d/controller.err" &
   local ctl=$!
   pids+=($ctl)
   if [ "$sigint_at" -gt 0 ]; then
@@ -157,11 +159,19 @@ for line in open(f"{d}/candump.log"):
         ev.append({"sync": sync, "kind": "sync"})
     elif 0x201 <= cob <= 0x209 and len(data) == 8:
         ev.append({"sync": sync, "kind": "rpdo1", "node": cob - 0x200, "cw": le16(data, 0),
-                   "tq": s16(le16(data, 2))})
+                   "tq": s16(le16(data, 2)), "t": float(p[0].strip("()"))})
     elif 0x181 <= cob <= 0x189 and len(data) >= 4:
-        ev.append({"sync": sync, "kind": "tpdo1", "node": cob - 0x180, "sw": le16(data, 0)})
+        ev.append({"sync": sync, "kind": "tpdo1", "node": cob - 0x180, "sw": le16(data, 0),
+                   "len": len(data) // 2, "data": data, "t": float(p[0].strip("()"))})
+    elif 0x281 <= cob <= 0x289 and len(data) >= 8:
+        v = int(data[6:8] + data[4:6] + data[2:4] + data[0:2], 16)
+        ev.append({"sync": sync, "kind": "tpdo2", "node": cob - 0x280,
+                   "v": v - (1 << 32) if v & 0x80000000 else v})
+    elif 0x701 <= cob <= 0x709:
+        ev.append({"sync": sync, "kind": "nmt", "node": cob - 0x700, "data": data})
     elif 0x081 <= cob <= 0x089 and len(data) >= 4:
-        ev.append({"sync": sync, "kind": "emcy", "node": cob - 0x080, "code": le16(data, 0)})
+        ev.append({"sync": sync, "kind": "emcy", "node": cob - 0x080, "code": le16(data, 0),
+                   "t": float(p[0].strip("()"))})
     elif cob in (0xE7, 0xE8, 0xF1, 0xF2, 0xED, 0xEE):
         ev.append({"sync": sync, "kind": "sensor", "id": cob, "data": data})
 print(f"faults: {name}: {sync} SYNCs, {len(ev)} frames checked")
@@ -259,7 +269,7 @@ if name == "emcy":
     check("supervisor: emergency (node 6" in err,
           "stderr names the EMCY: 'supervisor: emergency (node 6'")
     last_status_not_enabled()
-elif name == "drive_silent":
+elif name in ("drive_silent", "tpdo_delay"):
     # Its last TPDO1 before the gap: the TPDO1 of node 4 followed by the longest run of SYNCs.
     t4 = [k for k, e in enumerate(ev) if e["kind"] == "tpdo1" and e["node"] == 4]
     gaps = [(ev[b]["sync"] - ev[a]["sync"], a) for a, b in zip(t4, t4[1:])]
@@ -399,6 +409,180 @@ elif name == "sigint":
         w = reaction_per_drive(i - 1, "the first shutdown RPDO1", bound(0))
         figure = f"SIGINT -> quick stop of all 9 drives {w} SYNC(s) apart at most"
     last_status_not_enabled()
+elif name == "rpdo_loss":
+    # SR-1. exo-sim drops node 4's RPDOs from SYNC 121 on; the controller keeps sending them and
+    # cannot tell. The drive's own deadline (0x1400:5, written by the bring-up: in lock-step the
+    # heartbeat timeout, 5000 ms here, docs/controller.md) is counted on exo-sim's wall clock
+    # from the last RPDO1 it took: EMCY 0x8250 no earlier than D and within D + SLACK, then its
+    # 0x6007 reaction (3: quick stop, Switch on disabled) and the supervisor's quick stop of
+    # every drive in the RPDO1s answering that cycle (0 SYNCs, the EMCY row of 3.3).
+    D, SLACK = 5000.0, 1000.0
+    s121 = next((k for k, e in enumerate(ev) if e["kind"] == "sync" and e["sync"] == 121), None)
+    last = None
+    if s121 is not None:
+        last = max((k for k in range(s121) if ev[k]["kind"] == "rpdo1" and ev[k]["node"] == 4),
+                   default=None)
+    i = first_after(lambda e: e["kind"] == "emcy" and e["node"] == 4 and e["code"] == 0x8250,
+                    s121 if s121 is not None else -1)
+    check(last is not None and i is not None,
+          "node 4's last RPDO1 before SYNC 121 and its EMCY 0x8250 (RPDO timeout) after it")
+    if last is not None and i is not None:
+        tare_before(121)
+        sent = [e for e in ev[s121:i] if e["kind"] == "rpdo1" and e["node"] == 4]
+        check(len(sent) >= 10, f"the controller kept sending node 4's RPDO1 ({len(sent)} frames "
+              "until the EMCY): only the drive's deadline can see the loss")
+        ms = (ev[i]["t"] - ev[last]["t"]) * 1000.0
+        upper = D - 1 if mutate else D + SLACK
+        check(D <= ms <= upper, f"EMCY 0x8250 {ms:.0f} ms after the last RPDO1 node 4 took "
+              f"(deadline {D:.0f} ms, bound [{D:.0f}, {upper:.0f}] ms; "
+              f"{ev[i]['sync'] - ev[last]['sync']} SYNCs)")
+        j = first_after(lambda e: e["kind"] == "tpdo1" and e["node"] == 4, i)
+        check(j is not None and ev[j]["sw"] & 0x6F != 0x27 and
+              ev[j]["sync"] - ev[i]["sync"] <= bound(1),
+              f"node 4 leaves Operation enabled (0x6007 = 3) by the next SYNC (statusword "
+              f"0x{ev[j]['sw'] if j is not None else 0:04X})")
+        w = reaction_per_drive(i, "node 4's EMCY 0x8250", bound(0))
+        figure = (f"last RPDO1 taken -> EMCY 0x8250: {ms:.0f} ms ({ev[i]['sync'] - ev[last]['sync']}"
+                  f" SYNCs); EMCY -> quick stop of all 9 drives: {w} SYNC(s)")
+    check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
+    check("supervisor: emergency (node 4" in err, "stderr: 'supervisor: emergency (node 4'")
+    last_status_not_enabled()
+elif name == "tpdo_length":
+    # SR-4. Node 4's TPDOs go out with DLC 6 from SYNC 121 (TPDO1 is 8 bytes: the torque actual
+    # is cut): the master must not take a PDO shorter than its mapping (CiA 301), so TPDO1 is
+    # missing from then on: drive timeout, quick stop N+1 = 3 SYNCs after the last full one.
+    t4 = [k for k, e in enumerate(ev) if e["kind"] == "tpdo1" and e["node"] == 4]
+    short = next((k for k in t4 if ev[k]["len"] != 8), None)
+    check(short is not None, "node 4's TPDO1 with a wrong DLC in the capture")
+    if short is not None:
+        i = max(k for k in t4 if k < short)
+        print(f"  node 4's last 8-byte TPDO1 after SYNC {ev[i]['sync']}, DLC "
+              f"{ev[short]['len']} from SYNC {ev[short]['sync']}")
+        tare_before(ev[i]["sync"])
+        w = reaction_per_drive(i, "node 4's last 8-byte TPDO1", bound(N + 1))
+        figure = f"last full-length TPDO1 -> quick stop of all 9 drives: {w} SYNC(s)"
+    check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
+    check("supervisor: drive timeout" in err, "stderr names it: 'supervisor: drive timeout'")
+    last_status_not_enabled()
+elif name == "tpdo_duplicate":
+    # SR-3. Every TPDO of node 4 twice from SYNC 121 to the end: the same values twice are no
+    # fault, and the controller must use each cycle's own TPDO1 (not the copy of the one
+    # before): signals.csv's q_SH2 of cycle c equals node 4's TPDO1 position after the SYNC of
+    # cycle c, in every cycle; no supervisor fault, enable to every drive to the end.
+    per = {}
+    for e in ev:
+        if e["kind"] == "tpdo1" and e["node"] == 4:
+            per.setdefault(e["sync"], []).append(e["data"])
+    doubled = [k for k, v in per.items() if k >= 121 and len(v) == 2 and v[0] == v[1]]
+    check(len(doubled) >= 100, f"node 4's TPDO1 twice, identical, after {len(doubled)} SYNCs")
+    check(col is not None and rows, "the controller's signal log (signals.csv) has rows")
+    if col is not None and rows:
+        tare_before(121)
+        stale = []
+        compared = 0
+        for r in rows:
+            c = int(r[col["cycle"]])
+            got = per.get(c + all_enabled_sync)
+            if not got:
+                continue
+            v = int(got[-1][10:12] + got[-1][8:10] + got[-1][6:8] + got[-1][4:6], 16)
+            v = v - (1 << 32) if v & 0x80000000 else v
+            q_bus = v * 2 * 3.141592653589793 / (16384 * 100)
+            compared += 1
+            if abs(float(r[col["q_SH2"]]) - q_bus) > 1e-5:
+                stale.append(c)
+        check(compared >= 150 and len(stale) <= bound(0),
+              f"q_SH2 of every cycle is that cycle's TPDO1 ({compared} cycles compared, "
+              f"{len(stale)} differ{': first ' + str(stale[:5]) if stale else ''}; bound "
+              f"{bound(0)})")
+        figure = f"cycles on a stale or wrong SH2 position: {len(stale)} of {compared}"
+    faults = [ln for ln in err.splitlines() if "supervisor:" in ln and "missed frame" not in ln
+              and "-> running" not in ln]
+    check(len(faults) <= bound(0), f"no supervisor fault ({len(faults)}: {faults[:2]})")
+    check(ctl_rc == 0, f"exo-controller exit 0 (no trip), got {ctl_rc}")
+elif name == "drive_reboot":
+    # SR-5. Node 4 (SH2) resets at SYNC 121: boot-up 704#00, its dictionary back at power-on
+    # (no CST mode, no 0x6007 = 3, no heartbeat), pre-operational: no more TPDOs. The drive is
+    # not the one the bring-up configured: every drive must get quick stop with torque 0 in the
+    # RPDO1s answering that cycle (0 SYNCs after the boot-up frame) and none is re-enabled.
+    i = first_after(lambda e: e["kind"] == "nmt" and e["node"] == 4 and e["data"] == "00" and
+                    e["sync"] > all_enabled_sync, -1)
+    check(i is not None, "node 4's boot-up (704#00) mid-run in the capture")
+    if i is not None:
+        print(f"  node 4's boot-up after SYNC {ev[i]['sync']}")
+        tare_before(ev[i]["sync"])
+        w = reaction_per_drive(i, "node 4's boot-up", bound(0))
+        figure = f"boot-up -> quick stop of all 9 drives: {w} SYNC(s)"
+        later = [e for e in ev[i:] if e["kind"] == "tpdo1" and e["node"] == 4]
+        check(not later, f"node 4 sends no TPDO1 after its boot-up ({len(later)}): "
+              "nobody restarted it")
+    check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
+    last_status_not_enabled()
+elif name in ("sensor_drift", "sensor_swap"):
+    # The readings of FA (0xE7/0xE8) and UA (0xF1/0xF2) per SYNC, decoded (protocol.md 9).
+    def reading(sync_no, r1, r2):
+        a = [e["data"] for e in ev if e["kind"] == "sensor" and e["sync"] == sync_no and
+             e["id"] == r1]
+        b = [e["data"] for e in ev if e["kind"] == "sensor" and e["sync"] == sync_no and
+             e["id"] == r2]
+        if len(a) != 1 or len(b) != 1:
+            return None
+        f = [s16(int(a[0][2 + 4 * k:6 + 4 * k], 16)) / 50.0 for k in range(3)]
+        return f, int(b[0][10:12], 16)
+    check(col is not None and rows, "the controller's signal log (signals.csv) has rows")
+    state = [r[col["state"]] for r in rows] if rows else []
+    cyc = [int(r[col["cycle"]]) for r in rows] if rows else []
+    hold = next((k for k, st in enumerate(state) if st != "running"), None)
+    tare_before(121)
+    if name == "sensor_drift":
+        # SR-6. FA's force bias drifts at 20 N/s from SYNC 121: invisible to the supervisor
+        # until the reading reaches the range (50 N) or its overload flag: then hold at once
+        # (the "sensor range" row: 0 cycles). Measured: how long the drift went unnoticed.
+        sat = None
+        for k in range(121, sync + 1):
+            r = reading(k, 0xE7, 0xE8)
+            if r and (max(abs(x) for x in r[0]) >= 50.0 or r[1] & 0x07):
+                sat = k
+                break
+        check(sat is not None, f"FA's drifting reading reaches its range (SYNC {sat})")
+        if sat is not None and hold is not None:
+            c_sat = sat - all_enabled_sync
+            cycles = cyc[hold] - c_sat
+            check(cycles <= bound(0), f"hold {cycles} cycle(s) after FA's first reading at its "
+                  f"range (cycle {c_sat} -> {cyc[hold]}; bound {bound(0)}; the drift began "
+                  f"{c_sat - (121 - all_enabled_sync)} cycles before)")
+            figure = (f"drift onset -> FA at 50 N: {sat - 121} SYNCs; -> supervisor leaves "
+                      f"running: {cyc[hold] - (121 - all_enabled_sync)} cycles ({state[hold]})")
+        check(hold is not None, "the supervisor leaves running")
+    else:
+        # SR-7 (not met: tests/faults/README.md). UA and FA answer with each other's ids from
+        # SYNC 121: the controller must notice (hold) within N+1 = 3 cycles.
+        a = reading(125, 0xF1, 0xF2)
+        b = reading(125, 0xE7, 0xE8)
+        print(f"  after SYNC 125: on UA's ids {a}, on FA's ids {b}")
+        c0 = 121 - all_enabled_sync
+        cycles = (cyc[hold] - c0) if hold is not None else None
+        check(cycles is not None and cycles <= bound(N + 1),
+              f"the supervisor leaves running {cycles} cycle(s) after the swap (bound {bound(N + 1)}"
+              f"; state {state[hold] if hold is not None else 'running to the end'})")
+        figure = f"swap -> supervisor leaves running: {cycles} cycle(s)"
+elif name in ("hard_stop", "jerk"):
+    RAD = 2 * 3.141592653589793 / (16384 * 100)
+    pos = {}
+    for e in ev:
+        if e["kind"] == "tpdo1" and e["node"] == 6 and e["len"] == 8:
+            v = int(e["data"][10:12] + e["data"][8:10] + e["data"][6:8] + e["data"][4:6], 16)
+            pos[e["sync"]] = (v - (1 << 32) if v & 0x80000000 else v) * RAD
+    vel = {e["sync"]: e["v"] * RAD for e in ev if e["kind"] == "tpdo2" and e["node"] == 6}
+    tq = [(e["sync"], e["tq"]) for e in ev if e["kind"] == "rpdo1" and e["node"] == 6]
+    steps = [abs(b[1] - a[1]) for a, b in zip(tq, tq[1:]) if b[0] >= 121]
+    print("  EL2 q max after 121:", max(v for k, v in pos.items() if k >= 121),
+          "qd max:", max(abs(v) for k, v in vel.items() if k >= 121),
+          "torque step max:", max(steps) if steps else None)
+    state = [r[col["state"]] for r in rows] if rows else []
+    print("  states:", sorted(set(state)), "rc", ctl_rc)
+    print("  faults:", [ln for ln in err.splitlines() if "supervisor:" in ln][:5])
+    check(False, "explore")
 else:
     check(False, f"unknown case {name}")
 
@@ -428,6 +612,18 @@ for c in "${cases[@]}"; do
     # controller's restart-ms); the supervisor must still see it (tests/faults/README.md).
     bus_off_short) run bus_off_short 260 0 bus_off:vcan0@1.5+0.2 ;;
     sigint) run sigint 100000 300 ;;
+    rpdo_loss) run rpdo_loss 100000 0 rpdo_loss:SH2@1.5 ;;
+    tpdo_delay) run tpdo_delay 260 0 tpdo_delay=4:SH2@1.5 ;;
+    tpdo_duplicate) run tpdo_duplicate 300 0 tpdo_duplicate:SH2@1.5 ;;
+    tpdo_length) run tpdo_length 260 0 tpdo_length=6:SH2@1.5+0.05 ;;
+    # The rebooted drive never answers again: every later cycle waits the whole frame timeout
+    # for its TPDO1 (80 quick-stop cycles x 2 s); 250 ms keeps the case near 30 s.
+    drive_reboot) ctl_extra=(--frame-timeout-ms 250); run drive_reboot 200 0 drive_reboot:SH2@1.5
+      ctl_extra=() ;;
+    sensor_drift) run sensor_drift 100000 0 sensor_drift=20:FA@1.5 ;;
+    sensor_swap) run sensor_swap 300 0 sensor_swap=UA:FA@1.5 ;;
+    hard_stop) run hard_stop 400 0 hard_stop=15:EL2@1.5 ;;
+    jerk) run jerk 300 0 jerk=20:EL2@1.5+0.1 ;;
     *) echo "FAIL: unknown case '$c' (emcy drive_silent sensor_silent sensor_stuck bus_off" \
          "bus_off_short sigint)"; fail=1 ;;
   esac

@@ -225,7 +225,10 @@ void ControllerRuntime::Cycle() noexcept {
     f.tpdo1_fresh = d.tpdo1_fresh;
     f.tpdo2_fresh = d.tpdo2_fresh;
     f.statusword = d.statusword;
-    f.heartbeat_lost = d.heartbeat_lost;
+    // A boot-up mid-run is a drive that reset: its configuration (CST, 0x6007, heartbeat, PDO
+    // deadline) is gone and it is pre-operational; as good as lost (issue 13, SR-5: quick stop
+    // at once, not N+1 cycles later through the missing TPDOs).
+    f.heartbeat_lost = d.heartbeat_lost || d.new_boots > 0;
     // The master keeps the newest eight EMCYs per node; more in one cycle are counted only.
     const std::size_t fresh = std::min<std::size_t>(d.new_emcy, d.emcy.size());
     for (std::size_t k = 0; k < fresh && n_emcy < emcy_.size(); ++k) {

@@ -148,6 +148,9 @@ void ExoskeletonHardware::Read(HardwareState& out) noexcept {
     const hil::canopen::MasterNodeStatus& ns = m.Node(j.layout.entry->node);
     d.heartbeat_lost = ns.heartbeat_lost;
     d.nmt = ns.state;
+    if (j.cycle.boots_seen == UINT64_MAX) j.cycle.boots_seen = ns.boot_count;
+    d.new_boots = static_cast<std::uint32_t>(ns.boot_count - j.cycle.boots_seen);
+    j.cycle.boots_seen = ns.boot_count;
     d.new_emcy = static_cast<std::uint32_t>(ns.emcy_count - j.cycle.emcy_seen);
     j.cycle.emcy_seen = ns.emcy_count;
     d.emcy_count = ns.emcy_count;

@@ -77,6 +77,9 @@ struct ExoskeletonHardware::Joint {
   struct Cycle {
     std::uint64_t tpdo1_seen = 0, tpdo2_seen = 0;  // TpdoStatus().received at StartCycle()
     std::uint64_t emcy_seen = 0;
+    // MasterNodeStatus::boot_count at the first Read() (the bring-up's boot-ups are history);
+    // UINT64_MAX until then.
+    std::uint64_t boots_seen = UINT64_MAX;
     DriveState state;
   };
   Layout layout;

@@ -73,6 +73,9 @@ struct DriveState {
   std::uint64_t tpdo2_missed = 0;         ///< cycles without TPDO2 since activation
   bool heartbeat_lost = false;            ///< the master's heartbeat consumer timed out
   hil::canopen::NmtState nmt = hil::canopen::NmtState::kInitialising;  ///< last heartbeat
+  /// Boot-ups (0x700 + node #00) received since the last Read(), from the second Read() on:
+  /// the drive has reset mid-run (its configuration is gone).
+  std::uint32_t new_boots = 0;
   std::uint32_t new_emcy = 0;             ///< EMCYs received since the last Read()
   std::uint64_t emcy_count = 0;           ///< EMCYs received since Configure()
   hil::canopen::EmcyMessage last_emcy{};  ///< newest EMCY (valid when emcy_count > 0)
