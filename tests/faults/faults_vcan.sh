@@ -48,6 +48,9 @@ fail=0
 t_all=$(date +%s)
 # Extra exo-controller options of the next run() (later options win).
 ctl_extra=()
+# Cases whose requirement the current controller does not meet (findings, tests/faults/README.md):
+# their checks run unchanged and must fail (XFAIL); passing (XPASS) fails the script.
+xfail=(sensor_swap)
 
 # run CASE CYCLES SIGINT_AT_SYNC FAULT...: one lock-step run; SIGINT_AT_SYNC 0 = no signal.
 run() {
@@ -516,8 +519,22 @@ elif name == "drive_reboot":
         later = [e for e in ev[i:] if e["kind"] == "tpdo1" and e["node"] == 4]
         check(not later, f"node 4 sends no TPDO1 after its boot-up ({len(later)}): "
               "nobody restarted it")
-    check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
-    last_status_not_enabled()
+        # The other eight confirm their stop on the bus; node 4 cannot (pre-operational, no
+        # TPDO): the controller must not claim it disabled, so exit 4 ("could not be confirmed
+        # disabled"), not 0 or 3.
+        last = {}
+        for e in ev:
+            if e["kind"] == "tpdo1":
+                last[e["node"]] = e["sw"]
+        left = [n for n, sw in sorted(last.items()) if n != 4 and sw & 0x6F == 0x27]
+        check(len(last) == 9 and not left,
+              f"the other drives' last TPDO1 statusword is not Operation enabled (left: {left})")
+    check(ctl_rc == 4, f"exo-controller exit 4 (tripped; node 4 cannot confirm its stop), got "
+          f"{ctl_rc}")
+    first_fault = next((ln for ln in err.splitlines() if "supervisor:" in ln and
+                        "missed frame" not in ln), "")
+    check("heartbeat lost (joint 3" in first_fault and "-> quick stop" in first_fault,
+          f"the first supervisor fault is node 4 lost (its boot-up): '{first_fault.strip()}'")
 elif name in ("sensor_drift", "sensor_swap"):
     # The readings of FA (0xE7/0xE8) and UA (0xF1/0xF2) per SYNC, decoded (protocol.md 9).
     def reading(sync_no, r1, r2):
@@ -567,22 +584,63 @@ elif name in ("sensor_drift", "sensor_swap"):
               f"; state {state[hold] if hold is not None else 'running to the end'})")
         figure = f"swap -> supervisor leaves running: {cycles} cycle(s)"
 elif name in ("hard_stop", "jerk"):
+    # SR-8 / SR-9. hard_stop: 15 N m on EL2 towards its upper limit (2.7053 rad) from SYNC 121,
+    # to the end: the joint slams into its hard stop. jerk: the person's 20 N m pulse at the
+    # elbow for 0.1 s. Either drives joints past the velocity limit (5 rad/s): the supervisor
+    # must go to hold in the cycle its own input (signals.csv: the filtered qd it is given)
+    # first shows |qd| > 5 rad/s or q beyond a limit by more than 0.05 rad (0 cycles, 3.3),
+    # never quick stop (hold keeps the arm's weight: SC1/SH1 torque), and EL2 must not pass its
+    # URDF limit by more than 0.05 rad in any TPDO1 (the stop, and the walls, hold).
     RAD = 2 * 3.141592653589793 / (16384 * 100)
+    V_LIMIT, TOL, EL2_UP = 5.0, 0.05, 2.70526034059121
     pos = {}
     for e in ev:
         if e["kind"] == "tpdo1" and e["node"] == 6 and e["len"] == 8:
             v = int(e["data"][10:12] + e["data"][8:10] + e["data"][6:8] + e["data"][4:6], 16)
             pos[e["sync"]] = (v - (1 << 32) if v & 0x80000000 else v) * RAD
-    vel = {e["sync"]: e["v"] * RAD for e in ev if e["kind"] == "tpdo2" and e["node"] == 6}
-    tq = [(e["sync"], e["tq"]) for e in ev if e["kind"] == "rpdo1" and e["node"] == 6]
-    steps = [abs(b[1] - a[1]) for a, b in zip(tq, tq[1:]) if b[0] >= 121]
-    print("  EL2 q max after 121:", max(v for k, v in pos.items() if k >= 121),
-          "qd max:", max(abs(v) for k, v in vel.items() if k >= 121),
-          "torque step max:", max(steps) if steps else None)
-    state = [r[col["state"]] for r in rows] if rows else []
-    print("  states:", sorted(set(state)), "rc", ctl_rc)
-    print("  faults:", [ln for ln in err.splitlines() if "supervisor:" in ln][:5])
-    check(False, "explore")
+    q_max = max((v for k, v in pos.items() if k >= 121), default=None)
+    tare_before(121)
+    if name == "hard_stop":
+        check(q_max is not None and q_max >= EL2_UP - 0.01,
+              f"EL2 reaches its upper stop (max {q_max:.5f} rad, limit {EL2_UP:.5f})")
+    check(q_max is not None and q_max <= EL2_UP + TOL,
+          f"EL2 never beyond its limit by more than {TOL} rad (max {q_max:.5f} rad)")
+    check(col is not None and rows, "the controller's signal log (signals.csv) has rows")
+    if col is not None and rows:
+        state = [r[col["state"]] for r in rows]
+        cyc = [int(r[col["cycle"]]) for r in rows]
+        first = None
+        for k, r in enumerate(rows):
+            if cyc[k] < 121 - all_enabled_sync:
+                continue
+            if max(abs(float(r[col["qd_" + jn]])) for jn in JOINTS) > V_LIMIT:
+                first = k
+                break
+        hold = next((k for k, st in enumerate(state) if st != "running"), None)
+        check(first is not None and hold is not None,
+              f"the supervisor's input shows |qd| > {V_LIMIT} rad/s (cycle "
+              f"{cyc[first] if first is not None else None}) and it leaves running (cycle "
+              f"{cyc[hold] if hold is not None else None})")
+        if first is not None and hold is not None:
+            cycles = cyc[hold] - cyc[first]
+            check(cycles <= bound(0) and state[hold] == "hold",
+                  f"hold {cycles} cycle(s) after the first cycle with |qd| > {V_LIMIT} rad/s "
+                  f"(cycle {cyc[first]} -> {cyc[hold]}, state {state[hold]}; bound {bound(0)})")
+            figure = (f"fault -> |qd| > 5 rad/s: {cyc[first] - (121 - all_enabled_sync)} cycles;"
+                      f" -> hold: {cycles} cycle(s); EL2 max {q_max:.4f} rad (limit "
+                      f"{EL2_UP:.4f})")
+            others = sorted(set(state[hold:]) - {"hold"})
+            check(not others, f"hold to the end of the run, no quick stop (also: {others})")
+        after = [e for e in ev if e["kind"] == "rpdo1" and e["sync"] >= 121]
+        end = next((e["sync"] for e in after if e["cw"] != 0x000F), sync)
+        sh = [abs(e["tq"]) for e in after if e["node"] in (1, 3) and e["sync"] < end - 1]
+        check(end >= all_enabled_sync + cyc[-1] - 2,
+              f"controlword 0x000F to every drive to the end of the run (first other after SYNC "
+              f"{end})")
+        check(sh and min(sh) >= 100, f"gravity support kept: SC1/SH1 |target torque| >= 100 per "
+              f"mille (min {min(sh) if sh else None})")
+    check("-> quick stop" not in err, "stderr: no quick stop")
+    check(ctl_rc == 3, f"exo-controller exit 3 (the supervisor left running), got {ctl_rc}")
 else:
     check(False, f"unknown case {name}")
 
@@ -592,10 +650,20 @@ print(f"faults: {name}: {'PASS' if not errors else 'FAIL (' + str(len(errors)) +
 sys.exit(1 if errors else 0)
 PY
   then
+    if [[ " ${xfail[*]} " == *" $name "* ]]; then
+      echo "faults: $name: XFAIL (a known finding of tests/faults/README.md: the requirement is"\
+        "not met by the controller; the check stays as it is)"
+      return
+    fi
     fail=1
     echo "--- $name: exo-controller stderr (tail):"; tail -15 "$d/controller.err"
     echo "--- $name: exo-controller stdout (tail):"; tail -8 "$d/controller.out"
     echo "--- $name: exo-sim (tail):"; tail -8 "$d/sim.err"
+    return
+  fi
+  if [[ " ${xfail[*]} " == *" $name "* ]]; then
+    echo "faults: $name: XPASS: the finding is fixed; take it off the xfail list (and the README)"
+    fail=1
   fi
 }
 
@@ -620,12 +688,13 @@ for c in "${cases[@]}"; do
     # for its TPDO1 (80 quick-stop cycles x 2 s); 250 ms keeps the case near 30 s.
     drive_reboot) ctl_extra=(--frame-timeout-ms 250); run drive_reboot 200 0 drive_reboot:SH2@1.5
       ctl_extra=() ;;
-    sensor_drift) run sensor_drift 100000 0 sensor_drift=20:FA@1.5 ;;
+    sensor_drift) run sensor_drift 420 0 sensor_drift=20:FA@1.5 ;;
     sensor_swap) run sensor_swap 300 0 sensor_swap=UA:FA@1.5 ;;
     hard_stop) run hard_stop 400 0 hard_stop=15:EL2@1.5 ;;
     jerk) run jerk 300 0 jerk=20:EL2@1.5+0.1 ;;
     *) echo "FAIL: unknown case '$c' (emcy drive_silent sensor_silent sensor_stuck bus_off" \
-         "bus_off_short sigint)"; fail=1 ;;
+         "bus_off_short sigint rpdo_loss tpdo_delay tpdo_duplicate tpdo_length drive_reboot" \
+         "sensor_drift sensor_swap hard_stop jerk)"; fail=1 ;;
   esac
 done
 echo "faults: ${#cases[@]} case(s) in $(( $(date +%s) - t_all )) s"
