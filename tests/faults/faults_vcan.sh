@@ -27,6 +27,23 @@
 #   sigint       SIGINT to exo-controller mid-run (no fault): before it exits every drive gets a
 #                safe controlword (0x0002 or 0x0000) with torque 0, and no drive's last TPDO1
 #                statusword shows Operation enabled (0x27 under 0x6F).
+# Issue 13 (docs/safety.md "Fault reaction requirements" SR-1..SR-9; not in the default list,
+# ctest exo_faults_issue13_vcan names them):
+#   rpdo_loss    SH2's RPDOs dropped before the drive: its deadline 0x1400:5 (lock-step: the
+#                heartbeat timeout, 5000 ms) trips EMCY 0x8250 in [D, D + 1 s] after the last
+#                RPDO1 it took (capture timestamps); quick stop of every drive 0 SYNCs after it.
+#   tpdo_delay   SH2's TPDOs 4 SYNCs late: drive timeout, quick stop N+1 = 3 SYNCs after the
+#                last TPDO1 on time.
+#   tpdo_duplicate SH2's TPDOs twice: no fault, every cycle's q_SH2 is that cycle's TPDO1.
+#   tpdo_length  SH2's TPDO1 with DLC 6 for 4 SYNCs: not taken, quick stop N+1 = 3 SYNCs after
+#                the last 8-byte one.
+#   drive_reboot SH2 boots up mid-run: quick stop of every drive 0 SYNCs after its boot-up.
+#   sensor_drift FA's force bias drifts at 20 N/s: hold 0 cycles after its first reading at the
+#                range.
+#   sensor_swap  UA and FA swap ids: hold within N+1 = 3 cycles (not met: XFAIL, README).
+#   hard_stop    15 N m on EL2 towards its upper stop / jerk: the person's 20 N m for 0.1 s at
+#   jerk         the elbow: hold 0 cycles after the supervisor's qd exceeds 5 rad/s, no quick
+#                stop, EL2 within 0.05 rad of its limit.
 # The bounds can be tightened by env EXO_FAULTS_MUTATE=1 (each bound minus one, every case must
 # then fail: the checks can fail; tests/faults/README.md).
 # Run under scripts/vcan-run. Usage: faults_vcan.sh EXO_SIM EXO_CONTROLLER SRC [CASE...]
