@@ -15,7 +15,8 @@ pdos:
   # controlword, target torque; event_timer_ms: the drive's deadline (0x1400:5): no RPDO1 for
   # 50 ms = 4 cycles of 12.5 ms -> the drive's 0x6007 reaction (quick stop) and EMCY 0x8250.
   # Lock-step runs (CI under User-Mode Linux) override it: exo-controller --lock-step uses its
-  # heartbeat timeout unless --rpdo-timeout-ms is given (docs/controller.md).
+  # heartbeat timeout (at least the frame timeout + 2 periods) unless --rpdo-timeout-ms is given
+  # (docs/controller.md); exo-bringup takes --rpdo-timeout-ms.
   rpdo1: {transmission: 1, map: [0x60400010, 0x60710010], event_timer_ms: 50}
   tpdo1: {transmission: 1, map: [0x60410010, 0x60640020, 0x60770010]}  # statusword, position, torque
   tpdo2: {transmission: 1, map: [0x606C0020]}                          # velocity actual

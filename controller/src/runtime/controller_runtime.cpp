@@ -84,10 +84,9 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
   ho.bringup.cycle_period_us = config_.period_us;
   ho.bringup.drive_heartbeat_ms = config_.drive_heartbeat_ms;
   ho.bringup.heartbeat_timeout_ms = config_.heartbeat_timeout_ms;
+  // -1: the bus map's (real-time) or ExoskeletonHardware's lock-step rule.
   if (config_.rpdo_timeout_ms >= 0) {
     ho.bringup.rpdo_timeout_ms = static_cast<std::uint16_t>(config_.rpdo_timeout_ms);
-  } else if (config_.pacing == Pacing::kLockStep) {
-    ho.bringup.rpdo_timeout_ms = config_.heartbeat_timeout_ms;
   }
   ho.bringup.master_node_id = config_.master_node_id;
   ho.bringup.master_heartbeat_ms = config_.master_heartbeat_ms;

@@ -33,6 +33,23 @@ ExoskeletonHardware::ExoskeletonHardware(HardwareOptions options, ChannelFactory
 
 ExoskeletonHardware::~ExoskeletonHardware() = default;
 
+hil::BringupOptions ExoskeletonHardware::EffectiveBringup() const {
+  hil::BringupOptions b = options_.bringup;
+  if (!options_.lock_step || b.rpdo_timeout_ms) return b;
+  // Lock-step: the drives count their RPDO deadline (0x1400:5) on their own wall clock, and a
+  // cycle lasts as long as the two processes take: up to the frame timeout when a frame is
+  // missing, seconds when a process stalls. So the deadline is the heartbeat timeout (the same
+  // stall tolerance), and never shorter than a cycle's longest wait plus two periods, else one
+  // missed sensor frame would trip every drive.
+  const std::int64_t heartbeat_ms =
+      b.heartbeat_timeout_ms != 0 ? b.heartbeat_timeout_ms : 3 * std::int64_t{b.drive_heartbeat_ms};
+  const std::int64_t wait_ms =
+      options_.frame_timeout_ns / 1'000'000 + 2 * std::int64_t{b.cycle_period_us} / 1000 + 1;
+  b.rpdo_timeout_ms = static_cast<std::uint16_t>(std::min<std::int64_t>(
+      std::max(heartbeat_ms, wait_ms), std::numeric_limits<std::uint16_t>::max()));
+  return b;
+}
+
 void ExoskeletonHardware::Configure() {
   if (configured_) throw std::logic_error("ExoskeletonHardware::Configure() called twice");
   map_ = hil::LoadBusMap(options_.bus_map);
@@ -74,7 +91,7 @@ void ExoskeletonHardware::Configure() {
                     [&](const hil::DriveEntry& d) { return d.bus == entry.name; });
     if (has_drive) {
       bus->bringup = std::make_unique<hil::DriveBringup>(
-          *bus->master, map_, entry.name, options_.bus_map.parent_path(), options_.bringup);
+          *bus->master, map_, entry.name, options_.bus_map.parent_path(), EffectiveBringup());
     }
     buses_.push_back(std::move(bus));
   }

@@ -194,7 +194,9 @@ TEST(FaultSpecTest, ParsesKindCodeTargetStartAndDuration) {
   };
   EXPECT_THAT(error("emcy:EL2"), HasSubstr("fault 'emcy:EL2': expected KIND:TARGET@START"));
   EXPECT_THAT(error("melt:EL2@1"), HasSubstr("unknown kind 'melt' (expected one of: emcy, "));
-  EXPECT_THAT(error("no_tpdo=5:EL2@1"), HasSubstr("only emcy takes =CODE"));
+  EXPECT_THAT(error("no_tpdo=5:EL2@1"),
+              HasSubstr("only emcy, tpdo_delay, tpdo_length, hard_stop, jerk, sensor_drift and "
+                        "sensor_swap take =CODE"));
   EXPECT_THAT(error("emcy=0x10000:EL2@1"), HasSubstr("CODE: expected an EMCY error code"));
   EXPECT_THAT(error("emcy=:EL2@1"), HasSubstr("CODE: expected"));
   EXPECT_THAT(error("emcy:EL2@-1"), HasSubstr("START: expected seconds"));

@@ -54,9 +54,9 @@ struct ControllerConfig {
   std::uint16_t drive_heartbeat_ms = 100;
   std::uint16_t heartbeat_timeout_ms = 300;
   /// The drives' RPDO deadline (0x1400:5) [ms], overriding the bus map's event_timer_ms; 0 =
-  /// off; -1: the bus map's in real-time pacing, heartbeat_timeout_ms in lock-step (a lock-step
-  /// cycle lasts as long as both processes take, on the wall clock the drive counts the
-  /// deadline in, as the heartbeat consumers count theirs).
+  /// off; -1: the bus map's in real-time pacing, in lock-step heartbeat_timeout_ms, at least
+  /// frame_timeout_ms + 2 periods (a lock-step cycle lasts as long as both processes take, on
+  /// the wall clock the drive counts the deadline in; ExoskeletonHardware applies it).
   int rpdo_timeout_ms = -1;
   std::uint32_t sdo_timeout_ms = 500;
   bool allow_fault_reset = false;

@@ -130,7 +130,10 @@ struct HardwareOptions {
   std::filesystem::path bus_map;  ///< the bus map YAML (EDS paths are relative to its folder)
   /// Interface per bus, in the bus map's order; empty = the buses' own names.
   std::vector<std::string> interfaces;
-  hil::BringupOptions bringup;                ///< cycle period, timeouts, fault reset, heartbeats
+  /// Cycle period, timeouts, fault reset, heartbeats. `rpdo_timeout_ms` unset in lock-step: the
+  /// drives' RPDO deadline becomes the heartbeat timeout (3 drive heartbeat periods when 0), at
+  /// least frame_timeout + 2 periods (a lock-step cycle's longest wait), not the bus map's.
+  hil::BringupOptions bringup;
   std::int64_t sdo_timeout_ns = 500'000'000;  ///< SDO response timeout [ns]
   /// Cycles after the drives were enabled within which every sensor must have answered (the
   /// start command goes out before the bring-up).
@@ -255,6 +258,8 @@ class ExoskeletonHardware {
   struct Joint;
   struct Sensor;
   void Fail(std::uint8_t node, std::string reason);
+  /// options_.bringup with the lock-step RPDO deadline (see HardwareOptions::bringup).
+  [[nodiscard]] hil::BringupOptions EffectiveBringup() const;
   void SafeCycles(RuntimeClock& clock, int max_cycles, const std::function<bool()>& done) noexcept;
   void CollectCycle(RuntimeClock& clock, std::int64_t start) noexcept;
   [[nodiscard]] bool BusFramesIn(const Bus& bus) const noexcept;
