@@ -165,7 +165,7 @@ class DriveOutputGate final : public hil::canopen::FrameSink {
   /// Largest tpdo_delay [SYNCs] (ParseFaultSpec checks CYCLES against it).
   static constexpr int kMaxDelayCycles = 16;
   /// Frames the delay line holds: four TPDOs per SYNC.
-  static constexpr std::size_t kDelayCapacity = 4 * (kMaxDelayCycles + 1);
+  static constexpr std::size_t kDelayCapacity = std::size_t{4} * (kMaxDelayCycles + 1);
 
   DriveOutputGate(hil::canopen::FrameSink& bus, std::uint8_t node) noexcept
       : bus_(bus), node_(node) {}

@@ -28,7 +28,14 @@
 /// begins at SYNC k0 of its target's bus and ends at SYNC k1, both applied when that SYNC
 /// arrives and before the devices answer it. Drive output faults drop the drive's frames at
 /// its own sink (counted in SimBusStats::frames_muted); the drive itself keeps listening and
-/// running. Bus faults put one error frame on the bus at k0 and one at k1 through the
+/// running. rpdo_loss drops the drive's RPDOs in Dispatch(), before the drive sees them
+/// (SimBusStats::rpdos_dropped); tpdo_delay / tpdo_duplicate / tpdo_length act at the drive's
+/// output gate, whose delay line counts this bus's SYNCs (ApplyFaults()); drive_reboot feeds the
+/// drive an NMT reset node (its boot-up, power-on dictionary); hard_stop and jerk set an extra
+/// joint torque in the SimWorld (SimWorld::SetExtraTorque, exoskeleton and arm joint of the
+/// same chain position); sensor_drift and sensor_swap change the SimFtSensor (SetDrift,
+/// SetWireProfile: both sensors of the pair). Bus faults put one error frame on the bus at k0
+/// and one at k1 through the
 /// ErrorFrameEmitter (a CanChannel does not send error frames: exo-sim uses a raw socket, tests
 /// VirtualBus::InjectError); during bus_off every device of the bus is mute. Error frames the
 /// bus receives are counted and never given to the devices. bus_off is the one fault that ends
