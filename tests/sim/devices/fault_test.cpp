@@ -52,7 +52,7 @@ struct Logged {
 /// The simulator on a VirtualBus, a host channel (the master) and a sniffer.
 class Rig {
  public:
-  explicit Rig(const std::vector<std::string>& faults, SimConfig config = FaultConfig()) {
+  explicit Rig(const std::vector<std::string>& faults, const SimConfig& config = FaultConfig()) {
     host_ = vbus_.Open();
     sniff_ = vbus_.Open();
     SessionOptions so;
