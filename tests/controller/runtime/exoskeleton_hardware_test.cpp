@@ -124,6 +124,23 @@ TEST(ExoskeletonHardwareTest, CountsMissingFramesAndGoesOn) {
   EXPECT_EQ(s3.drives[3].tpdo1_missed, 0U);
 }
 
+// Issue 13 (docs/safety.md SR-5): a drive that boots up during the cycles (it reset) is
+// reported once in DriveState::new_boots; the bring-up's own boot-ups are not.
+TEST(ExoskeletonHardwareTest, ReportsABootUpDuringTheCyclesOnce) {
+  Bench b;
+  b.Create();
+  ASSERT_TRUE(b.hw().Activate(b)) << b.hw().FailureReason();
+  const HardwareState s0 = b.Cycle();
+  for (const DriveState& d : s0.drives) EXPECT_EQ(d.new_boots, 0U) << int{d.node};
+  // SH2 (node 4) resets: the NMT reset node a power cycle amounts to; boot-up 704#00.
+  b.Drive(4).drive->HandleFrame(hil::CanFrame::Classic(0x000, {0x81, 0x04}), b.Now());
+  const HardwareState s1 = b.Cycle();
+  EXPECT_EQ(s1.drives[3].new_boots, 1U);
+  EXPECT_FALSE(s1.drives[3].tpdo1_fresh);  // pre-operational: no PDOs any more
+  EXPECT_EQ(s1.drives[2].new_boots, 0U);
+  EXPECT_EQ(b.Cycle().drives[3].new_boots, 0U);  // reported once
+}
+
 TEST(ExoskeletonHardwareTest, RefusesWhenADriveDoesNotBoot) {
   Bench b;
   b.Create(/*absent_node=*/5);
