@@ -73,6 +73,9 @@ struct DriveState {
   std::uint64_t tpdo2_missed = 0;         ///< cycles without TPDO2 since activation
   bool heartbeat_lost = false;            ///< the master's heartbeat consumer timed out
   hil::canopen::NmtState nmt = hil::canopen::NmtState::kInitialising;  ///< last heartbeat
+  /// Boot-ups (0x700 + node #00) received since the last Read(), from the second Read() on:
+  /// the drive has reset mid-run (its configuration is gone).
+  std::uint32_t new_boots = 0;
   std::uint32_t new_emcy = 0;             ///< EMCYs received since the last Read()
   std::uint64_t emcy_count = 0;           ///< EMCYs received since Configure()
   hil::canopen::EmcyMessage last_emcy{};  ///< newest EMCY (valid when emcy_count > 0)
@@ -127,7 +130,10 @@ struct HardwareOptions {
   std::filesystem::path bus_map;  ///< the bus map YAML (EDS paths are relative to its folder)
   /// Interface per bus, in the bus map's order; empty = the buses' own names.
   std::vector<std::string> interfaces;
-  hil::BringupOptions bringup;                ///< cycle period, timeouts, fault reset, heartbeats
+  /// Cycle period, timeouts, fault reset, heartbeats. `rpdo_timeout_ms` unset in lock-step: the
+  /// drives' RPDO deadline becomes the heartbeat timeout (3 drive heartbeat periods when 0), at
+  /// least frame_timeout + 2 periods (a lock-step cycle's longest wait), not the bus map's.
+  hil::BringupOptions bringup;
   std::int64_t sdo_timeout_ns = 500'000'000;  ///< SDO response timeout [ns]
   /// Cycles after the drives were enabled within which every sensor must have answered (the
   /// start command goes out before the bring-up).
@@ -256,6 +262,8 @@ class ExoskeletonHardware {
   /// newest (`newest` newest first, or oldest first).
   void FailOnStartupEmcy(std::size_t joint, std::uint64_t count,
                          const std::array<hil::canopen::EmcyMessage, 8>& newest, bool newest_first);
+  /// options_.bringup with the lock-step RPDO deadline (see HardwareOptions::bringup).
+  [[nodiscard]] hil::BringupOptions EffectiveBringup() const;
   void SafeCycles(RuntimeClock& clock, int max_cycles, const std::function<bool()>& done) noexcept;
   void CollectCycle(RuntimeClock& clock, std::int64_t start) noexcept;
   [[nodiscard]] bool BusFramesIn(const Bus& bus) const noexcept;

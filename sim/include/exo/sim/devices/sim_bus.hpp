@@ -48,7 +48,14 @@
 /// begins at SYNC k0 of its target's bus and ends at SYNC k1, both applied when that SYNC
 /// arrives and before the devices answer it. Drive output faults drop the drive's frames at
 /// its own sink (counted in SimBusStats::frames_muted); the drive itself keeps listening and
-/// running. Bus faults put one error frame on the bus at k0 and one at k1 through the
+/// running. rpdo_loss drops the drive's RPDOs in Dispatch(), before the drive sees them
+/// (SimBusStats::rpdos_dropped); tpdo_delay / tpdo_duplicate / tpdo_length act at the drive's
+/// output gate, whose delay line counts this bus's SYNCs (ApplyFaults()); drive_reboot feeds the
+/// drive an NMT reset node (its boot-up, power-on dictionary); hard_stop and jerk set an extra
+/// joint torque in the SimWorld (SimWorld::SetExtraTorque, exoskeleton and arm joint of the
+/// same chain position); sensor_drift and sensor_swap change the SimFtSensor (SetDrift,
+/// SetWireProfile: both sensors of the pair). Bus faults put one error frame on the bus at k0
+/// and one at k1 through the
 /// ErrorFrameEmitter (a CanChannel does not send error frames: exo-sim uses a raw socket, tests
 /// VirtualBus::InjectError); during bus_off every device of the bus is mute. Error frames the
 /// bus receives are counted and never given to the devices. bus_off is the one fault that ends
@@ -139,6 +146,7 @@ struct ScheduledFault {
   FaultWindow window;
   std::size_t bus = 0;     ///< the target's bus
   std::size_t device = 0;  ///< drive, sensor or bus index, by TargetKindOf(spec.kind)
+  std::size_t other = 0;   ///< the other sensor's index (sensor_swap)
   bool active = false;
   bool done = false;
   std::int64_t began_ns = 0;  ///< the service time it began at
@@ -181,6 +189,8 @@ struct SimBusStats {
   std::uint64_t cycles_without_sync = 0;  ///< cycles run on the simulator's own clock
   std::uint64_t early_reactions = 0;      ///< master losses with a drive reaction in the window
   std::uint64_t syncs_dropped = 0;        ///< SYNCs a sync_loss fault kept from the devices
+  std::uint64_t rpdos_dropped = 0;        ///< RPDOs rpdo_loss kept from their drive
+  std::uint64_t drive_reboots = 0;        ///< drive_reboot resets
 };
 
 /// See the file comment. Not copyable or movable (devices hold references into it).
@@ -215,6 +225,10 @@ class SimBus {
   ///         emitter
   void SetFaults(const std::vector<FaultSpec>& faults);
   [[nodiscard]] const std::vector<ScheduledFault>& faults() const noexcept { return faults_; }
+  /// The output gate of drive i (its TPDO fault counters).
+  [[nodiscard]] const DriveOutputGate& gate(std::size_t i) const noexcept {
+    return *drives_[i].gate;
+  }
   /// The I²t monitor of drive i.
   [[nodiscard]] const I2tMonitor& i2t(std::size_t i) const noexcept { return drives_[i].i2t; }
 
@@ -301,6 +315,7 @@ class SimBus {
     Mapped position;
     Mapped velocity;
     HardwareDriveSample sample;
+    int rpdo_loss = 0;  // rpdo_loss faults active (nested)
   };
   struct SensorSlot {
     std::size_t bus = 0;
