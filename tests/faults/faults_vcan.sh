@@ -27,7 +27,7 @@
 #   sigint       SIGINT to exo-controller mid-run (no fault): before it exits every drive gets a
 #                safe controlword (0x0002 or 0x0000) with torque 0, and no drive's last TPDO1
 #                statusword shows Operation enabled (0x27 under 0x6F).
-# Issue 13 (docs/safety.md "Fault reaction requirements" SR-1..SR-9; not in the default list,
+# Issue 13 (docs/safety.md "Fault reaction requirements" SR-9..SR-17; not in the default list,
 # ctest exo_faults_issue13_vcan names them):
 #   rpdo_loss    SH2's RPDOs dropped before the drive: its deadline 0x1400:5 (lock-step: the
 #                heartbeat timeout, 5000 ms) trips EMCY 0x8250 in [D, D + 1 s] after the last
@@ -430,7 +430,7 @@ elif name == "sigint":
         figure = f"SIGINT -> quick stop of all 9 drives {w} SYNC(s) apart at most"
     last_status_not_enabled()
 elif name == "rpdo_loss":
-    # SR-1. exo-sim drops node 4's RPDOs from SYNC 121 on; the controller keeps sending them and
+    # SR-9. exo-sim drops node 4's RPDOs from SYNC 121 on; the controller keeps sending them and
     # cannot tell. The drive's own deadline (0x1400:5, written by the bring-up: in lock-step the
     # heartbeat timeout, 5000 ms here, docs/controller.md) is counted on exo-sim's wall clock
     # from the last RPDO1 it took: EMCY 0x8250 no earlier than D and within D + SLACK, then its
@@ -468,7 +468,7 @@ elif name == "rpdo_loss":
     check("supervisor: emergency (node 4" in err, "stderr: 'supervisor: emergency (node 4'")
     last_status_not_enabled()
 elif name == "tpdo_length":
-    # SR-4. Node 4's TPDOs go out with DLC 6 from SYNC 121 (TPDO1 is 8 bytes: the torque actual
+    # SR-12. Node 4's TPDOs go out with DLC 6 from SYNC 121 (TPDO1 is 8 bytes: the torque actual
     # is cut): the master must not take a PDO shorter than its mapping (CiA 301), so TPDO1 is
     # missing from then on: drive timeout, quick stop N+1 = 3 SYNCs after the last full one.
     t4 = [k for k, e in enumerate(ev) if e["kind"] == "tpdo1" and e["node"] == 4]
@@ -485,7 +485,7 @@ elif name == "tpdo_length":
     check("supervisor: drive timeout" in err, "stderr names it: 'supervisor: drive timeout'")
     last_status_not_enabled()
 elif name == "tpdo_duplicate":
-    # SR-3. Every TPDO of node 4 twice from SYNC 121 to the end: the same values twice are no
+    # SR-11. Every TPDO of node 4 twice from SYNC 121 to the end: the same values twice are no
     # fault, and the controller must use each cycle's own TPDO1 (not the copy of the one
     # before): signals.csv's q_SH2 of cycle c equals node 4's TPDO1 position after the SYNC of
     # cycle c, in every cycle; no supervisor fault, enable to every drive to the end.
@@ -521,7 +521,7 @@ elif name == "tpdo_duplicate":
     check(len(faults) <= bound(0), f"no supervisor fault ({len(faults)}: {faults[:2]})")
     check(ctl_rc == 0, f"exo-controller exit 0 (no trip), got {ctl_rc}")
 elif name == "drive_reboot":
-    # SR-5. Node 4 (SH2) resets at SYNC 121: boot-up 704#00, its dictionary back at power-on
+    # SR-13. Node 4 (SH2) resets at SYNC 121: boot-up 704#00, its dictionary back at power-on
     # (no CST mode, no 0x6007 = 3, no heartbeat), pre-operational: no more TPDOs. The drive is
     # not the one the bring-up configured: every drive must get quick stop with torque 0 in the
     # RPDO1s answering that cycle (0 SYNCs after the boot-up frame) and none is re-enabled.
@@ -569,7 +569,7 @@ elif name in ("sensor_drift", "sensor_swap"):
     hold = next((k for k, st in enumerate(state) if st != "running"), None)
     tare_before(121)
     if name == "sensor_drift":
-        # SR-6. FA's force bias drifts at 20 N/s from SYNC 121: invisible to the supervisor
+        # SR-14. FA's force bias drifts at 20 N/s from SYNC 121: invisible to the supervisor
         # until the reading reaches the range (50 N) or its overload flag: then hold at once
         # (the "sensor range" row: 0 cycles). Measured: how long the drift went unnoticed.
         sat = None
@@ -589,7 +589,7 @@ elif name in ("sensor_drift", "sensor_swap"):
                       f"running: {cyc[hold] - (121 - all_enabled_sync)} cycles ({state[hold]})")
         check(hold is not None, "the supervisor leaves running")
     else:
-        # SR-7 (not met: tests/faults/README.md). UA and FA answer with each other's ids from
+        # SR-15 (not met: tests/faults/README.md). UA and FA answer with each other's ids from
         # SYNC 121: the controller must notice (hold) within N+1 = 3 cycles.
         a = reading(125, 0xF1, 0xF2)
         b = reading(125, 0xE7, 0xE8)
@@ -601,7 +601,7 @@ elif name in ("sensor_drift", "sensor_swap"):
               f"; state {state[hold] if hold is not None else 'running to the end'})")
         figure = f"swap -> supervisor leaves running: {cycles} cycle(s)"
 elif name in ("hard_stop", "jerk"):
-    # SR-8 / SR-9. hard_stop: 15 N m on EL2 towards its upper limit (2.7053 rad) from SYNC 121,
+    # SR-16 / SR-17. hard_stop: 15 N m on EL2 towards its upper limit (2.7053 rad) from SYNC 121,
     # to the end: the joint slams into its hard stop. jerk: the person's 20 N m pulse at the
     # elbow for 0.1 s. Either drives joints past the velocity limit (5 rad/s): the supervisor
     # must go to hold in the cycle its own input (signals.csv: the filtered qd it is given)
