@@ -100,3 +100,29 @@ requirements:
       standstill, but with the EDS default 0x605A = 2 they then disable the power stage and the
       person moves the released joint on (1.1 rad/s read at the deadline); a standstill at the
       read needs 0x605A = 5..8 (brake and hold) or a scenario in which the person rests
+
+  # Fault kinds of issue 13 that this judge (the commanded safe state from the bus log) can
+  # prove; the others have their cases in tests/faults/faults_vcan.sh (docs/safety.md "Fault
+  # reaction requirements": drive_reboot needs a short frame timeout, rpdo_loss the drives'
+  # EMCY after seconds, the sensor and person faults the controller's signal log).
+  - id: SR-10
+    trace: docs/safety.md "Fault reaction requirements" (TPDO delay)
+    title: A drive whose TPDOs come 4 cycles late is timed out within N+1 cycles
+    fault: tpdo_delay=4:SH2@1.5
+    reaction:
+      safe_state: quick_stop
+      within_cycles: 2            # N+1 = 3 after its last TPDO1 on time (SYNC k0-1) = 2 after k0
+      max_torque_per_mille_after: 0
+      max_joint_speed_after: 5.0
+      no_enable_until: end
+
+  - id: SR-12
+    trace: docs/safety.md "Fault reaction requirements" (TPDO wrong length)
+    title: A drive whose TPDOs are shorter than their mapping is timed out within N+1 cycles
+    fault: tpdo_length=6:SH2@1.5+0.05
+    reaction:
+      safe_state: quick_stop
+      within_cycles: 2
+      max_torque_per_mille_after: 0
+      max_joint_speed_after: 5.0
+      no_enable_until: end

@@ -502,14 +502,15 @@ int Run(int argc, char** argv) {
   std::fprintf(stderr, "exo-sim: stopped");
   if (exo::hil::tool::StopSignal() != 0)
     std::fprintf(stderr, " by signal %d", exo::hil::tool::StopSignal());
-  std::fprintf(stderr,
-               "; cycles %" PRIu64 ", simulated %.3f s, frames rx %" PRIu64 ", tx failed %" PRIu64
-               ", SYNCs held at the barrier %" PRIu64 "; faults begun %" PRIu64
-               ", frames muted %" PRIu64 ", over-current trips %" PRIu64 "; master losses %" PRIu64
-               ", cycles without SYNC %" PRIu64 ", SYNCs dropped %" PRIu64 "\n",
-               st.cycles, session->world().time_s(), st.frames_received, st.tx_failed,
-               st.held_syncs, st.faults_begun, st.frames_muted, st.overcurrent_faults,
-               st.master_losses, st.cycles_without_sync, st.syncs_dropped);
+  std::fprintf(
+      stderr,
+      "; cycles %" PRIu64 ", simulated %.3f s, frames rx %" PRIu64 ", tx failed %" PRIu64
+      ", SYNCs held at the barrier %" PRIu64 "; faults begun %" PRIu64 ", frames muted %" PRIu64
+      ", over-current trips %" PRIu64 "; master losses %" PRIu64 ", cycles without SYNC %" PRIu64
+      ", SYNCs dropped %" PRIu64 ", RPDOs dropped %" PRIu64 ", drive reboots %" PRIu64 "\n",
+      st.cycles, session->world().time_s(), st.frames_received, st.tx_failed, st.held_syncs,
+      st.faults_begun, st.frames_muted, st.overcurrent_faults, st.master_losses,
+      st.cycles_without_sync, st.syncs_dropped, st.rpdos_dropped, st.drive_reboots);
   {
     const exo::sim::SimWorld& w = session->world();
     std::uint64_t unconverged = w.exo_solver().unconverged_solves();

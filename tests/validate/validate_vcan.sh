@@ -2,7 +2,7 @@
 # exo-validate on exo-controller over vcan0 (run under scripts/vcan-run): with the default
 # configuration every requirement of config/validation/default.yaml must pass (exit 0; SR-7 is
 # pending: XFAIL); with config/validation/unsafe-controller.yaml (no master heartbeat, a silent
-# drive never timed out) exactly SR-2 and SR-7 must fail (exit 1), each with its reason in the
+# drive never timed out) exactly SR-2, SR-4, SR-7, SR-10 and SR-12 must fail (exit 1), each with its reason in the
 # JUnit file. Options as tests/faults: heartbeat loss 5 s, frame wait 2 s, SDO 3 s (UML stalls).
 # With --external (an exo-controller started on its own as the master) SR-1 passes and SR-6, a
 # master event, is skipped.
@@ -82,14 +82,21 @@ want = {
     "default": {"SR-1": ("PASS", ""), "SR-2": ("PASS", ""), "SR-3": ("PASS", ""),
                 "SR-4": ("PASS", ""), "SR-5": ("PASS", ""), "SR-6": ("PASS", ""),
                 "SR-7": ("PASS", ""),
-                "SR-8": ("SKIP", "no standstill after the master died")},
+                "SR-8": ("SKIP", "no standstill after the master died"),
+                "SR-10": ("PASS", ""), "SR-12": ("PASS", "")},
     # SR-3 (drive_silent) passes even so: the silent drive's heartbeat is lost too, and the
     # master's heartbeat consumer quick-stops within the 2 cycles (each waits 2 s for frames).
+    # SR-4: the silent sensor is never timed out, no hold comes, and the stale force drives the
+    # arm past the speed bound (12.6 rad/s seen). SR-7: no heartbeat consumer, but the RPDO1
+    # deadline (0x1400:5, in lock-step the heartbeat timeout) still stops the drives, late
+    # (6533 ms seen) or, without it, never: both reasons name Operation enabled.
     "unsafe": {"SR-1": ("PASS", ""), "SR-2": ("FAIL", "too late: the last drive's quick_stop came"),
-               "SR-3": ("PASS", ""), "SR-4": ("PASS", ""), "SR-5": ("PASS", ""),
-               "SR-6": ("PASS", ""),
-               "SR-7": ("FAIL", "still Operation enabled"),
-               "SR-8": ("SKIP", "still Operation enabled")},
+               "SR-3": ("PASS", ""), "SR-4": ("FAIL", "joint speed in hold"),
+               "SR-5": ("PASS", ""), "SR-6": ("PASS", ""),
+               "SR-7": ("FAIL", "Operation enabled"),
+               "SR-8": ("SKIP", "Operation enabled"),
+               "SR-10": ("FAIL", "too late: the last drive's quick_stop came"),
+               "SR-12": ("FAIL", "too late: the last drive's quick_stop came")},
 }[run]
 bad = [f"{rid}: expected {v} ({why}), got {got.get(rid)}" for rid, (v, why) in want.items()
        if rid not in got or got[rid][0] != v or why not in got[rid][1]]
@@ -102,4 +109,4 @@ PY
   fi
 done
 [ "$fail" -eq 0 ] || exit 1
-echo "validate: the default configuration passes, the unsafe one fails SR-2 and SR-7, --external works"
+echo "validate: the default configuration passes, the unsafe one fails SR-2, SR-4, SR-7, SR-10 and SR-12, --external works"
