@@ -1070,7 +1070,6 @@ TEST(SimFaultTest, JerkIsThePersonsTorquePulseAtTheElbow) {
 }  // namespace
 }  // namespace exo::sim::devices
 
-
 namespace exo::sim::devices {
 namespace {
 
