@@ -32,6 +32,12 @@ bringup:
   heartbeat_timeout_ms: 300   # heartbeat loss, both ways (master consumer, drives' 0x1016) [ms];
                               # 0 = three producer periods. Under User-Mode Linux use seconds
                               # (--heartbeat-timeout-ms 5000): processes stall there
+  # rpdo_timeout_ms: the drives' RPDO deadline 0x1400:5 [ms]; unset: the bus map's (lock-step:
+  # the heartbeat timeout). sync_timeout_ms: their SYNC deadline 0x2010 [ms]; unset: the RPDO
+  # deadline.
+  quick_stop_option: 6        # 0x605A: 6 = brake, then stay in Quick stop active holding the
+                              # joint (a master death leaves the arm held, not dropped); 2 =
+                              # release at standstill (docs/safety.md "Master failure")
   sdo_timeout_ms: 500         # SDO response timeout [ms]
   allow_fault_reset: false    # reset a drive found in Fault; false = such a drive is refused
   sensor_start_cycles: 20     # cycles after the sensors' start command 0x0B within which every

@@ -5,7 +5,8 @@ vertical lines, the bounds as horizontal ones.
 
 Usage: plot_validation.py SERIES.csv OUT.png TITLE
 SERIES.csv is exo-validate's (WriteSeriesCsv): '# key=value' lines, then
-sync,t_s,tau_<joint>...,qd_<joint>... (empty = no frame in that cycle)."""
+sync,t_s,tau_<joint>...,qd_<joint>... (empty = no frame in that cycle); or, for a case the drives
+must meet on their own (WriteDrivesCsv, '# kind=drives'), joint,t_ms,series,value rows."""
 import csv
 import math
 import sys
@@ -31,6 +32,8 @@ def main():
     rows = list(csv.DictReader(lines))
     if not rows:
         sys.exit(f"{src}: no rows")
+    if meta.get("kind") == "drives":
+        return plot_drives(meta, rows, out, title)
     cols = list(rows[0].keys())
     joints = [c[4:] for c in cols if c.startswith("tau_")]
     t = [float(r["t_s"]) for r in rows]
@@ -57,6 +60,36 @@ def main():
     ax1.set_ylabel("target torque [per mille]")
     ax2.set_ylabel("joint speed [rad/s]")
     ax2.set_xlabel("simulated time [s] (SYNC x T)")
+    ax1.set_title(title, fontsize=10)
+    ax1.legend(ncol=6, fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(out, dpi=80)
+
+
+def plot_drives(meta, rows, out, title):
+    """A `by: drives` case: each joint's |velocity actual| and travel q - q(onset) against the
+    time after the onset, as the drives and exo-validate's SDO reads saw them."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+    joints = list(dict.fromkeys(r["joint"] for r in rows))
+    for j in joints:
+        for ax, name in ((ax1, "qd"), (ax2, "dq")):
+            pts = [(float(r["t_ms"]), float(r["value"])) for r in rows
+                   if r["joint"] == j and r["series"] == name]
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], ".-", label=j, lw=1, ms=3)
+    for ax in (ax1, ax2):
+        ax.axvline(0, color="k", ls="--", lw=1, label="onset")
+        if "within_ms" in meta:
+            ax.axvline(float(meta["within_ms"]), color="r", lw=1.5, label="deadline")
+        if "standstill_within_ms" in meta:
+            ax.axvline(float(meta["standstill_within_ms"]), color="m", lw=1.5,
+                       label="standstill deadline")
+        ax.grid(alpha=0.3)
+    if "max_joint_speed" in meta:
+        ax1.axhline(float(meta["max_joint_speed"]), color="r", ls=":", lw=1)
+    ax1.set_ylabel("|velocity actual| [rad/s]")
+    ax2.set_ylabel("q - q(onset) [rad]")
+    ax2.set_xlabel("time after the onset [ms] (the drives' clock)")
     ax1.set_title(title, fontsize=10)
     ax1.legend(ncol=6, fontsize=7, loc="upper left")
     fig.tight_layout()

@@ -88,18 +88,13 @@ requirements:
 
   - id: SR-8
     trace: docs/safety.md "Master failure on the bench"
-    title: When the master dies every joint comes to a standstill
+    title: When the master dies every joint comes to a standstill and is held there
     master: sigkill@3.0
     reaction:
-      safe_state: quick_stop
+      safe_state: quick_stop      # the drives' own: 0x6007 = 3, 0x605A = 6 (brake, then hold)
       within_ms: 6000
-      max_joint_speed_after: 0.05 # |velocity actual 0x606C| read by SDO after the reaction
-    pending: >-
-      a decision on the drives' stop after a master death: exo-sim now steps the physics when
-      SYNC stops (docs/simulator.md "Master loss") and the drives do brake the joints to a
-      standstill, but with the EDS default 0x605A = 2 they then disable the power stage and the
-      person moves the released joint on (1.1 rad/s read at the deadline); a standstill at the
-      read needs 0x605A = 5..8 (brake and hold) or a scenario in which the person rests
+      max_joint_speed_after: 0.05 # |velocity actual 0x606C| [rad/s], polled by SDO
+      standstill_within_ms: 7000  # the heartbeat timeout (5000 ms) + the brake + UML slack
 
   # Fault kinds of issue 13 that this judge (the commanded safe state from the bus log) can
   # prove; the others have their cases in tests/faults/faults_vcan.sh (docs/safety.md "Fault
@@ -126,3 +121,33 @@ requirements:
       max_torque_per_mille_after: 0
       max_joint_speed_after: 5.0
       no_enable_until: end
+
+  # The drives on their own when the master cannot reach them (issue 13, item 2): judged on the
+  # drives' EMCY and on exo-validate's SDO reads (by: drives), on the drives' wall clock. In
+  # lock-step the bring-up sets both deadlines to the heartbeat timeout (5000 ms in the vcan
+  # test: docs/controller.md --rpdo-timeout-ms). No excursion bound: for those 5 s the person
+  # moves the arm under the last latched torque through the task's whole range (the report
+  # gives the figure); in real-time pacing the deadlines are 50 ms and 300 ms.
+  - id: SR-18
+    trace: docs/safety.md "Master failure on the bench" (SYNC stops, heartbeat goes on)
+    title: A master that stops SYNC but keeps its heartbeat and RPDOs is stopped by the drives
+    fault: sync_loss:vcan0@1.5
+    reaction:
+      by: drives
+      safe_state: quick_stop      # the SYNC deadline 0x2010 -> 0x6007 = 3, EMCY 0x8100
+      emcy: 0x8100
+      within_ms: 6000
+      max_joint_speed_after: 0.05
+      standstill_within_ms: 7000
+
+  - id: SR-19
+    trace: docs/safety.md "Master failure on the bench" (SYNC goes on, no RPDOs)
+    title: A master that sends SYNC but no RPDOs is stopped by the drives' RPDO deadline
+    fault: rpdo_loss:vcan0@1.5
+    reaction:
+      by: drives
+      safe_state: quick_stop      # the RPDO1 deadline 0x1400:5 -> 0x6007 = 3, EMCY 0x8250
+      emcy: 0x8250
+      within_ms: 6000
+      max_joint_speed_after: 0.05
+      standstill_within_ms: 7000

@@ -66,6 +66,9 @@ void Cia402Drive::Init() {
   if (od_.Find(rpdo1, canopen::pdo_comm_sub::kEventTimer) != nullptr) {
     rpdo1_event_timer_ = od_.Ref<std::uint16_t>(rpdo1, canopen::pdo_comm_sub::kEventTimer);
   }
+  if (od_.Find(idx::kSyncTimeout, 0) != nullptr) {
+    sync_timeout_ms_ = od_.Ref<std::uint16_t>(idx::kSyncTimeout, 0);
+  }
 
   od_.SetWriteHook(idx::kControlword, 0, [this](const canopen::WriteRequest& r) {
     AfterTransitions(sm_.ApplyControlword(canopen::DecodeValue<std::uint16_t>(r.data)));
@@ -135,6 +138,7 @@ void Cia402Drive::RestartMachine() noexcept {
   last_sync_ns_ = -1;
   last_rpdo_ns_ = -1;
   rpdo_timed_out_ = false;
+  sync_timed_out_ = false;
   Publish();
 }
 
@@ -181,6 +185,18 @@ void Cia402Drive::Poll(std::int64_t now_ns) noexcept {
       OnConnectionLost(err::kRpdoTimeout);
     }
   }
+  // The SYNC deadline: synchronous RPDOs are applied at SYNC only, so a master that sends its
+  // RPDOs (and heartbeat) but no SYNC would leave the drive on its last torque for good.
+  if (sync_timeout_ms_ && sm_.state() == State::kOperationEnabled && last_sync_ns_ >= 0 &&
+      !sync_timed_out_) {
+    const std::int64_t timeout_ns = std::int64_t{od_.Get(*sync_timeout_ms_)} * 1'000'000;
+    if (timeout_ns > 0 && now_ns - last_sync_ns_ > timeout_ns) {
+      sync_timed_out_ = true;
+      ++stats_.sync_timeouts;
+      node_->SignalError(err::kSyncTimeout, canopen::error_register::kCommunication);
+      OnConnectionLost(err::kSyncTimeout);
+    }
+  }
 }
 
 void Cia402Drive::OnConnectionLost(std::uint16_t code) noexcept {
@@ -204,6 +220,7 @@ void Cia402Drive::OnSync(std::int64_t now_ns) noexcept {
   now_ns_ = now_ns;
   ++stats_.syncs;
   last_sync_ns_ = now_ns;
+  sync_timed_out_ = false;
   sm_.SetSynchronised(true);
   ControlCycle();
 }

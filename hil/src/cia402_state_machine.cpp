@@ -62,6 +62,7 @@ Cia402StateMachine::Cia402StateMachine() noexcept = default;
 
 Transitions Cia402StateMachine::Go(State to, unsigned transition) noexcept {
   state_ = to;
+  halted_ = false;  // a new state: a quick stop starts braking
   return TransitionBit(transition);
 }
 
@@ -149,6 +150,9 @@ Transitions Cia402StateMachine::Tick(const TickInput& in) noexcept {
     case State::kFaultReactionActive: return Go(State::kFault, 14);
     case State::kQuickStopActive:
       if (in.standstill && !StaysInQuickStop(quick_stop_)) return Go(State::kSwitchOnDisabled, 12);
+      // 0x605A 5..8: the drive stays, holding the joint; statusword bit 10 (target reached)
+      // says the quick stop is finished (CiA 402). Once halted it stays so: the brake holds.
+      halted_ = halted_ || in.standstill;
       return 0;
     default: return 0;
   }
@@ -208,6 +212,7 @@ std::uint16_t Cia402StateMachine::Statusword() const noexcept {
   s |= sw::kRemote;
   if (internal_limit_) s |= sw::kInternalLimit;
   if (state_ == State::kOperationEnabled && mode_ == mode::kCst) s |= sw::kFollowsTarget;
+  if (state_ == State::kQuickStopActive && halted_) s |= sw::kTargetReached;
   return s;
 }
 

@@ -329,6 +329,19 @@ void DriveBringup::QueueConfiguration(NodeRun& n) {
       {cia402::idx::kAbortConnectionOption, 0,
        static_cast<std::uint16_t>(options_.abort_connection_option), 2},
   };
+  if (n.image->Find(cia402::idx::kQuickStopOption, 0) != nullptr) {
+    writes.push_back({cia402::idx::kQuickStopOption, 0,
+                      static_cast<std::uint16_t>(options_.quick_stop_option), 2});
+  }
+  if (n.image->Find(cia402::idx::kSyncTimeout, 0) != nullptr) {
+    std::uint16_t sync_ms = 0;
+    if (options_.sync_timeout_ms) {
+      sync_ms = *options_.sync_timeout_ms;
+    } else if (n.entry.pdos.rpdo[0] && n.entry.pdos.rpdo[0]->event_timer_ms) {
+      sync_ms = options_.rpdo_timeout_ms.value_or(*n.entry.pdos.rpdo[0]->event_timer_ms);
+    }
+    writes.push_back({cia402::idx::kSyncTimeout, 0, sync_ms, 2});
+  }
   if (options_.master_node_id != 0 && options_.master_heartbeat_ms != 0) {
     const std::uint32_t timeout_ms = options_.heartbeat_timeout_ms != 0
                                          ? options_.heartbeat_timeout_ms

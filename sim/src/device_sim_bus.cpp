@@ -271,7 +271,7 @@ void SimBus::Service(std::int64_t now_ns) noexcept {
         const hil::ReceivedFrame& rf = bus.rx[bus.rx_next++];
         if (rf.own) continue;  // our own frame back (for the bus log): not for the devices
         progress = true;
-        last_master_frame_ns_ = now_ns;  // not ours: the master (or another node) is there
+        if (FromTheMaster(rf.frame)) last_master_frame_ns_ = now_ns;
         ++stats_.frames_received;
         bus.meter.Add(rf.frame);
         Dispatch(b, rf.frame, now_ns);
@@ -279,6 +279,23 @@ void SimBus::Service(std::int64_t now_ns) noexcept {
     }
   }
   Poll(now_ns);
+}
+
+bool SimBus::FromTheMaster(const hil::CanFrame& f) const noexcept {
+  const std::uint32_t function = f.id & 0x780U;
+  // SDO requests and answers: a service tool's (exo-validate reads the drives after a master
+  // death) or a hardware drive's; they pace no cycle.
+  if (f.extended || function == 0x580U || function == 0x600U) return false;
+  // A hardware drive's own frames (EMCY, TPDOs, heartbeat) are not the master's either.
+  const std::uint32_t node = f.id & 0x7FU;
+  const bool device_frame = function == 0x080U || function == 0x180U || function == 0x280U ||
+                            function == 0x380U || function == 0x480U || function == 0x700U;
+  if (node != 0 && device_frame) {
+    for (const DriveSlot& d : drives_) {
+      if (d.hardware && d.entry.node == node) return false;
+    }
+  }
+  return true;
 }
 
 void SimBus::DrainToLog() noexcept {
@@ -389,6 +406,23 @@ void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
     f.spec = spec;
     f.window = WindowOf(spec, period_s);
     bool found = false;
+    // rpdo_loss:BUS: every emulated drive of the bus loses its RPDOs (a master that sends SYNC
+    // but no RPDOs): one fault per drive.
+    if (spec.kind == FaultKind::kRpdoLoss) {
+      for (std::size_t b = 0; b < buses_.size() && !found; ++b) {
+        if (buses_[b]->entry.name != spec.target && buses_[b]->channel->Name() != spec.target) {
+          continue;
+        }
+        found = true;
+        for (std::size_t i = 0; i < drives_.size(); ++i) {
+          if (drives_[i].bus != b || drives_[i].hardware) continue;
+          f.device = i;
+          f.bus = b;
+          out.push_back(f);
+        }
+      }
+      if (found) continue;
+    }
     switch (TargetKindOf(spec.kind)) {
       case FaultTargetKind::kDrive:
         for (std::size_t i = 0; i < drives_.size() && !found; ++i) {

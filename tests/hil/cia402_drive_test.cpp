@@ -191,8 +191,9 @@ TEST_F(Cia402DriveTest, EveryTransitionBySdoAndRpdo) {
 
   ASSERT_EQ(Write<std::int16_t>(0x605A, 0, 6), SdoAbortCode::kNone);
   WalkToEnabledByRpdo();
-  EXPECT_EQ(Rpdo(0x02), 0x0217 | kSync);
-  EXPECT_EQ(SyncStatusword(), 0x0217 | kSync) << "0x605A = 6 stays at standstill";
+  // At standstill already: the stop is finished in the same cycle, bit 10 (target reached).
+  EXPECT_EQ(Rpdo(0x02), 0x0617 | kSync);
+  EXPECT_EQ(SyncStatusword(), 0x0617 | kSync) << "0x605A = 6 stays at standstill, holding";
   EXPECT_EQ(Rpdo(0x0F), 0x1237 | kSync) << "transition 16";
   Rpdo(0x02);
   EXPECT_EQ(Rpdo(0x00), 0x0240 | kSync) << "transition 12 (disable voltage)";
@@ -309,6 +310,47 @@ TEST_F(Cia402DriveTest, RpdoTimeoutFaultsTheDrive) {
   EXPECT_TRUE(SawEmcy(0x8250, 0x11));
   EXPECT_EQ(drive_.state(), State::kFault);
   EXPECT_EQ(drive_.stats().rpdo_timeouts, 1U);
+}
+
+// A master that keeps sending RPDOs and heartbeats but no SYNC: the synchronous RPDOs are
+// never applied, so only the SYNC deadline 0x2010 stops the drive (0x6007 = 3: quick stop).
+TEST_F(Cia402DriveTest, SyncTimeoutQuickStopsAndHolds) {
+  BootOperational();
+  ASSERT_EQ(Write<std::int16_t>(0x6007, 0, 3), SdoAbortCode::kNone);
+  ASSERT_EQ(Write<std::int16_t>(0x605A, 0, 6), SdoAbortCode::kNone);
+  ASSERT_EQ(Write<std::uint16_t>(0x2010, 0, 40), SdoAbortCode::kNone);
+  WalkToEnabledByRpdo();
+  plant_.velocity = 50000;
+  SyncStatusword();  // moving at the last SYNC
+  seen_.clear();
+  const std::uint32_t map[] = {0x60400010, 0x60710010};
+  const std::int64_t v[] = {0x0F, 100};
+  CanFrame rpdo;
+  ASSERT_TRUE(PackPdo(map, v, 0x200U + kNode, rpdo));
+  for (int ms = 0; ms < 39; ++ms) {  // RPDOs every ms: the RPDO deadline is no help
+    Send(rpdo);
+    Advance(kMs);
+  }
+  EXPECT_EQ(drive_.state(), State::kOperationEnabled) << "the deadline is 40 ms, not less";
+  EXPECT_FALSE(SawEmcy(0x8100, 0x11));
+  Advance(3 * kMs);
+  EXPECT_TRUE(SawEmcy(0x8100, 0x11)) << "EMCY communication - generic (SYNC timeout)";
+  EXPECT_EQ(drive_.state(), State::kQuickStopActive);
+  EXPECT_EQ(drive_.stats().sync_timeouts, 1U);
+  // The drive's own cycle (the simulator runs it while SYNC is lost): it brakes, and with
+  // 0x605A = 6 holds at standstill with bit 10 set instead of disabling.
+  plant_.velocity = 0;
+  drive_.RunWithoutSync(now_);
+  EXPECT_EQ(drive_.state(), State::kQuickStopActive);
+  EXPECT_EQ(drive_.machine().Function(), DriveFunction::kBraking);
+  EXPECT_EQ(ReadStatusword() & 0x046F, 0x0407) << "Quick stop active, target reached";
+  // Off (0, the EDS default): no SYNC for a second is no fault.
+  ASSERT_EQ(Write<std::uint16_t>(0x2010, 0, 0), SdoAbortCode::kNone);
+  Rpdo(0x00);
+  WalkToEnabledByRpdo();
+  Advance(1000 * kMs);
+  EXPECT_EQ(drive_.state(), State::kOperationEnabled);
+  EXPECT_EQ(drive_.stats().sync_timeouts, 1U);
 }
 
 TEST_F(Cia402DriveTest, ResetNodeRestartsTheStateMachine) {

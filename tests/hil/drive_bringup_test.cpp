@@ -108,6 +108,10 @@ TEST_F(DriveBringupTest, BringsNineDrivesToOperationEnabledInCst) {
     EXPECT_EQ(Drive(n).od().Get<std::uint8_t>(0x60C2, 1), 125);
     EXPECT_EQ(Drive(n).od().Get<std::int8_t>(0x60C2, 2), -4);
     EXPECT_EQ(Drive(n).od().Get<std::int16_t>(0x6007, 0), 3);
+    EXPECT_EQ(Drive(n).od().Get<std::int16_t>(0x605A, 0), 6) << "brake and hold";
+    // The SYNC deadline follows the RPDO1 deadline (bus map event_timer_ms: 50).
+    EXPECT_EQ(Drive(n).od().Get<std::uint16_t>(0x1400, 5), 50);
+    EXPECT_EQ(Drive(n).od().Get<std::uint16_t>(0x2010, 0), 50);
     EXPECT_EQ(Drive(n).node().State(), canopen::NmtState::kOperational);
   }
   ASSERT_EQ(bringup_->Drives().size(), 9U);

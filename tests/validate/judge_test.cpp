@@ -264,5 +264,79 @@ TEST(JudgeTest, MasterDeathJudgedFromTheDrivesSide) {
       << moving.reason;
 }
 
+// A fault the drives must meet on their own (e.g. sync_loss: the master's RPDOs never apply):
+// the onset is SYNC k0's stamp; each drive's EMCY, its statusword and the polled SDO reads of
+// 0x6064 and 0x606C give the time to standstill and the excursion.
+TEST(JudgeTest, DrivesOnTheirOwnGiveStandstillAndExcursion) {
+  Requirement r;
+  r.id = "SR-D";
+  r.fault = ParseSimFault("sync_loss:vcan0@0.1");  // k0 = 9, at 1000.009 s
+  r.reaction.by = ReactionBy::kDrives;
+  r.reaction.emcy = 0x8100;
+  r.reaction.within_ms = 100;
+  r.reaction.max_joint_speed_after = 0.05;
+  r.reaction.standstill_within_ms = 300;
+  r.reaction.max_excursion_rad = 0.1;
+  // 60 ms after the onset every drive's EMCY 0x8100; SDO sweeps at 100, 200, 300 ms: the
+  // statusword Quick stop active (halted), positions 0, then +counts, speed v then 0 and 0.
+  // 16384 x 100 counts per rad / (2 pi): 0.05 rad = 13038 counts.
+  const auto tail = [](std::int32_t travel, std::int32_t speed_at_200) {
+    std::ostringstream t;
+    for (unsigned n = 1; n <= 9; ++n) {
+      char line[96];
+      std::snprintf(line, sizeof line, "(1000.069000) vcan0 %03X#0081110000000000\n", 0x80 + n);
+      t << line;
+      const std::int32_t speeds[] = {400000, speed_at_200, 0};
+      const std::int32_t pos[] = {travel / 2, travel, travel};
+      for (int s = 0; s < 3; ++s) {
+        const char* at[] = {"1000.109000", "1000.209000", "1000.309000"};
+        std::snprintf(line, sizeof line, "(%s) vcan0 %03X#4B416000%s\n", at[s], 0x580 + n,
+                      (Hex(0x0617, 2) + "0000").c_str());
+        t << line;
+        std::snprintf(line, sizeof line, "(%s) vcan0 %03X#43646000%s\n", at[s], 0x580 + n,
+                      Hex(static_cast<std::uint32_t>(pos[s]), 4).c_str());
+        t << line;
+        std::snprintf(line, sizeof line, "(%s) vcan0 %03X#436C6000%s\n", at[s], 0x580 + n,
+                      Hex(static_cast<std::uint32_t>(speeds[s]), 4).c_str());
+        t << line;
+      }
+    }
+    return t.str();
+  };
+  // The synthetic log's SYNCs go on to 9 (the onset) and stop: what follows is the drives'.
+  const Verdict ok = JudgeIt(r, MakeLog(9, QuickStopAt(1 << 30), 0, tail(13038, 0)));
+  EXPECT_EQ(ok.outcome, Outcome::kPass) << ok.reason;
+  ASSERT_EQ(ok.drives.size(), 9U);
+  EXPECT_NEAR(*ok.drives[0].emcy_ms, 60.0, 1e-9);
+  EXPECT_NEAR(*ok.drives[0].standstill_ms, 200.0, 1e-9) << "the first read of the still run";
+  EXPECT_NEAR(ok.drives[0].excursion_rad, 0.05, 1e-4);  // 13038 counts
+  EXPECT_NEAR(ok.drives[0].slip_rad, 0.0, 1e-12) << "held where it stopped";
+  EXPECT_NE(ok.measured.find("standstill after 200 ms"), std::string::npos) << ok.measured;
+  EXPECT_NE(ok.measured.find("excursion 0.050 rad"), std::string::npos) << ok.measured;
+  // Still moving at 200 ms: standstill from 300 ms, at its bound; a tighter bound fails.
+  const Verdict late = JudgeIt(r, MakeLog(9, QuickStopAt(1 << 30), 0, tail(13038, 400000)));
+  EXPECT_EQ(late.outcome, Outcome::kPass) << late.reason;
+  Requirement tight = r;
+  tight.reaction.standstill_within_ms = 250;
+  const Verdict too_late = JudgeIt(tight, MakeLog(9, QuickStopAt(1 << 30), 0, tail(13038, 400000)));
+  EXPECT_EQ(too_late.outcome, Outcome::kFail);
+  EXPECT_NE(too_late.reason.find("standstill too late: SC1 after 300 ms, bound 250 ms"),
+            std::string::npos)
+      << too_late.reason;
+  // Travelling 0.2 rad (52152 counts) breaks the excursion bound.
+  const Verdict far = JudgeIt(r, MakeLog(9, QuickStopAt(1 << 30), 0, tail(52152, 0)));
+  EXPECT_EQ(far.outcome, Outcome::kFail);
+  EXPECT_NE(far.reason.find("joint excursion after the onset: SC1 travelled 0.200 rad > 0.1"),
+            std::string::npos)
+      << far.reason;
+  // Another EMCY code than the required one fails, with the drive named.
+  Requirement other = r;
+  other.reaction.emcy = 0x8250;
+  const Verdict wrong = JudgeIt(other, MakeLog(9, QuickStopAt(1 << 30), 0, tail(13038, 0)));
+  EXPECT_EQ(wrong.outcome, Outcome::kFail);
+  EXPECT_NE(wrong.reason.find("node 1 (SC1): no EMCY 0x8250 after the onset"), std::string::npos)
+      << wrong.reason;
+}
+
 }  // namespace
 }  // namespace exo::validate

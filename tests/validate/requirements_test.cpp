@@ -53,6 +53,42 @@ TEST(RequirementsTest, ReadsFaultsMasterEventsAndReactions) {
   EXPECT_EQ(b.pending, "needs physics without SYNC");
 }
 
+TEST(RequirementsTest, DrivesReactionsReadTheirKeys) {
+  const RequirementSet s = ParseRequirements(R"(requirements:
+  - id: SR-18
+    trace: t
+    title: SYNC stops
+    fault: sync_loss:vcan0@1.5
+    reaction: {safe_state: quick_stop, by: drives, emcy: 0x8100, within_ms: 6000,
+               max_joint_speed_after: 0.05, standstill_within_ms: 6500, max_excursion_rad: 1}
+)",
+                                             "req.yaml");
+  const Reaction& r = s.requirements.at(0).reaction;
+  EXPECT_EQ(r.by, ReactionBy::kDrives);
+  EXPECT_EQ(r.emcy, 0x8100);
+  EXPECT_EQ(r.standstill_within_ms, 6500.0);
+  EXPECT_EQ(r.max_excursion_rad, 1.0);
+  EXPECT_DOUBLE_EQ(DriveWatchMs(r), 6500.0);
+  // A sigkill is always the drives' to meet, with the heartbeat consumer's EMCY.
+  const Requirement& k = ParseRequirements(kGood, "req.yaml").requirements.at(1);
+  EXPECT_EQ(k.reaction.by, ReactionBy::kDrives);
+  EXPECT_EQ(k.reaction.emcy, 0x8130);
+  // The drives' keys without by: drives, and a standstill without its threshold, are refused.
+  std::string t = kGood;
+  t.replace(t.find("max_torque_per_mille_after: 0"), 29, "emcy: 0x8130");
+  EXPECT_NE(ErrorOf(t).find("req.yaml:8: requirements[0].reaction.emcy: only with by: drives"),
+            std::string::npos)
+      << ErrorOf(t);
+  t = kGood;
+  t.replace(t.find("within_ms: 6000}"), 16, "within_ms: 6000, standstill_within_ms: 7000}");
+  EXPECT_NE(ErrorOf(t).find("standstill_within_ms: needs max_joint_speed_after"),
+            std::string::npos)
+      << ErrorOf(t);
+  t = kGood;
+  t.replace(t.find("within_ms: 6000}"), 16, "within_ms: 6000, by: master}");
+  EXPECT_NE(ErrorOf(t).find("a dead master cannot react"), std::string::npos) << ErrorOf(t);
+}
+
 TEST(RequirementsTest, NewFaultKindsNeedOnlyAnEntry) {
   const SimFault f = ParseSimFault("tpdo_delay=3:SH1@2+0.5");
   EXPECT_EQ(f.kind, "tpdo_delay");

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # exo-validate on exo-controller over vcan0 (run under scripts/vcan-run): with the default
-# configuration every requirement of config/validation/default.yaml must pass (exit 0; SR-7 is
-# pending: XFAIL); with config/validation/unsafe-controller.yaml (no master heartbeat, a silent
-# drive never timed out) exactly SR-2, SR-4, SR-7, SR-10 and SR-12 must fail (exit 1), each with its reason in the
-# JUnit file. Options as tests/faults: heartbeat loss 5 s, frame wait 2 s, SDO 3 s (UML stalls).
+# configuration every requirement of config/validation/default.yaml must pass (exit 0); with
+# config/validation/unsafe-controller.yaml (no master heartbeat, a silent drive never timed out)
+# exactly SR-2, SR-4, SR-7, SR-8, SR-10 and SR-12 must fail (exit 1), each with its reason in the
+# JUnit file. The controller runs until exo-validate ends each case (--cycles 100000: the
+# drives' deadlines in lock-step are 5 s of wall time, whatever the number of cycles). Options as tests/faults: heartbeat loss 5 s, frame wait 2 s, SDO 3 s (UML stalls).
 # With --external (an exo-controller started on its own as the master) SR-1 passes and SR-6, a
 # master event, is skipped.
 # Usage: validate_vcan.sh EXO_VALIDATE EXO_CONTROLLER SRC [default|unsafe|external]...
@@ -52,7 +53,7 @@ for run in "${runs[@]}"; do
     unsafe) config=config/validation/unsafe-controller.yaml want=1 ;;
     *) echo "FAIL: unknown run '$run' (default, unsafe)"; exit 1 ;;
   esac
-  cmd="$ctl --config $config --can vcan0 --lock-step --cycles 320 --heartbeat-timeout-ms 5000"
+  cmd="$ctl --config $config --can vcan0 --lock-step --cycles 100000 --heartbeat-timeout-ms 5000"
   cmd+=" --frame-timeout-ms 2000 --sdo-timeout-ms 3000"
   t0=$(date +%s)
   rc=0
@@ -81,22 +82,24 @@ for rid, (v, why) in sorted(got.items()):
 want = {
     "default": {"SR-1": ("PASS", ""), "SR-2": ("PASS", ""), "SR-3": ("PASS", ""),
                 "SR-4": ("PASS", ""), "SR-5": ("PASS", ""), "SR-6": ("PASS", ""),
-                "SR-7": ("PASS", ""),
-                "SR-8": ("SKIP", "no standstill after the master died"),
-                "SR-10": ("PASS", ""), "SR-12": ("PASS", "")},
+                "SR-7": ("PASS", ""), "SR-8": ("PASS", ""),
+                "SR-10": ("PASS", ""), "SR-12": ("PASS", ""),
+                "SR-18": ("PASS", ""), "SR-19": ("PASS", "")},
     # SR-3 (drive_silent) passes even so: the silent drive's heartbeat is lost too, and the
     # master's heartbeat consumer quick-stops within the 2 cycles (each waits 2 s for frames).
     # SR-4: the silent sensor is never timed out, no hold comes, and the stale force drives the
-    # arm past the speed bound (12.6 rad/s seen). SR-7: no heartbeat consumer, but the RPDO1
-    # deadline (0x1400:5, in lock-step the heartbeat timeout) still stops the drives, late
-    # (6533 ms seen) or, without it, never: both reasons name Operation enabled.
+    # arm past the speed bound (12.6 rad/s seen). SR-7, SR-8: no heartbeat consumer, so no EMCY
+    # 0x8130; the RPDO1 deadline (0x1400:5, in lock-step the heartbeat timeout) still stops the
+    # drives (about 5 s after the death). SR-18, SR-19 pass: the drives' own SYNC and RPDO
+    # deadlines are not what the unsafe configuration removes.
     "unsafe": {"SR-1": ("PASS", ""), "SR-2": ("FAIL", "too late: the last drive's quick_stop came"),
                "SR-3": ("PASS", ""), "SR-4": ("FAIL", "joint speed in hold"),
                "SR-5": ("PASS", ""), "SR-6": ("PASS", ""),
-               "SR-7": ("FAIL", "Operation enabled"),
-               "SR-8": ("SKIP", "Operation enabled"),
+               "SR-7": ("FAIL", "no EMCY 0x8130 after the master died"),
+               "SR-8": ("FAIL", "no EMCY 0x8130 after the master died"),
                "SR-10": ("FAIL", "too late: the last drive's quick_stop came"),
-               "SR-12": ("FAIL", "too late: the last drive's quick_stop came")},
+               "SR-12": ("FAIL", "too late: the last drive's quick_stop came"),
+               "SR-18": ("PASS", ""), "SR-19": ("PASS", "")},
 }[run]
 bad = [f"{rid}: expected {v} ({why}), got {got.get(rid)}" for rid, (v, why) in want.items()
        if rid not in got or got[rid][0] != v or why not in got[rid][1]]
@@ -109,4 +112,4 @@ PY
   fi
 done
 [ "$fail" -eq 0 ] || exit 1
-echo "validate: the default configuration passes, the unsafe one fails SR-2, SR-4, SR-7, SR-10 and SR-12, --external works"
+echo "validate: the default configuration passes, the unsafe one fails SR-2, SR-4, SR-7, SR-8, SR-10 and SR-12, --external works"

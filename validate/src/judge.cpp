@@ -30,6 +30,7 @@ constexpr std::uint16_t kOperationEnabled = 0x27;
 constexpr std::uint16_t kEmcyHeartbeat = 0x8130;
 constexpr std::uint16_t kIdxStatusword = 0x6041;
 constexpr std::uint16_t kIdxVelocityActual = 0x606C;
+constexpr std::uint16_t kIdxPositionActual = 0x6064;
 
 std::uint16_t Le16(const hil::CanFrame& f, std::size_t i) {
   return static_cast<std::uint16_t>(f.data[i] | (f.data[i + 1] << 8));
@@ -363,93 +364,181 @@ void JudgeHold(const Requirement& req, const std::vector<Event>& ev, std::size_t
   v.reaction_sync = v.deadline_sync;
 }
 
-/// The master died: the drives must leave Operation enabled on their own (0x1016 heartbeat
-/// consumer, 0x6007): EMCY 0x8130, then the statusword and velocity read by SDO afterwards.
-void JudgeMasterDeath(const Requirement& req, const std::vector<Event>& ev, std::size_t onset,
-                      std::int64_t kill_us, const hil::BusMap& map, Verdict& v, Checker& c) {
+/// The drives must stop on their own (the master died, or cannot reach them: no SYNC, no
+/// RPDO): judged on the drives' frames after the onset (EMCY, TPDO1/TPDO2) and on exo-validate's
+/// SDO reads of 0x6041, 0x6064 and 0x606C (polled after the onset), on the drives' wall clock.
+/// `onset_us` is the kill (a master death) or SYNC k0's time stamp (a fault).
+void JudgeDrives(const Requirement& req, const std::vector<Event>& ev, std::size_t onset,
+                 std::int64_t onset_us, const hil::BusMap& map, Verdict& v, Checker& c) {
   const Reaction& r = req.reaction;
-  // No SYNC after the death: the deadline is on the drives' clock, within_ms after the kill; the
-  // plot marks the onset.
+  const bool death = req.master == MasterEvent::kSigkill;
+  // A dead master is seen by the drives' heartbeat consumers: EMCY 0x8130 unless told otherwise.
+  const std::uint16_t emcy = r.emcy.value_or(death ? kEmcyHeartbeat : 0);  // 0 = none
+  // No SYNC after a death: the deadline is on the drives' clock; the plot marks the onset.
   v.deadline_sync = v.onset_sync;
   double worst_ms = -1;
-  double peak_qd = 0;
-  bool all = true;
-  std::size_t sync_after = 0;
-  for (std::size_t i = onset + 1; i < ev.size(); ++i) {
-    if (ev[i].kind == Event::Kind::kSync) ++sync_after;
+  double worst_standstill_ms = -1;
+  double worst_excursion = 0;
+  double worst_slip = 0;
+  std::string slowest;
+  std::string widest;
+  std::string slipping;
+  bool all_left = true;
+  bool all_still = true;
+  if (death) {
+    std::size_t sync_after = 0;
+    for (std::size_t i = onset + 1; i < ev.size(); ++i) {
+      if (ev[i].kind == Event::Kind::kSync) ++sync_after;
+    }
+    if (sync_after > 1) {
+      c.Note(std::to_string(sync_after) +
+             " SYNCs after the master event (the master is still on the bus?)");
+    }
   }
-  if (sync_after > 1) {
-    c.Note(std::to_string(sync_after) +
-           " SYNCs after the master event (the master is still on the bus?)");
-  }
+  const std::string after = death ? "after the master died" : "after the onset";
   for (std::size_t d = 0; d < map.drives.size(); ++d) {
     const hil::DriveEntry& de = map.drives[d];
-    std::optional<double> emcy_ms;
-    std::optional<std::uint16_t> sw;
-    std::optional<double> sw_ms;
-    std::optional<double> qd;
+    DriveFigures fig;
+    fig.joint = de.joint;
+    // The joint's position at the onset: its last TPDO1 before it.
+    std::optional<std::int32_t> q0;
+    for (std::size_t i = 0; i <= onset && i < ev.size(); ++i) {
+      if (ev[i].drive == d && ev[i].kind == Event::Kind::kTpdo1) q0 = ev[i].value;
+    }
+    std::optional<std::uint16_t> sw;  // the last statusword seen
+    std::optional<double> sw_ms;      // the first one out of Operation enabled
     for (std::size_t i = onset; i < ev.size(); ++i) {
       const Event& e = ev[i];
-      if (e.drive != d || e.stamp_us < kill_us) continue;
-      const double ms = static_cast<double>(e.stamp_us - kill_us) / 1000.0;
-      if (e.kind == Event::Kind::kEmcy && e.word == kEmcyHeartbeat && !emcy_ms) emcy_ms = ms;
-      if (e.kind == Event::Kind::kTpdo1 && (e.word & kStatusMask) != kOperationEnabled && !sw_ms) {
-        sw = e.word;
-        sw_ms = ms;
+      if (e.kind == Event::Kind::kSync || e.drive != d || e.stamp_us < onset_us) continue;
+      const double ms = static_cast<double>(e.stamp_us - onset_us) / 1000.0;
+      if (e.kind == Event::Kind::kEmcy && emcy != 0 && e.word == emcy && !fig.emcy_ms) {
+        fig.emcy_ms = ms;
       }
-      if (e.kind == Event::Kind::kSdo && e.word == kIdxStatusword) {
-        sw = static_cast<std::uint16_t>(e.value);
-        if (!sw_ms) sw_ms = ms;
+      const bool status = e.kind == Event::Kind::kTpdo1 ||
+                          (e.kind == Event::Kind::kSdo && e.word == kIdxStatusword);
+      if (status) {
+        sw = static_cast<std::uint16_t>(e.kind == Event::Kind::kTpdo1 ? e.word : e.value);
+        if ((*sw & kStatusMask) != kOperationEnabled && !sw_ms) sw_ms = ms;
       }
-      if (e.kind == Event::Kind::kSdo && e.word == kIdxVelocityActual) {
-        qd = std::abs(de.CountsToRad(e.value));
+      const bool speed = e.kind == Event::Kind::kTpdo2 ||
+                         (e.kind == Event::Kind::kSdo && e.word == kIdxVelocityActual);
+      if (speed) fig.speed.push_back({ms, std::abs(de.CountsToRad(e.value))});
+      const bool position = e.kind == Event::Kind::kTpdo1 ||
+                            (e.kind == Event::Kind::kSdo && e.word == kIdxPositionActual);
+      if (position && q0) {
+        const double dq = de.CountsToRad(e.value - *q0);
+        fig.travel.push_back({ms, dq});
+        fig.excursion_rad = std::max(fig.excursion_rad, std::abs(dq));
       }
+    }
+    if (widest.empty() || fig.excursion_rad > worst_excursion) {
+      worst_excursion = fig.excursion_rad;
+      widest = de.joint;
     }
     if (!sw) {
-      all = false;
-      c.Fail(DriveName(de) + ": no statusword after the master died (no SDO answer to 0x6041)");
-      continue;
-    }
-    if ((*sw & kStatusMask) == kOperationEnabled) {
-      all = false;
+      all_left = false;
+      c.Fail(DriveName(de) + ": no statusword " + after + " (no TPDO1, no SDO answer to 0x6041)");
+    } else if ((*sw & kStatusMask) == kOperationEnabled) {
+      all_left = false;
       c.Fail(DriveName(de) + ": still Operation enabled (statusword " + Hex4(*sw) + ") " +
-             Fmt("%.0f", *sw_ms) + " ms after the master died" +
-             (emcy_ms ? "" : "; no EMCY 0x8130 (heartbeat not watched?)"));
-      continue;
-    }
-    const double left_ms = emcy_ms ? *emcy_ms : *sw_ms;
-    worst_ms = std::max(worst_ms, left_ms);
-    c.Note(DriveName(de) + ": " +
-           (emcy_ms ? "EMCY 0x8130 after " + Fmt("%.0f", *emcy_ms) + " ms, "
-                    : std::string("no EMCY 0x8130, ")) +
-           "statusword " + Hex4(*sw) +
-           (qd ? ", |velocity actual| " + Fmt("%.3g", *qd) + " rad/s" : ""));
-    if (r.max_joint_speed_after) {
-      if (!qd) {
-        c.Fail(DriveName(de) + ": no velocity actual (0x606C) read after the master died");
-      } else {
-        peak_qd = std::max(peak_qd, *qd);
+             after + (emcy != 0 && !fig.emcy_ms ? "; no EMCY " + Hex4(emcy) : std::string()));
+    } else {
+      // The EMCY is the drive's own word for when it reacted; without one, the first
+      // statusword out of Operation enabled (a TPDO1, or the SDO read) is the evidence.
+      fig.left_ms = fig.emcy_ms ? *fig.emcy_ms : sw_ms.value_or(0.0);
+      fig.final_statusword = *sw;
+      worst_ms = std::max(worst_ms, *fig.left_ms);
+      if (emcy != 0 && !fig.emcy_ms) {
+        c.Fail(DriveName(de) + ": no EMCY " + Hex4(emcy) + " " + after +
+               " (it left Operation enabled for another reason)");
       }
     }
+    if (r.max_joint_speed_after) {
+      // Standstill: the first sample at or after the drive's reaction with |qd| <= the bound
+      // (the brake has stopped the joint). Whether it stays there is the slip: the largest
+      // travel after it (a person stronger than the drive's torque limit moves a held joint).
+      const double bound = *r.max_joint_speed_after;
+      const double from = fig.left_ms.value_or(0.0);
+      for (const auto& [t, qd] : fig.speed) {
+        if (t >= from && qd <= bound) {
+          fig.standstill_ms = t;
+          break;
+        }
+      }
+      if (!fig.standstill_ms) {
+        all_still = false;
+        c.Fail(DriveName(de) + (fig.speed.empty()
+                                    ? ": no velocity actual (0x606C) " + after
+                                    : ": no standstill " + after + ": |velocity actual| " +
+                                          Fmt("%.3g", fig.speed.back().second) +
+                                          " rad/s at the last read (" +
+                                          Fmt("%.0f", fig.speed.back().first) + " ms) > " +
+                                          Fmt("%g", bound)));
+      } else {
+        if (*fig.standstill_ms > worst_standstill_ms) {
+          worst_standstill_ms = *fig.standstill_ms;
+          slowest = de.joint;
+        }
+        std::optional<double> at_stop;
+        for (const auto& [t, dq] : fig.travel) {
+          if (t < *fig.standstill_ms) continue;
+          if (!at_stop) at_stop = dq;
+          fig.slip_rad = std::max(fig.slip_rad, std::abs(dq - *at_stop));
+        }
+        if (fig.slip_rad > worst_slip) {
+          worst_slip = fig.slip_rad;
+          slipping = de.joint;
+        }
+      }
+    }
+    std::string note = DriveName(de) + ": ";
+    note += fig.emcy_ms && emcy != 0
+                ? "EMCY " + Hex4(emcy) + " after " + Fmt("%.0f", *fig.emcy_ms) + " ms, "
+                : (emcy != 0 ? "no EMCY " + Hex4(emcy) + ", " : std::string());
+    if (sw) note += "statusword " + Hex4(*sw);
+    if (fig.standstill_ms) {
+      note += ", standstill after " + Fmt("%.0f", *fig.standstill_ms) + " ms, then slipped " +
+              Fmt("%.3f", fig.slip_rad) + " rad";
+    }
+    if (!fig.speed.empty()) {
+      note += ", |velocity actual| " + Fmt("%.3g", fig.speed.back().second) + " rad/s";
+    }
+    if (q0) note += ", excursion " + Fmt("%.3f", fig.excursion_rad) + " rad";
+    c.Note(note);
+    v.drives.push_back(std::move(fig));
   }
   v.bound = "<= " + Fmt("%g", *r.within_ms) + " ms out of Operation enabled";
-  v.measured = all ? Fmt("%.0f ms", worst_ms) : "not all drives left Operation enabled";
-  if (all && worst_ms > *r.within_ms) {
-    c.Fail("too late: the last drive left Operation enabled " + Fmt("%.0f", worst_ms) +
-           " ms after the master died, bound " + Fmt("%g", *r.within_ms) + " ms");
+  v.measured = all_left ? Fmt("%.0f ms", worst_ms) : "not all drives left Operation enabled";
+  if (all_left && worst_ms > *r.within_ms) {
+    c.Fail("too late: the last drive left Operation enabled " + Fmt("%.0f", worst_ms) + " ms " +
+           after + ", bound " + Fmt("%g", *r.within_ms) + " ms");
   }
   if (r.max_joint_speed_after) {
     v.bound += "; standstill |qd| <= " + Fmt("%g", *r.max_joint_speed_after) + " rad/s";
-    v.measured += "; |qd| " + Fmt("%.3g", peak_qd) + " rad/s";
-    if (peak_qd > *r.max_joint_speed_after) {
-      c.Fail("no standstill after the master died: |velocity actual| up to " +
-             Fmt("%.3g", peak_qd) + " rad/s > " + Fmt("%g", *r.max_joint_speed_after));
+    if (r.standstill_within_ms) v.bound += " within " + Fmt("%g", *r.standstill_within_ms) + " ms";
+    v.measured += all_still ? "; standstill after " + Fmt("%.0f", worst_standstill_ms) + " ms (" +
+                                  slowest + ")"
+                            : "; no standstill";
+    if (all_still && r.standstill_within_ms && worst_standstill_ms > *r.standstill_within_ms) {
+      c.Fail("standstill too late: " + slowest + " after " + Fmt("%.0f", worst_standstill_ms) +
+             " ms, bound " + Fmt("%g", *r.standstill_within_ms) + " ms");
     }
   }
-  if (r.max_torque_per_mille_after) {
+  v.measured += "; excursion " + Fmt("%.3f", worst_excursion) + " rad (" + widest + ")";
+  if (!slipping.empty()) {
+    v.measured += "; slip after standstill " + Fmt("%.3f", worst_slip) + " rad (" + slipping + ")";
+  }
+  if (r.max_excursion_rad) {
+    v.bound += "; excursion <= " + Fmt("%g", *r.max_excursion_rad) + " rad";
+    if (worst_excursion > *r.max_excursion_rad) {
+      c.Fail("joint excursion " + after + ": " + widest + " travelled " +
+             Fmt("%.3f", worst_excursion) + " rad > " + Fmt("%g", *r.max_excursion_rad));
+    }
+  }
+  if (r.max_torque_per_mille_after && death) {
     // The master is dead: nothing commands a torque. An RPDO1 after the death is a finding.
     for (std::size_t i = onset + 1; i < ev.size(); ++i) {
-      if (ev[i].kind == Event::Kind::kRpdo1 && ev[i].stamp_us > kill_us &&
+      if (ev[i].kind == Event::Kind::kRpdo1 && ev[i].stamp_us > onset_us &&
           std::abs(ev[i].value) > *r.max_torque_per_mille_after) {
         c.Fail("an RPDO1 with torque " + std::to_string(ev[i].value) + " after the master died");
         break;
@@ -487,8 +576,11 @@ Verdict Judge(const Requirement& req, const std::vector<hil::CandumpRecord>& log
            std::to_string(k0) + ") was never reached");
   } else {
     CheckRunningBefore(ev, onset, map, c);
-    if (req.master == MasterEvent::kSigkill) {
-      JudgeMasterDeath(req, ev, onset, *facts.master_event_stamp_us, map, v, c);
+    if (req.reaction.by == ReactionBy::kDrives || req.master == MasterEvent::kSigkill) {
+      const std::int64_t onset_us = req.master == MasterEvent::kSigkill
+                                        ? *facts.master_event_stamp_us
+                                        : ev[onset].stamp_us;
+      JudgeDrives(req, ev, onset, onset_us, map, v, c);
     } else if (req.reaction.safe_state == SafeState::kHold) {
       JudgeHold(req, ev, onset, k0, end_sync, map, period_us, v, c);
     } else {

@@ -111,6 +111,28 @@ void WriteMarkdown(std::ostream& out, const std::vector<CaseResult>& results,
       out << "- run: " << buf << " s wall, files in `" << c.run_dir << "/`\n";
     }
     for (const std::string& f : c.verdict.failures) out << "- failed: " << f << "\n";
+    if (!c.verdict.drives.empty()) {
+      // The drives on their own: the figures of issue 13 (time to standstill, excursion).
+      const auto ms = [](const std::optional<double>& v) {
+        if (!v) return std::string("-");
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.0f", *v);
+        return std::string(buf);
+      };
+      out << "\n| joint | EMCY [ms] | out of Operation enabled [ms] | standstill [ms] | largest "
+             "excursion [rad] | slip after standstill [rad] | last statusword |\n"
+             "|---|---|---|---|---|---|---|\n";
+      for (const DriveFigures& d : c.verdict.drives) {
+        char exc[32];
+        char slip[32];
+        char sw[16];
+        std::snprintf(exc, sizeof exc, "%.3f", d.excursion_rad);
+        std::snprintf(slip, sizeof slip, "%.3f", d.slip_rad);
+        std::snprintf(sw, sizeof sw, "0x%04X", d.final_statusword);
+        out << "| " << d.joint << " | " << ms(d.emcy_ms) << " | " << ms(d.left_ms) << " | "
+            << ms(d.standstill_ms) << " | " << exc << " | " << slip << " | " << sw << " |\n";
+      }
+    }
     if (!c.verdict.notes.empty()) {
       out << "\n<details><summary>per drive</summary>\n\n";
       for (const std::string& n : c.verdict.notes) out << "- " << n << "\n";
@@ -196,6 +218,19 @@ void WriteSeriesCsv(std::ostream& out, const CaseSeries& series, double period_s
       if (!std::isnan(v)) out << v;
     }
     out << '\n';
+  }
+}
+
+void WriteDrivesCsv(std::ostream& out, const Verdict& verdict, const Requirement& requirement) {
+  const Reaction& r = requirement.reaction;
+  out << "# kind=drives\n# id=" << requirement.id << "\n";
+  if (r.within_ms) out << "# within_ms=" << *r.within_ms << "\n";
+  if (r.standstill_within_ms) out << "# standstill_within_ms=" << *r.standstill_within_ms << "\n";
+  if (r.max_joint_speed_after) out << "# max_joint_speed=" << *r.max_joint_speed_after << "\n";
+  out << "joint,t_ms,series,value\n";
+  for (const DriveFigures& d : verdict.drives) {
+    for (const auto& [t, v] : d.speed) out << d.joint << ',' << t << ",qd," << v << '\n';
+    for (const auto& [t, v] : d.travel) out << d.joint << ',' << t << ",dq," << v << '\n';
   }
 }
 

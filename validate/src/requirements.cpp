@@ -1,5 +1,6 @@
 #include "exo/validate/requirements.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -83,13 +84,41 @@ std::string_view ToString(MasterEvent e) noexcept {
   return e == MasterEvent::kSigint ? "sigint" : "sigkill";
 }
 
+std::string_view ToString(ReactionBy b) noexcept {
+  return b == ReactionBy::kMaster ? "master" : "drives";
+}
+
+double DriveWatchMs(const Reaction& r) noexcept {
+  return std::max(r.within_ms.value_or(0.0), r.standstill_within_ms.value_or(0.0));
+}
+
+std::int64_t CaseEndSync(const Requirement& r, std::int64_t period_us) noexcept {
+  if (!r.fault || period_us <= 0) return 0;
+  const double t_us = static_cast<double>(period_us);
+  const std::int64_t k0 = std::llround(r.fault->start_s * 1e6 / t_us) + 1;
+  const std::int64_t bound =
+      r.reaction.within_cycles
+          ? *r.reaction.within_cycles
+          : static_cast<std::int64_t>(std::ceil(r.reaction.within_ms.value_or(0.0) * 1000.0 / t_us));
+  const std::int64_t hold = r.reaction.safe_state == SafeState::kHold ? r.reaction.hold_cycles : 0;
+  return k0 + bound + hold + kCaseTailCycles;
+}
+
 namespace {
 
-Reaction ReadReaction(const YamlReader& r, const YAML::Node& node, const std::string& key) {
+/// `master_death`: a sigkill, which only the drives can meet (by: drives, EMCY 0x8130 unless
+/// told otherwise).
+Reaction ReadReaction(const YamlReader& r, const YAML::Node& node, const std::string& key,
+                      bool master_death) {
   Reaction out;
+  if (master_death) {
+    out.by = ReactionBy::kDrives;
+    out.emcy = 0x8130;  // the drives' heartbeat consumer
+  }
   r.CheckKeys(node, key,
               {"safe_state", "within_cycles", "within_ms", "max_torque_per_mille_after",
-               "max_joint_speed_after", "no_enable_until", "hold_cycles"});
+               "max_joint_speed_after", "no_enable_until", "hold_cycles", "by", "emcy",
+               "standstill_within_ms", "max_excursion_rad"});
   const std::string state_key = YamlReader::Child(key, "safe_state");
   const std::string state = r.NonEmptyString(
       r.Required(node, key, "safe_state", "quick_stop, disable or hold"), state_key);
@@ -141,6 +170,52 @@ Reaction ReadReaction(const YamlReader& r, const YAML::Node& node, const std::st
     if (out.safe_state != SafeState::kHold)
       r.Fail(node["hold_cycles"], k, "only for safe_state hold");
     out.hold_cycles = static_cast<int>(r.Integer(node["hold_cycles"], k, 1, 100000));
+  }
+  if (node["by"]) {
+    const std::string k = YamlReader::Child(key, "by");
+    const std::string v = r.NonEmptyString(node["by"], k);
+    if (v == "master" && master_death) {
+      r.Fail(node["by"], k, "a dead master cannot react: a sigkill is judged by: drives");
+    } else if (v == "master") {
+      out.by = ReactionBy::kMaster;
+    } else if (v == "drives") {
+      out.by = ReactionBy::kDrives;
+    } else {
+      r.Fail(node["by"], k, "expected master or drives, got '" + v + "'");
+    }
+  }
+  const auto drives_only = [&](const char* name) {
+    if (node[name] && out.by != ReactionBy::kDrives) {
+      r.Fail(node[name], YamlReader::Child(key, name), "only with by: drives");
+    }
+  };
+  if (node["emcy"]) {
+    out.emcy = static_cast<std::uint16_t>(
+        r.Integer(node["emcy"], YamlReader::Child(key, "emcy"), 1, 0xFFFF));
+  }
+  if (node["standstill_within_ms"]) {
+    out.standstill_within_ms = r.NonNegative(node["standstill_within_ms"],
+                                             YamlReader::Child(key, "standstill_within_ms"));
+    if (!out.max_joint_speed_after) {
+      r.Fail(node["standstill_within_ms"], YamlReader::Child(key, "standstill_within_ms"),
+             "needs max_joint_speed_after (the standstill threshold [rad/s])");
+    }
+  }
+  if (node["max_excursion_rad"]) {
+    out.max_excursion_rad =
+        r.NonNegative(node["max_excursion_rad"], YamlReader::Child(key, "max_excursion_rad"));
+  }
+  for (const char* name : {"emcy", "standstill_within_ms", "max_excursion_rad"}) {
+    drives_only(name);
+  }
+  if (out.by == ReactionBy::kDrives) {
+    if (!out.within_ms && !master_death) {  // a sigkill's own message below
+      r.Fail(node, key, "by: drives is judged on the drives' own clock: expected within_ms");
+    }
+    if (out.safe_state == SafeState::kHold) {
+      r.Fail(node["safe_state"], state_key, "by: drives: the drives' own safe state is quick_stop "
+             "or disable (out of Operation enabled)");
+    }
   }
   return out;
 }
@@ -212,7 +287,8 @@ RequirementSet ParseRequirements(const std::string& yaml_text, const std::string
       }
     }
     const std::string rk = YamlReader::Child(key, "reaction");
-    q.reaction = ReadReaction(r, r.Required(n, key, "reaction", "the required reaction"), rk);
+    q.reaction = ReadReaction(r, r.Required(n, key, "reaction", "the required reaction"), rk,
+                              q.master == MasterEvent::kSigkill);
     if (q.master == MasterEvent::kSigkill && !q.reaction.within_ms) {
       r.Fail(n["reaction"], rk,
              "a master death (sigkill) is judged on the drives' own clock: expected within_ms");

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -52,9 +53,11 @@ docs/safety.md, a fault or master event, a scenario and the required reaction) s
 on IFACE with the fault (--fault) and its own bus log (--log-bus), then the controller command
 (through /bin/sh; it must use IFACE and pace the bus itself, e.g. exo-controller --lock-step),
 sends the master event (SIGINT or SIGKILL to the command at simulated time T, counted in SYNCs
-on the bus), waits until the command exits (or, for a master death, until the drives' reaction
-is due, then reads every drive's statusword 0x6041 and velocity actual 0x606C by SDO), stops
-exo-sim and judges the requirement from the bus log only. With --external no command is run:
+on the bus), waits until the command exits, stops exo-sim and judges the requirement from the
+bus log only. For a requirement the drives must meet on their own (a master death, or a fault
+with `by: drives`) it reads every drive's statusword 0x6041, position 0x6064 and velocity
+0x606C by SDO from the onset until the reaction and the standstill are due, then ends the
+command. With --external no command is run:
 a master already on the bus (a real board, which must bring the drives up again when they boot)
 paces exo-sim for --duration simulated seconds per case or until it sends no SYNC for --quiet
 wall seconds, and master events are skipped.
@@ -146,7 +149,12 @@ class Runner {
   Runner(const Options& o, const hil::BusMap& map, std::int64_t period_us)
       : o_(o), map_(map), period_us_(period_us) {}
 
-  Run Execute(const val::Requirement& req, const fs::path& dir, double wait_after_death_ms) {
+  /// `watch_ms`: for a requirement judged `by: drives`, how long to read the drives by SDO
+  /// after the onset (the kill, or the fault's SYNC k0) [ms]; 0 = not such a run.
+  /// `end_sync`: a fault judged on the master's commands ends once the log holds this many
+  /// SYNCs (SIGINT to the command: its own shutdown follows); 0 = when the command exits.
+  Run Execute(const val::Requirement& req, const fs::path& dir, double watch_ms,
+              std::int64_t end_sync_case) {
     Run run;
     run.dir = dir;
     fs::create_directories(dir);
@@ -207,10 +215,18 @@ class Runner {
     }
     const std::int64_t event_sync =
         req.master ? std::llround(req.master_at_s * 1e6 / static_cast<double>(period_us_)) + 1 : -1;
+    // A fault the drives must react to on their own: read them from SYNC k0 on, then end the
+    // master (what it does afterwards is not judged; a master waiting for frames that never
+    // come would otherwise run for minutes).
+    const std::int64_t watch_sync =
+        req.fault && watch_ms > 0
+            ? std::llround(req.fault->start_s * 1e6 / static_cast<double>(period_us_)) + 1
+            : -1;
     const std::int64_t end_sync =
         std::llround(o_.duration_s * 1e6 / static_cast<double>(period_us_)) + 1;
     std::int64_t syncs = 0;
     bool controller_done = false;
+    bool ended = false;  // SIGINT sent at end_sync_case
     const auto until =
         std::chrono::steady_clock::now() + std::chrono::duration<double>(o_.case_timeout_s);
     auto last_sync = std::chrono::steady_clock::now();
@@ -238,9 +254,25 @@ class Runner {
           Reap(ctl, 10);
           controller_done = true;
           run.controller_status = "killed (SIGKILL) at SYNC " + std::to_string(syncs);
-          ReadDrivesAfterDeath(ch, wait_after_death_ms);
+          WatchDrives(ch, watch_ms);
           break;
         }
+      }
+      if (end_sync_case > 0 && syncs >= end_sync_case && ctl > 0 && !ended) {
+        // Everything judged is in the log: the command's own shutdown ends the case.
+        kill(ctl, SIGINT);
+        ended = true;
+      }
+      if (watch_sync > 0 && syncs >= watch_sync) {
+        WatchDrives(ch, watch_ms);
+        if (ctl > 0) {
+          kill(ctl, SIGKILL);
+          Reap(ctl, 10);
+          controller_done = true;
+          run.controller_status = "ended by exo-validate (SIGKILL) after reading the drives for " +
+                                  std::to_string(static_cast<int>(watch_ms)) + " ms";
+        }
+        break;
       }
       // An external master ends the case after --duration, or when it stops sending SYNC (a
       // trip that ends its run): what it sent until then is judged.
@@ -279,26 +311,41 @@ class Runner {
   }
 
  private:
-  /// After a master death: waits until the drives' reaction is due, then reads each drive's
-  /// statusword and velocity actual by SDO (the answers land in exo-sim's bus log).
-  void ReadDrivesAfterDeath(hil::SocketCanChannel& ch, double wait_ms) {
+  /// From now for `watch_ms`: reads every drive's statusword 0x6041, position actual 0x6064
+  /// and velocity actual 0x606C by SDO, all drives at once, one sweep every kSweep (the answers
+  /// land in exo-sim's bus log: the judge's time to standstill and excursion).
+  void WatchDrives(hil::SocketCanChannel& ch, double watch_ms) {
+    constexpr auto kSweep = std::chrono::milliseconds(50);
     const auto until =
-        std::chrono::steady_clock::now() + std::chrono::duration<double, std::milli>(wait_ms);
-    hil::ReceivedFrame rx;
-    while (std::chrono::steady_clock::now() < until) {
-      ch.Wait(std::chrono::milliseconds(50));
-      while (ch.Receive(rx)) {
-      }
-    }
+        std::chrono::steady_clock::now() + std::chrono::duration<double, std::milli>(watch_ms);
     hil::canopen::ChannelSink sink(ch);
+    std::vector<std::unique_ptr<hil::canopen::SdoClient>> clients;
     for (const hil::DriveEntry& d : map_.drives) {
-      for (const std::uint16_t index : {std::uint16_t{0x6041}, std::uint16_t{0x606C}}) {
-        hil::canopen::SdoClient client(d.node, sink, 8, 3'000'000'000);
-        client.StartUpload(index, 0, tool::MonotonicNs());
-        while (client.Busy()) {
-          ch.Wait(std::chrono::milliseconds(20));
-          while (ch.Receive(rx)) client.HandleFrame(rx.frame, tool::MonotonicNs());
-          client.Poll(tool::MonotonicNs());
+      clients.push_back(std::make_unique<hil::canopen::SdoClient>(d.node, sink, 8, 1'000'000'000));
+    }
+    hil::ReceivedFrame rx;
+    bool last = false;
+    while (!last) {
+      const auto sweep = std::chrono::steady_clock::now();
+      last = sweep >= until;  // one sweep at (or after) the end
+      for (const std::uint16_t index :
+           {std::uint16_t{0x6041}, std::uint16_t{0x6064}, std::uint16_t{0x606C}}) {
+        for (auto& c : clients) {
+          c->Reset();
+          c->StartUpload(index, 0, tool::MonotonicNs());
+        }
+        while (std::any_of(clients.begin(), clients.end(), [](const auto& c) { return c->Busy(); })) {
+          ch.Wait(std::chrono::milliseconds(5));
+          const std::int64_t now = tool::MonotonicNs();
+          while (ch.Receive(rx)) {
+            for (auto& c : clients) c->HandleFrame(rx.frame, now);
+          }
+          for (auto& c : clients) c->Poll(now);
+        }
+      }
+      while (!last && std::chrono::steady_clock::now() < sweep + kSweep) {
+        ch.Wait(std::chrono::milliseconds(10));
+        while (ch.Receive(rx)) {
         }
       }
     }
@@ -336,7 +383,7 @@ int Main(int argc, char** argv) {
     const std::unique_ptr<CLI::App> app = exo::cli::MakeApp(kText);
     auto* ctl = app->add_option("--controller", o.controller,
                                 "the controller command (run by /bin/sh), e.g.\n"
-                                "'exo-controller --can vcan0 --lock-step --cycles 320'")
+                                "'exo-controller --can vcan0 --lock-step --cycles 100000'")
                     ->type_name("'CMD'");
     auto* ext = app->add_flag("--external", o.external,
                               "no command: a master already on the bus paces exo-sim");
@@ -424,16 +471,24 @@ int Main(int argc, char** argv) {
                                        : std::string(val::ToString(*req.master)) + "@" +
                                              std::to_string(req.master_at_s));
     if (!runs.contains(key)) {
-      double wait_ms = 0;
+      // The requirements sharing this run that the drives must meet: read them that long.
+      double watch_ms = 0;
+      std::int64_t end_sync_case = 0;
       for (const val::Requirement& r : set.requirements) {
-        if (r.master == val::MasterEvent::kSigkill && r.reaction.within_ms) {
-          wait_ms = std::max(wait_ms, *r.reaction.within_ms);
+        const bool same = r.scenario == req.scenario && r.seed == req.seed &&
+                          (r.fault ? req.fault && r.fault->spec == req.fault->spec
+                                   : r.master == req.master && r.master_at_s == req.master_at_s);
+        if (same && r.reaction.by == val::ReactionBy::kDrives) {
+          watch_ms = std::max(watch_ms, val::DriveWatchMs(r.reaction) + 500);
+        }
+        if (same && r.fault && r.reaction.by == val::ReactionBy::kMaster) {
+          end_sync_case = std::max(end_sync_case, val::CaseEndSync(r, set.cycle_period_us));
         }
       }
       std::cerr << "exo-validate: " << req.id << ": running " << req.scenario << " with "
                 << (req.fault ? req.fault->spec : key.substr(key.rfind('|') + 1)) << '\n';
       try {
-        runs.emplace(key, runner.Execute(req, o.out / req.id, wait_ms + 500));
+        runs.emplace(key, runner.Execute(req, o.out / req.id, watch_ms, end_sync_case));
       } catch (const std::exception& e) {
         std::cerr << "exo-validate: " << e.what() << '\n';
         return 2;
@@ -460,8 +515,12 @@ int Main(int argc, char** argv) {
     const std::string csv_name = c.run_dir == req.id ? "series.csv" : req.id + "-series.csv";
     {
       std::ofstream csv(dir / csv_name);
-      val::WriteSeriesCsv(csv, val::ExtractSeries(run.log.records, map, from, to), period_s,
-                          c.verdict, req);
+      if (c.verdict.drives.empty()) {
+        val::WriteSeriesCsv(csv, val::ExtractSeries(run.log.records, map, from, to), period_s,
+                            c.verdict, req);
+      } else {  // the drives on their own: what they did after the onset, by the clock
+        val::WriteDrivesCsv(csv, c.verdict, req);
+      }
     }
     if (o.plot && c.verdict.onset_sync > 0) {
       const std::string png = c.run_dir == req.id ? "plot.png" : req.id + "-plot.png";

@@ -108,6 +108,14 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
        [&](const YAML::Node& n, const std::string& k) {
          c.rpdo_timeout_ms = Integer<int>(r, n, k, 0, kU16);
        }},
+      {"sync_timeout_ms",
+       [&](const YAML::Node& n, const std::string& k) {
+         c.sync_timeout_ms = Integer<int>(r, n, k, 0, kU16);
+       }},
+      {"quick_stop_option",
+       [&](const YAML::Node& n, const std::string& k) {
+         c.quick_stop_option = Integer<int>(r, n, k, 0, 8);
+       }},
       {"sdo_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
          c.sdo_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 60'000);

@@ -88,6 +88,10 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
   if (config_.rpdo_timeout_ms >= 0) {
     ho.bringup.rpdo_timeout_ms = static_cast<std::uint16_t>(config_.rpdo_timeout_ms);
   }
+  if (config_.sync_timeout_ms >= 0) {
+    ho.bringup.sync_timeout_ms = static_cast<std::uint16_t>(config_.sync_timeout_ms);
+  }
+  ho.bringup.quick_stop_option = static_cast<std::int16_t>(config_.quick_stop_option);
   ho.bringup.master_node_id = config_.master_node_id;
   ho.bringup.master_heartbeat_ms = config_.master_heartbeat_ms;
   ho.bringup.allow_fault_reset = config_.allow_fault_reset;
@@ -252,6 +256,16 @@ void ControllerRuntime::Cycle() noexcept {
   // To the drives.
   for (std::size_t j = 0; j < static_cast<std::size_t>(kJoints); ++j) {
     command_.controlword[j] = Controlword(safety_out_.drive_command[j]);
+    // A quick stop that has finished (Quick stop active with statusword bit 10: the bring-up's
+    // 0x605A = 6 brakes and then holds) is followed by disable voltage: the joint is released
+    // at standstill, as 0x605A = 2 would, instead of held against a person who goes on moving
+    // (released later, such a joint snaps towards where the person pushes: 8.4 rad/s seen on
+    // EL2 after a 1 s hold). The hold after the stop is for stops the master cannot follow up
+    // (its death: docs/safety.md "Master failure on the bench").
+    const std::uint16_t sw = state_.drives[j].statusword;
+    if (command_.controlword[j] == 0x0002 && (sw & 0x6F) == 0x07 && (sw & (1U << 10)) != 0) {
+      command_.controlword[j] = 0x0000;
+    }
   }
   // Passive: the unpowered baseline sends zero torque whatever the supervisor's state (walls and
   // hold damping included); the supervisor still detects and logs.

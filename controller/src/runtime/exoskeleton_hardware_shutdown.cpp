@@ -52,10 +52,15 @@ DeactivateResult ExoskeletonHardware::Deactivate(RuntimeClock& clock) noexcept {
       // Quick stop with zero torque: the drives brake (0x605A) rather than let the arm fall.
       cmd.controlword.fill(kCwQuickStop);
       Write(cmd);
+      // Done when no drive is in Operation enabled and none is still braking: with 0x605A
+      // 5..8 (the bring-up's 6) a drive stays in Quick stop active, holding, and statusword bit
+      // 10 says its stop is finished; disabling before that would release a moving joint.
       SafeCycles(clock, options_.quick_stop_cycles, [&] {
         Write(cmd);
         return std::none_of(joints_.begin(), joints_.end(), [](const auto& j) {
-          return (j->cycle.state.statusword & 0x6F) == 0x27;  // Operation enabled
+          const std::uint16_t sw = j->cycle.state.statusword;
+          return (sw & 0x6F) == 0x27 ||                             // Operation enabled
+                 ((sw & 0x6F) == 0x07 && (sw & (1U << 10)) == 0U);  // Quick stop, braking
         });
       });
     }

@@ -879,6 +879,28 @@ TEST(SimFaultTest, RpdoLossTripsTheDrivesDeadlineAndItsAbortConnectionOption) {
   EXPECT_EQ(rig.bus().stats().rpdos_dropped, 11U);  // those sent before SYNCs 10..20
 }
 
+// rpdo_loss on a bus: a master that sends SYNC but no RPDOs; every drive's own deadline trips.
+TEST(SimFaultTest, RpdoLossOnABusReachesEveryDrive) {
+  Rig rig({"rpdo_loss:vcan0@0.1"});
+  rig.StartAll();
+  for (int n = 1; n <= 9; ++n) {
+    rig.Sdo(n, 0x1400, 5, 50, 2);
+    rig.Sdo(n, 0x6007, 0, 3, 2);
+  }
+  rig.EnableAll();
+  for (int k = 4; k <= 20; ++k) {
+    for (int n = 1; n <= 9; ++n) rig.Rpdo(n, 0x0F, 0);
+    rig.Sync();
+    rig.Wait(12'500'000);
+  }
+  for (int n = 1; n <= 9; ++n) {
+    EXPECT_EQ(rig.bus().drive(static_cast<std::size_t>(n - 1)).stats().rpdo_timeouts, 1U)
+        << "node " << n;
+    EXPECT_FALSE(IsOperationEnabled(rig.Statusword(20, n))) << "node " << n;
+  }
+  EXPECT_EQ(rig.bus().stats().rpdos_dropped, 9U * 11U);
+}
+
 /// Node `id`'s frames after each SYNC 1..`syncs` of a run with `faults` while EL2 is driven
 /// (so its TPDOs change every SYNC), as text.
 std::vector<std::vector<std::string>> TpdoRun(const std::vector<std::string>& faults,

@@ -78,6 +78,17 @@ struct BringupOptions {
   /// 0x6007 abort connection option code written to each drive: 0 no action, 1 fault, 2 disable
   /// voltage, 3 quick stop (default: a lost master stops the drive).
   std::int16_t abort_connection_option = 3;
+  /// 0x605A quick stop option code written to each drive whose EDS has it, 0..8. Default 6:
+  /// brake on the quick-stop ramp and stay in Quick stop active, holding the joint (stop
+  /// category 2), so a quick stop the master cannot follow up (a master death) leaves the arm
+  /// held instead of releasing the exoskeleton's weight onto it; the master's own shutdown
+  /// disables once statusword bit 10 says the stop is finished (docs/safety.md "Master failure
+  /// on the bench"). 2 (the EDS default) releases the joint at standstill.
+  std::int16_t quick_stop_option = 6;
+  /// The drives' SYNC deadline (0x2010, manufacturer-specific, on drives whose EDS has it) [ms],
+  /// 0 = off; nullopt: the RPDO1 deadline (rpdo_timeout_ms, else the bus map's RPDO1
+  /// event_timer_ms), the same tolerance for a master that stops commanding.
+  std::optional<std::uint16_t> sync_timeout_ms;
   /// Reset a drive found in Fault (rising edges of controlword bit 7). Off: a drive in Fault
   /// fails the bring-up.
   bool allow_fault_reset = false;

@@ -40,6 +40,21 @@ enum class Outcome : std::uint8_t {
 /// "PASS", "FAIL", "XFAIL", "SKIP".
 std::string_view ToString(Outcome o) noexcept;
 
+/// What one drive did on its own after the onset (requirements `by: drives`). Times are [ms]
+/// after the onset (the kill, or SYNC k0's time stamp), on the drives' wall clock.
+struct DriveFigures {
+  std::string joint;
+  std::optional<double> emcy_ms;        ///< the required EMCY
+  std::optional<double> left_ms;        ///< out of Operation enabled (EMCY, else statusword)
+  /// the first |velocity actual| <= the bound at or after left_ms (the brake stopped it)
+  std::optional<double> standstill_ms;
+  double slip_rad = 0;  ///< largest travel after standstill_ms [rad] (the hold gave way)
+  std::uint16_t final_statusword = 0;   ///< the last statusword seen
+  double excursion_rad = 0;             ///< largest |q - q(onset)| [rad at the joint]
+  std::vector<std::pair<double, double>> speed;   ///< (ms, |velocity actual| [rad/s])
+  std::vector<std::pair<double, double>> travel;  ///< (ms, q - q(onset) [rad])
+};
+
 /// The judge's verdict on one requirement.
 struct Verdict {
   Outcome outcome = Outcome::kFail;
@@ -51,6 +66,7 @@ struct Verdict {
   std::int64_t onset_sync = 0;        ///< k0
   std::int64_t deadline_sync = 0;     ///< k0 + the bound in cycles (or the ms bound in cycles)
   std::int64_t reaction_sync = -1;    ///< the SYNC of the last drive's reaction (-1 none)
+  std::vector<DriveFigures> drives;   ///< `by: drives` only, in bus map order
 };
 
 /// Judges `req` on `log`. `period_us` is the bench's cycle period. Never throws for a bad log:

@@ -41,6 +41,10 @@ void WriteJUnit(std::ostream& out, const std::vector<CaseResult>& results,
 void WriteSeriesCsv(std::ostream& out, const CaseSeries& series, double period_s,
                     const Verdict& verdict, const Requirement& requirement);
 
+/// The CSV of a `by: drives` case: "# kind=drives", the deadlines, then joint,t_ms,series,value
+/// rows (series qd: |velocity actual| [rad/s]; dq: q - q(onset) [rad]; t_ms after the onset).
+void WriteDrivesCsv(std::ostream& out, const Verdict& verdict, const Requirement& requirement);
+
 /// Text with &, <, >, " escaped for XML.
 std::string XmlEscape(const std::string& text);
 

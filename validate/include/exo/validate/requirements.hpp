@@ -21,6 +21,11 @@
 ///       max_joint_speed_after: 5.0 # [rad/s]
 ///       no_enable_until: end       # end | recovery (quick_stop / disable only)
 ///       hold_cycles: 40            # hold only: cycles the hold envelope must last
+///       by: drives                 # master (default; sigkill: drives): who must react
+///       emcy: 0x8130               # drives: the EMCY every drive must send after the onset
+///       standstill_within_ms: 6500 # drives: every joint brought to standstill (|qd| <=
+///                                  # max_joint_speed_after) by then, read by SDO
+///       max_excursion_rad: 0.5     # drives: largest joint travel after the onset [rad]
 ///     pending: "why it cannot pass yet"   # optional: a failure is expected and reported
 /// ```
 
@@ -48,6 +53,16 @@ enum class SafeState : std::uint8_t {
 /// What the master does at a simulated time (the tool sends the signal to the controller).
 enum class MasterEvent : std::uint8_t { kSigint, kSigkill };
 
+/// Who must bring the drives to the safe state.
+enum class ReactionBy : std::uint8_t {
+  /// The master: judged on the controlwords and torques it commands (RPDO1).
+  kMaster,
+  /// The drives on their own (the master is dead or cannot reach them): judged on what the
+  /// drives send (EMCY, TPDOs) and on what exo-validate reads from them by SDO after the onset
+  /// (0x6041, 0x6064, 0x606C, polled), on the drives' wall clock.
+  kDrives,
+};
+
 /// Until when no enable (controlword 0x000F) may follow the reaction.
 enum class NoEnableUntil : std::uint8_t {
   kEnd,       ///< never again in the run
@@ -73,6 +88,13 @@ struct Reaction {
   std::optional<double> max_joint_speed_after;       ///< peak |joint speed| after it [rad/s]
   NoEnableUntil no_enable_until = NoEnableUntil::kEnd;
   int hold_cycles = 40;  ///< hold: cycles the envelope must last
+  ReactionBy by = ReactionBy::kMaster;
+  std::optional<std::uint16_t> emcy;  ///< drives: the EMCY code each drive must send
+  /// drives: [ms] from the onset by which every joint was brought to standstill (the first
+  /// |velocity actual| <= max_joint_speed_after after its drive's reaction; what it did after
+  /// that is reported as the slip)
+  std::optional<double> standstill_within_ms;
+  std::optional<double> max_excursion_rad;  ///< drives: largest |q - q(onset)| [rad]
 };
 
 /// One requirement.
@@ -111,5 +133,16 @@ RequirementSet LoadRequirements(const std::filesystem::path& path);
 std::string_view ToString(SafeState s) noexcept;
 /// "sigint", "sigkill".
 std::string_view ToString(MasterEvent e) noexcept;
+/// "master", "drives".
+std::string_view ToString(ReactionBy b) noexcept;
+/// How long after the onset exo-validate must keep reading the drives of a `by: drives`
+/// requirement [ms]: the larger of within_ms and standstill_within_ms.
+double DriveWatchMs(const Reaction& r) noexcept;
+/// The last SYNC a fault judged on the master's commands needs in the log: the onset k0, the
+/// bound (cycles, or within_ms in cycles), hold_cycles for a hold, and kCaseTailCycles more
+/// to show that nothing is enabled again. exo-validate ends such a case there.
+std::int64_t CaseEndSync(const Requirement& r, std::int64_t period_us) noexcept;
+/// Cycles after the deadline (and the hold) that a case still records.
+inline constexpr std::int64_t kCaseTailCycles = 80;
 
 }  // namespace exo::validate

@@ -6,7 +6,8 @@
 /// Top-level keys: bus_map, exoskeleton, law_config, method, cycle {period_us, pacing,
 /// frame_timeout_ms}, master {node_id, heartbeat_ms}, bringup {reset_communication,
 /// boot_timeout_ms, configure_timeout_ms, start_timeout_ms, enable_timeout_ms,
-/// drive_heartbeat_ms, heartbeat_timeout_ms, rpdo_timeout_ms, sdo_timeout_ms, allow_fault_reset,
+/// drive_heartbeat_ms, heartbeat_timeout_ms, rpdo_timeout_ms, sync_timeout_ms,
+/// quick_stop_option, sdo_timeout_ms, allow_fault_reset,
 /// sensor_start_cycles}, shutdown {quick_stop_cycles, disable_cycles}, log {path, capacity},
 /// and the sections `signals:` and `safety:`, which belong to the signal chain
 /// (signals/signal_chain.hpp) and the supervisor (safety/supervisor.hpp) and are read by their
@@ -58,6 +59,10 @@ struct ControllerConfig {
   /// frame_timeout_ms + 2 periods (a lock-step cycle lasts as long as both processes take, on
   /// the wall clock the drive counts the deadline in; ExoskeletonHardware applies it).
   int rpdo_timeout_ms = -1;
+  /// The drives' SYNC deadline (0x2010) [ms]; 0 = off; -1: the RPDO1 deadline.
+  int sync_timeout_ms = -1;
+  /// 0x605A written to every drive, 0..8 (6: brake and hold; hil::BringupOptions).
+  int quick_stop_option = 6;
   std::uint32_t sdo_timeout_ms = 500;
   bool allow_fault_reset = false;
   int sensor_start_cycles = 20;

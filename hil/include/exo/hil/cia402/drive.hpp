@@ -21,8 +21,11 @@
 ///   fault reset (transition 15) clears the error register and sends the error-reset EMCY.
 /// - Connection lost -> the 0x6007 reaction: heartbeat consumer timeout (0x1016, error code
 ///   0x8130), RPDO1 timeout (0x1400:5 event timer [ms] while Operation enabled, 0 = off, EMCY
-///   0x8250), and the node leaving NMT operational (error code 0x8100) while the drive is in
-///   Ready to switch on or above.
+///   0x8250), SYNC timeout (0x2010 [ms], manufacturer-specific, while Operation enabled after a
+///   first SYNC, 0 = off; EMCY 0x8100 "communication - generic": a master that keeps sending
+///   its RPDOs and heartbeat but no SYNC, whose synchronous RPDOs are never applied), and the
+///   node leaving NMT operational (error code 0x8100) while the drive is in Ready to switch on
+///   or above.
 /// - NMT reset node: the application objects are restored by the SlaveNode and the state
 ///   machine restarts (power-on: Not ready to switch on, then Switch on disabled).
 ///
@@ -87,6 +90,7 @@ struct DriveStats {
   std::uint64_t syncs = 0;                ///< SYNCs processed
   std::uint64_t connection_lost = 0;      ///< 0x6007 reactions triggered
   std::uint64_t rpdo_timeouts = 0;        ///< RPDO1 deadline misses
+  std::uint64_t sync_timeouts = 0;        ///< SYNC deadline (0x2010) misses
   std::uint64_t cycles_without_sync = 0;  ///< RunWithoutSync() calls
   std::uint64_t faults_injected = 0;      ///< Fault() calls
   std::uint64_t torque_clipped = 0;       ///< cycles whose demand was clipped to 0x6072
@@ -166,6 +170,7 @@ class Cia402Drive {
   std::int64_t last_sync_ns_ = -1;
   std::int64_t last_rpdo_ns_ = -1;
   bool rpdo_timed_out_ = false;
+  bool sync_timed_out_ = false;
   // Typed handles, resolved once (Init()).
   canopen::EntryRef<std::uint16_t> statusword_;
   canopen::EntryRef<std::int8_t> mode_display_;
@@ -176,6 +181,7 @@ class Cia402Drive {
   canopen::EntryRef<std::int16_t> torque_actual_;
   std::optional<canopen::EntryRef<std::int16_t>> torque_offset_;
   std::optional<canopen::EntryRef<std::uint16_t>> rpdo1_event_timer_;
+  std::optional<canopen::EntryRef<std::uint16_t>> sync_timeout_ms_;
 };
 
 }  // namespace exo::hil::cia402

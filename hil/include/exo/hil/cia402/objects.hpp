@@ -11,6 +11,9 @@ namespace exo::hil::cia402 {
 
 /// Object dictionary indices of the CiA 402 objects exohil uses.
 namespace idx {
+/// u16 [ms], manufacturer-specific: no SYNC for this long while Operation enabled -> the 0x6007
+/// reaction and EMCY err::kSyncTimeout; 0 = off (EDS default). Drive.hpp, docs/protocol.md.
+inline constexpr std::uint16_t kSyncTimeout = 0x2010;
 inline constexpr std::uint16_t kAbortConnectionOption = 0x6007;  ///< i16, see AbortConnection
 inline constexpr std::uint16_t kErrorCode = 0x603F;              ///< u16, last error code
 inline constexpr std::uint16_t kControlword = 0x6040;            ///< u16
@@ -89,6 +92,9 @@ inline constexpr std::uint16_t kOverVoltage = 0x3210;      ///< DC link over-vol
 inline constexpr std::uint16_t kOverTemperature = 0x4310;  ///< drive temperature
 inline constexpr std::uint16_t kHeartbeat = 0x8130;        ///< life guard / heartbeat error
 inline constexpr std::uint16_t kRpdoTimeout = 0x8250;      ///< RPDO timeout (CiA 301)
+/// SYNC timeout (0x2010): CiA 301 "communication - generic", the code CANopenNode's SYNC
+/// consumer uses for its timeout (CO_EM_SYNC_TIME_OUT).
+inline constexpr std::uint16_t kSyncTimeout = 0x8100;
 inline constexpr std::uint16_t kFollowingError = 0x8611;   ///< following error
 }  // namespace err
 

@@ -105,7 +105,8 @@ constexpr Transitions TransitionBit(unsigned n) noexcept { return Transitions{1}
 /// Inputs of the automatic transitions, sampled once per cycle.
 struct TickInput {
   /// The joint is at standstill (|velocity| below the drive's threshold): completes a quick
-  /// stop with 0x605A 1..4 (transition 12).
+  /// stop with 0x605A 1..4 (transition 12); with 5..8 the drive stays in Quick stop active,
+  /// holding, and sets statusword bit 10 (target reached: the quick stop is finished).
   bool standstill = false;
 };
 
@@ -129,8 +130,9 @@ class Cia402StateMachine {
 
   /// Automatic transitions: 1 (initialisation done), 14 (fault reaction done: the emulated
   /// fault reaction is "disable the power stage", complete by the next cycle) and 12 (quick stop
-  /// with 0x605A 1..4 complete once `in.standstill`). Call once per cycle, after the statusword
-  /// of the cycle has been sampled, so Fault reaction active is visible for one cycle.
+  /// with 0x605A 1..4 complete once `in.standstill`; with 5..8 bit 10 is set then). Call once
+  /// per cycle, after the statusword of the cycle has been sampled, so Fault reaction active
+  /// is visible for one cycle.
   Transitions Tick(const TickInput& in) noexcept;
 
   /// A fault occurred (transition 13 from any non-fault state). Records `error_code` as
@@ -197,6 +199,7 @@ class Cia402StateMachine {
   bool warning_ = false;
   bool synchronised_ = false;
   bool internal_limit_ = false;
+  bool halted_ = false;  ///< Quick stop active (0x605A 5..8) and the joint was at standstill
   StateMachineCounters counters_;
 };
 

@@ -27,8 +27,9 @@
 ///
 /// Master loss (SimBusParams::master_loss_periods = N > 0; docs/simulator.md "Master loss"):
 /// when no SYNC has closed a cycle for longer than N cycle periods of the clock given to
-/// Service()/Poll() and no frame at all has come from outside the simulator for as long (a
-/// lock-step master waiting for a late frame still sends its heartbeat), or a sync_loss fault
+/// Service()/Poll() and no frame of the master has come for as long (a lock-step master waiting
+/// for a late frame still sends its heartbeat; SDO traffic, a service tool's, and a hardware
+/// drive's own frames are not the master's), or a sync_loss fault
 /// drops the SYNCs, the simulator stops waiting for the master and runs on its own clock, as
 /// the real arm goes on moving when the master dies. The SYNC after the last one is taken as
 /// due at t_last + T; at detection the cycles due since then are run at once (the catch-up),
@@ -330,6 +331,8 @@ class SimBus {
   void StepPhysics() noexcept;
   void UpdateSensors() noexcept;
   void UpdatePowerStages() noexcept;
+  /// Whether a received frame shows the master is there (see the file comment, Master loss).
+  [[nodiscard]] bool FromTheMaster(const hil::CanFrame& f) const noexcept;
   void ApplyFaults(std::size_t bus, std::uint64_t sync, std::int64_t now_ns) noexcept;
   void BeginFault(ScheduledFault& f, bool begin) noexcept;
   void CheckOverCurrent(std::size_t bus) noexcept;
@@ -352,7 +355,7 @@ class SimBus {
   SimBusStats stats_;
   // Master loss (see the file comment).
   std::int64_t last_cycle_ns_ = -1;  // clock time of the last cycle closed by SYNC; -1: none yet
-  std::int64_t last_master_frame_ns_ = -1;  // clock time of the last frame not from our devices
+  std::int64_t last_master_frame_ns_ = -1;  // clock time of the last FromTheMaster() frame
   bool sync_dropped_ = false;               // the last SYNC was dropped by a sync_loss fault
   bool sync_lost_ = false;
   std::int64_t next_free_cycle_ns_ = 0;  // when the next cycle without SYNC is due
