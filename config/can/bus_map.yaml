@@ -5,7 +5,9 @@
 # Drives: CiA 402 in CST, node ids 1..9 in joint order. Positions are encoder counts per MOTOR
 # revolution (0x6064); joint angle = counts * 2 pi / (counts_per_rev * gear_ratio). Torques are
 # per mille of rated_torque_mnm (0x6076, motor side); joint torque = motor torque * gear_ratio.
-# Sensors: Robotous RFT, [command, response 1, response 2] ids.
+# Sensors: Robotous RFT, [command, response 1, response 2] ids; serial: what the sensor answers to
+# the identity read (0x02), checked by the bring-up (a swapped cable is refused). On a real
+# exoskeleton write each sensor's own serial number here.
 # Several buses: declare them under `buses` and give each device its `bus`.
 
 buses:
@@ -33,6 +35,6 @@ drives:
   - {joint: WR3, node: 9, bus: vcan0, eds: ../devices/cst_drive.eds, counts_per_rev: 16384, gear_ratio: 100, rated_torque_mnm: 50}
 
 sensors:
-  - {name: UA, profile: robotous-rft, bus: vcan0, ids: [0xF0, 0xF1, 0xF2], force_range_n: 50, torque_range_nm: 5}
-  - {name: FA, profile: robotous-rft, bus: vcan0, ids: [0xE6, 0xE7, 0xE8], force_range_n: 50, torque_range_nm: 5}
-  - {name: HA, profile: robotous-rft, bus: vcan0, ids: [0xEC, 0xED, 0xEE], force_range_n: 50, torque_range_nm: 5}
+  - {name: UA, profile: robotous-rft, bus: vcan0, ids: [0xF0, 0xF1, 0xF2], force_range_n: 50, torque_range_nm: 5, serial: EXOHIL-UA-0001}
+  - {name: FA, profile: robotous-rft, bus: vcan0, ids: [0xE6, 0xE7, 0xE8], force_range_n: 50, torque_range_nm: 5, serial: EXOHIL-FA-0002}
+  - {name: HA, profile: robotous-rft, bus: vcan0, ids: [0xEC, 0xED, 0xEE], force_range_n: 50, torque_range_nm: 5, serial: EXOHIL-HA-0003}

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
@@ -227,6 +228,24 @@ void Validate(const BusMap& map, const std::string& source, const Lines& lines) 
     } catch (const std::invalid_argument& e) {
       Fail(source, w, e.what());
     }
+    // The serial number is what the sensor answers to an identity read (RFT 0x02: 15 ASCII
+    // characters): the bring-up refuses a sensor on these ids that answers with another.
+    if (!s.serial.empty()) {
+      const bool printable = std::all_of(s.serial.begin(), s.serial.end(),
+                                         [](char c) { return c >= 0x20 && c <= 0x7E; });
+      if (s.serial.size() > rft::kRftSerialChars || !printable) {
+        Fail(source, {w.line, key + ".serial"},
+             "'" + s.serial + "': expected at most 15 printable ASCII characters (the RFT's "
+             "serial number answer)");
+      }
+      for (std::size_t k = 0; k < i; ++k) {
+        if (map.sensors[k].serial == s.serial) {
+          Fail(source, {w.line, key + ".serial"},
+               "'" + s.serial + "' is also sensor " + map.sensors[k].name + "'s: serial numbers "
+               "tell the sensors apart");
+        }
+      }
+    }
     for (const std::uint32_t id : {s.rft.ids.command, s.rft.ids.response1, s.rft.ids.response2}) {
       claim({w.line, key + ".ids"}, s.bus, id, "sensor " + s.name);
     }
@@ -298,9 +317,12 @@ BusMap DefaultBusMap() {
     d.pdos = pdos;
     m.drives.push_back(d);
   }
-  m.sensors.push_back({"UA", "robotous-rft", "vcan0", {rft::kUpperArmIds, 50.0, 5.0}});
-  m.sensors.push_back({"FA", "robotous-rft", "vcan0", {rft::kForearmIds, 50.0, 5.0}});
-  m.sensors.push_back({"HA", "robotous-rft", "vcan0", {rft::kHandIds, 50.0, 5.0}});
+  m.sensors.push_back(
+      {"UA", "robotous-rft", "vcan0", {rft::kUpperArmIds, 50.0, 5.0}, "EXOHIL-UA-0001"});
+  m.sensors.push_back(
+      {"FA", "robotous-rft", "vcan0", {rft::kForearmIds, 50.0, 5.0}, "EXOHIL-FA-0002"});
+  m.sensors.push_back(
+      {"HA", "robotous-rft", "vcan0", {rft::kHandIds, 50.0, 5.0}, "EXOHIL-HA-0003"});
   return m;
 }
 
@@ -357,7 +379,8 @@ BusMap ParseBusMap(std::string_view yaml_text, const std::string& source) {
       for (std::size_t i = 0; i < sensors.size(); ++i) {
         const std::string key = "sensors[" + std::to_string(i) + "]";
         const YAML::Node s = sensors[i];
-        p.CheckMap(s, key, {"name", "profile", "bus", "ids", "force_range_n", "torque_range_nm"});
+        p.CheckMap(s, key,
+                   {"name", "profile", "bus", "ids", "force_range_n", "torque_range_nm", "serial"});
         SensorEntry e;
         e.name = p.String(p.Required(s, key, "name"), key + ".name");
         e.profile = p.String(p.Required(s, key, "profile"), key + ".profile");
@@ -376,6 +399,7 @@ BusMap ParseBusMap(std::string_view yaml_text, const std::string& source) {
             p.Positive(p.Required(s, key, "force_range_n"), key + ".force_range_n");
         e.rft.torque_range_nm =
             p.Positive(p.Required(s, key, "torque_range_nm"), key + ".torque_range_nm");
+        if (s["serial"]) e.serial = p.String(s["serial"], key + ".serial");
         lines.sensors.push_back(At(s, key).line);
         m.sensors.push_back(e);
       }

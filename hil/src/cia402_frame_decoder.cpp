@@ -217,6 +217,7 @@ std::string FrameDecoder::DescribeSensor(std::size_t i, const CanFrame& f) {
     switch (p.DecodeCommand(f)) {
       case rft::SensorCommand::kStart: return who + "command: start continuous output";
       case rft::SensorCommand::kStop: return who + "command: stop output";
+      case rft::SensorCommand::kReadIdentity: return who + "command: read serial number";
       default: return who + "command: malformed (" + Hex(f.Payload()) + ")";
     }
   }
@@ -232,6 +233,9 @@ std::string FrameDecoder::DescribeSensor(std::size_t i, const CanFrame& f) {
   };
   switch (status) {
     case rft::DecodeStatus::kPending: {
+      if (st.pending_answer == rft::kRftReadSerial) {
+        return who + "response 1/2: serial number answer";
+      }
       std::string t =
           who + Fmt("response 1/2: Fx %.2f N, Fy %.2f N, Fz %.2f N", force(1), force(3), force(5));
       if (st.dropped_unpaired != before.dropped_unpaired) {
@@ -246,6 +250,9 @@ std::string FrameDecoder::DescribeSensor(std::size_t i, const CanFrame& f) {
              OverloadText(r.overload_mask) +
              Fmt(" | reading Fx %.2f Fy %.2f Fz %.2f N, Tx %.4f Ty %.4f Tz %.4f N m", r.wrench[0],
                  r.wrench[1], r.wrench[2], r.wrench[3], r.wrench[4], r.wrench[5]);
+    case rft::DecodeStatus::kIdentity:
+      return who + "response 2/2: serial number '" +
+             std::string(st.identity.data(), st.identity_length) + "'";
     case rft::DecodeStatus::kDropped:
       if (st.dropped_orphan != before.dropped_orphan) {
         return who + Fmt("response 2/2 without 1/2 (dropped): Ty %.4f N m, Tz %.4f N m", torque(1),

@@ -53,6 +53,10 @@ CanFrame RobotousRft::StopCommand() const noexcept {
   return CanFrame::Classic(params_.ids.command, {kRftStop, 0, 0, 0, 0, 0, 0, 0});
 }
 
+CanFrame RobotousRft::IdentityCommand() const noexcept {
+  return CanFrame::Classic(params_.ids.command, {kRftReadSerial, 0, 0, 0, 0, 0, 0, 0});
+}
+
 SensorCommand RobotousRft::DecodeCommand(const CanFrame& f) const noexcept {
   if (f.error || f.extended || f.id != params_.ids.command) {
     return SensorCommand::kNotForThisSensor;
@@ -63,7 +67,24 @@ SensorCommand RobotousRft::DecodeCommand(const CanFrame& f) const noexcept {
   }
   if (f.data[0] == kRftStart) return SensorCommand::kStart;
   if (f.data[0] == kRftStop) return SensorCommand::kStop;
+  if (f.data[0] == kRftReadSerial) return SensorCommand::kReadIdentity;
   return SensorCommand::kMalformed;
+}
+
+EncodeResult RobotousRft::EncodeIdentity(std::string_view identity,
+                                         std::span<CanFrame> out) const noexcept {
+  EncodeResult r;
+  if (out.size() < 2) return r;
+  std::array<std::uint8_t, kRftResponseBytes> b{};
+  b[0] = kRftReadSerial;
+  for (std::size_t i = 0; i < identity.size() && i < kRftSerialChars; ++i) {
+    b[1 + i] = static_cast<std::uint8_t>(identity[i]);
+  }
+  const std::span<const std::uint8_t> bytes(b);
+  out[0] = CanFrame::Classic(params_.ids.response1, bytes.subspan(0, kFrameBytes));
+  out[1] = CanFrame::Classic(params_.ids.response2, bytes.subspan(kFrameBytes, kFrameBytes));
+  r.frames = 2;
+  return r;
 }
 
 EncodeResult RobotousRft::EncodeReading(const Wrench& w, std::uint8_t overload_mask,
@@ -126,13 +147,14 @@ DecodeStatus RobotousRft::Decode(const CanFrame& f, FtDecodeState& s,
                                  FtReading& out) const noexcept {
   if (f.error || f.extended) return DecodeStatus::kNotForThisSensor;
   if (f.id == params_.ids.response1) {
-    if (!IsClassic8(f) || f.data[0] != kRftStart) {
+    if (!IsClassic8(f) || (f.data[0] != kRftStart && f.data[0] != kRftReadSerial)) {
       ++s.dropped_malformed;
       return DecodeStatus::kDropped;
     }
     if (s.parts != 0) ++s.dropped_unpaired;
     std::copy_n(f.data.begin(), kFrameBytes, s.buffer.begin());
     s.parts = 1;
+    s.pending_answer = f.data[0];
     return DecodeStatus::kPending;
   }
   if (f.id == params_.ids.response2) {
@@ -147,6 +169,22 @@ DecodeStatus RobotousRft::Decode(const CanFrame& f, FtDecodeState& s,
       return DecodeStatus::kDropped;
     }
     std::copy_n(f.data.begin(), kFrameBytes, s.buffer.begin() + kFrameBytes);
+    if (s.pending_answer == kRftReadSerial) {
+      // The serial number: bytes 1..15 up to the first 0x00; anything not printable ASCII
+      // makes the answer malformed (it cannot equal a bus map's serial).
+      std::uint8_t n = 0;
+      while (n < kRftSerialChars && s.buffer[1 + n] != 0) {
+        if (s.buffer[1 + n] < 0x20 || s.buffer[1 + n] > 0x7E) {
+          ++s.dropped_malformed;
+          return DecodeStatus::kDropped;  // the last good identity is kept
+        }
+        ++n;
+      }
+      for (std::uint8_t i = 0; i < n; ++i) s.identity[i] = static_cast<char>(s.buffer[1 + i]);
+      s.identity_length = n;
+      ++s.identities;
+      return DecodeStatus::kIdentity;
+    }
     out = DecodeResponseBytes(
         std::span<const std::uint8_t, kRftResponseBytes>(s.buffer.data(), kRftResponseBytes));
     ++s.readings;

@@ -54,6 +54,7 @@ SimFtSensor::SimFtSensor(const hil::SensorEntry& entry, FtSensorParams model,
   wide.torque_range_nm = kFullScaleNm;
   garbage_encoder_ = std::make_unique<hil::rft::RobotousRft>(wide);
   wire_ = profile_.get();
+  serial_ = entry.serial.empty() ? "SIM-" + entry.name : entry.serial;
 }
 
 SimFtSensor::~SimFtSensor() = default;
@@ -69,6 +70,16 @@ bool SimFtSensor::HandleFrame(const hil::CanFrame& frame) noexcept {
       ++stats_.stop_commands;
       streaming_ = false;
       return true;
+    case hil::rft::SensorCommand::kReadIdentity: {
+      if (fault_ == SensorFault::kSilent) return true;
+      std::array<hil::CanFrame, hil::rft::kMaxResponseFrames> frames;
+      const hil::rft::EncodeResult r = wire_->EncodeIdentity(serial_, frames);
+      for (std::size_t i = 0; i < r.frames; ++i) {
+        if (sink_->Send(frames[i]) != hil::SendStatus::kOk) ++stats_.tx_failed;
+      }
+      ++stats_.identity_reads;
+      return true;
+    }
     case hil::rft::SensorCommand::kMalformed: ++stats_.malformed; return true;
   }
   return false;

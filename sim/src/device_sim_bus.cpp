@@ -490,6 +490,15 @@ void SimBus::SetFaults(const std::vector<FaultSpec>& faults) {
     out.push_back(std::move(f));
   }
   faults_ = std::move(out);
+  // A sensor_swap at START 0 is a wiring error: the sensors answer on each other's ids from
+  // power-on (the bring-up's identity read sees it), not from the first SYNC.
+  for (ScheduledFault& f : faults_) {
+    if (f.spec.kind == FaultKind::kSensorSwap && f.spec.start_s == 0.0 && !f.active) {
+      f.active = true;
+      ++stats_.faults_begun;
+      BeginFault(f, true);
+    }
+  }
 }
 
 void SimBus::ApplyFaults(std::size_t b, std::uint64_t sync, std::int64_t now_ns) noexcept {
@@ -752,6 +761,10 @@ void SimBus::StepPhysics() noexcept {
   for (int k = 0; k < sub_steps_per_cycle_; ++k) {
     PrescribeHardwareJoints();
     world_->Step(1);
+    // Again after the step: within it the joint's own dynamics moved it (a quick-stopping
+    // neighbour's brake torque moved WR3 by 1.1 mrad), but a joint played by hardware is where
+    // the real drive puts it, at the end of every sub-step as at its start.
+    PrescribeHardwareJoints();
     ++stats_.sub_steps;
     UpdateSensors();
   }

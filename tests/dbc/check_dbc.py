@@ -33,7 +33,7 @@ def parse_line(line):
 
 
 # " SG_ name : start|length@order sign (factor,offset) [min|max] "unit" receivers"
-SIGNAL_RE = re.compile(r'^(\s*SG_\s+(\S+)\s*:\s*\d+\|\d+@)([01])([+-])\s*\(([^,]+),(.*)$')
+SIGNAL_RE = re.compile(r'^(\s*SG_\s+(\S+)(?:\s+[Mm]\d*)?\s*:\s*\d+\|\d+@)([01])([+-])\s*\(([^,]+),(.*)$')
 
 
 def mutate(text, spec):

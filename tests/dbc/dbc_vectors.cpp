@@ -181,6 +181,15 @@ std::vector<Vector> Build() {
     const rft::RobotousRft p(s.rft);
     out.push_back({p.StartCommand(), {{"RFT_Command", 0x0B}, {"RFT_Reserved", 0}}});
     out.push_back({p.StopCommand(), {{"RFT_Command", 0x0C}, {"RFT_Reserved", 0}}});
+    out.push_back({p.IdentityCommand(), {{"RFT_Command", 0x02}, {"RFT_Reserved", 0}}});
+    {
+      // The identity answer's first frame: bytes 1..7 of the serial, big-endian in Serial_1_7.
+      std::array<CanFrame, 2> fr;
+      p.EncodeIdentity(s.serial, fr);
+      double chars = 0;
+      for (std::size_t i = 1; i < 8; ++i) chars = chars * 256 + fr[0].data[i];
+      out.push_back({fr[0], {{"RFT_Answer", 0x02}, {"Serial_1_7", chars}}});
+    }
     for (const rft::Wrench& w : kWrenches) {
       std::array<CanFrame, 2> fr;
       const rft::EncodeResult r = p.EncodeReading(w, fr);

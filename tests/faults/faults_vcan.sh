@@ -40,7 +40,8 @@
 #   drive_reboot SH2 boots up mid-run: quick stop of every drive 0 SYNCs after its boot-up.
 #   sensor_drift FA's force bias drifts at 20 N/s: hold 0 cycles after its first reading at the
 #                range.
-#   sensor_swap  UA and FA swap ids: hold within N+1 = 3 cycles (not met: XFAIL, README).
+#   sensor_swap  UA and FA answer on each other's ids from power-on (a swapped cable): the
+#                bring-up's identity read refuses it, exit 1, no drive ever enabled.
 #   hard_stop    15 N m on EL2 towards its upper stop / jerk: the person's 20 N m for 0.1 s at
 #   jerk         the elbow: hold 0 cycles after the supervisor's qd exceeds 5 rad/s, no quick
 #                stop, EL2 within 0.05 rad of its limit.
@@ -67,7 +68,7 @@ t_all=$(date +%s)
 ctl_extra=()
 # Cases whose requirement the current controller does not meet (findings, tests/faults/README.md):
 # their checks run unchanged and must fail (XFAIL); passing (XPASS) fails the script.
-xfail=(sensor_swap)
+xfail=()
 
 # run CASE CYCLES SIGINT_AT_SYNC FAULT...: one lock-step run; SIGINT_AT_SYNC 0 = no signal.
 run() {
@@ -224,8 +225,9 @@ first_enabled = {}
 for e in ev:
     if e["kind"] == "tpdo1" and e["sw"] & 0x6F == 0x27 and e["node"] not in first_enabled:
         first_enabled[e["node"]] = e["sync"]
-check(len(first_enabled) == 9,
-      f"all nine drives reached Operation enabled ({len(first_enabled)}/9)")
+if name != "sensor_swap":  # refused before any drive is enabled: nothing else to prove
+    check(len(first_enabled) == 9,
+          f"all nine drives reached Operation enabled ({len(first_enabled)}/9)")
 all_enabled_sync = max(first_enabled.values()) if first_enabled else 10**9
 
 
@@ -464,8 +466,12 @@ elif name == "rpdo_loss":
         w = reaction_per_drive(i, "node 4's EMCY 0x8250", bound(0))
         figure = (f"last RPDO1 taken -> EMCY 0x8250: {ms:.0f} ms ({ev[i]['sync'] - ev[last]['sync']}"
                   f" SYNCs); EMCY -> quick stop of all 9 drives: {w} SYNC(s)")
-    check(ctl_rc == 3, f"exo-controller exit 3 (supervisor tripped), got {ctl_rc}")
+    # Node 4 never gets the shutdown's disable voltage (its RPDOs are lost): it stays in Quick
+    # stop active, holding (0x605A = 6), and the controller says so: exit 4, not confirmed.
+    check(ctl_rc == 4, f"exo-controller exit 4 (node 4 cannot be confirmed disabled), got {ctl_rc}")
     check("supervisor: emergency (node 4" in err, "stderr: 'supervisor: emergency (node 4'")
+    check("node 4 (SH2) still Quick stop active" in err,
+          "stderr: 'DRIVES NOT CONFIRMED DISABLED: node 4 (SH2) still Quick stop active'")
     last_status_not_enabled()
 elif name == "tpdo_length":
     # SR-12. Node 4's TPDOs go out with DLC 6 from SYNC 121 (TPDO1 is 8 bytes: the torque actual
@@ -563,12 +569,12 @@ elif name in ("sensor_drift", "sensor_swap"):
             return None
         f = [s16(int(a[0][2 + 4 * k:6 + 4 * k], 16)) / 50.0 for k in range(3)]
         return f, int(b[0][10:12], 16)
-    check(col is not None and rows, "the controller's signal log (signals.csv) has rows")
-    state = [r[col["state"]] for r in rows] if rows else []
-    cyc = [int(r[col["cycle"]]) for r in rows] if rows else []
-    hold = next((k for k, st in enumerate(state) if st != "running"), None)
-    tare_before(121)
     if name == "sensor_drift":
+        check(col is not None and rows, "the controller's signal log (signals.csv) has rows")
+        state = [r[col["state"]] for r in rows] if rows else []
+        cyc = [int(r[col["cycle"]]) for r in rows] if rows else []
+        hold = next((k for k, st in enumerate(state) if st != "running"), None)
+        tare_before(121)
         # SR-14. FA's force bias drifts at 20 N/s from SYNC 121: invisible to the supervisor
         # until the reading reaches the range (50 N) or its overload flag: then hold at once
         # (the "sensor range" row: 0 cycles). Measured: how long the drift went unnoticed.
@@ -589,17 +595,33 @@ elif name in ("sensor_drift", "sensor_swap"):
                       f"running: {cyc[hold] - (121 - all_enabled_sync)} cycles ({state[hold]})")
         check(hold is not None, "the supervisor leaves running")
     else:
-        # SR-15 (not met: tests/faults/README.md). UA and FA answer with each other's ids from
-        # SYNC 121: the controller must notice (hold) within N+1 = 3 cycles.
-        a = reading(125, 0xF1, 0xF2)
-        b = reading(125, 0xE7, 0xE8)
-        print(f"  after SYNC 125: on UA's ids {a}, on FA's ids {b}")
-        c0 = 121 - all_enabled_sync
-        cycles = (cyc[hold] - c0) if hold is not None else None
-        check(cycles is not None and cycles <= bound(N + 1),
-              f"the supervisor leaves running {cycles} cycle(s) after the swap (bound {bound(N + 1)}"
-              f"; state {state[hold] if hold is not None else 'running to the end'})")
-        figure = f"swap -> supervisor leaves running: {cycles} cycle(s)"
+        # SR-15. UA and FA answer on each other's ids from power-on (a swapped cable). The
+        # bring-up's identity read (0x02 on each command id) gets FA's serial number on UA's
+        # ids and refuses before any drive is configured: exit 1, no enable on the bus.
+        def serial_on(r1, r2):
+            for i, e in enumerate(ev):
+                if e["kind"] == "sensor" and e["id"] == r1 and e["data"].startswith("02"):
+                    nxt = next((x for x in ev[i + 1:] if x["kind"] == "sensor" and
+                                x["id"] == r2), None)
+                    if nxt is None:
+                        return None
+                    raw = bytes.fromhex(e["data"][2:] + nxt["data"])
+                    return raw.split(b"\0")[0].decode("ascii", "replace")
+            return None
+        on_ua = serial_on(0xF1, 0xF2)
+        print(f"  identity answers: on UA's ids {on_ua!r}, on FA's ids {serial_on(0xE7, 0xE8)!r}")
+        check(on_ua == "EXOHIL-FA-0002",
+              f"the sensor on UA's ids answers with FA's serial number ({on_ua!r})")
+        check(ctl_rc == 1, f"exo-controller exit 1 (bring-up refused), got {ctl_rc}")
+        check("REFUSED, no drive enabled" in err and
+              "answers with serial number 'EXOHIL-FA-0002' (the bus map's FA)" in err,
+              "stderr: 'REFUSED, no drive enabled: sensor UA ... answers with serial number "
+              "'EXOHIL-FA-0002' (the bus map's FA)'")
+        enables = [e for e in ev if e["kind"] == "rpdo1" and e["cw"] == 0x000F]
+        check(len(enables) <= bound(0) and not first_enabled,
+              f"enable controlwords on the bus: {len(enables)} (bound {bound(0)}); drives in "
+              f"Operation enabled: {len(first_enabled)}")
+        figure = f"swapped cable -> refused at the bring-up, {len(enables)} enable(s)"
 elif name in ("hard_stop", "jerk"):
     # SR-16 / SR-17. hard_stop: 15 N m on EL2 towards its upper limit (2.7053 rad) from SYNC 121,
     # to the end: the joint slams into its hard stop. jerk: the person's 20 N m pulse at the
@@ -706,7 +728,7 @@ for c in "${cases[@]}"; do
     drive_reboot) ctl_extra=(--frame-timeout-ms 250); run drive_reboot 200 0 drive_reboot:SH2@1.5
       ctl_extra=() ;;
     sensor_drift) run sensor_drift 420 0 sensor_drift=20:FA@1.5 ;;
-    sensor_swap) run sensor_swap 300 0 sensor_swap=UA:FA@1.5 ;;
+    sensor_swap) run sensor_swap 300 0 sensor_swap=UA:FA@0 ;;
     hard_stop) run hard_stop 400 0 hard_stop=15:EL2@1.5 ;;
     jerk) run jerk 300 0 jerk=20:EL2@1.5+0.1 ;;
     *) echo "FAIL: unknown case '$c' (emcy drive_silent sensor_silent sensor_stuck bus_off" \

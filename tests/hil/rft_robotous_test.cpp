@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "exo/hil/candump_log.hpp"
 #include "exo/hil/rft/robotous_rft.hpp"
@@ -30,6 +31,40 @@ TEST(RobotousRftTest, CommandsMatchGolden) {
             SensorCommand::kMalformed);
   EXPECT_EQ(ua.DecodeCommand(CanFrame::Classic(0xE6, {0x0B, 0, 0, 0, 0, 0, 0, 0})),
             SensorCommand::kNotForThisSensor);
+}
+
+// The identity read (0x02, read serial number) and its answer, against hand-made frames:
+// 0x02, then the 15 serial bytes "EXOHIL-UA-0001" ASCII padded with 0x00 (45 58 4F 48 49 4C 2D |
+// 55 41 2D 30 30 30 31 00).
+TEST(RobotousRftTest, IdentityReadAndAnswerMatchGolden) {
+  const auto g =
+      ReadCandumpLog(std::filesystem::path(EXO_GOLDEN_DIR) / "rft_identity.log").records;
+  ASSERT_EQ(g.size(), 3U);
+  const RobotousRft ua({.ids = kUpperArmIds});
+  EXPECT_EQ(ua.IdentityCommand(), g[0].frame);
+  EXPECT_EQ(ua.DecodeCommand(g[0].frame), SensorCommand::kReadIdentity);
+  std::array<CanFrame, 2> out;
+  ASSERT_EQ(ua.EncodeIdentity("EXOHIL-UA-0001", out).frames, 2);
+  EXPECT_EQ(out[0], g[1].frame);
+  EXPECT_EQ(out[1], g[2].frame);
+  FtDecodeState st;
+  FtReading rd;
+  EXPECT_EQ(ua.Decode(g[1].frame, st, rd), DecodeStatus::kPending);
+  ASSERT_EQ(ua.Decode(g[2].frame, st, rd), DecodeStatus::kIdentity);
+  EXPECT_EQ(std::string(st.identity.data(), st.identity_length), "EXOHIL-UA-0001");
+  EXPECT_EQ(st.identities, 1U);
+  EXPECT_EQ(st.readings, 0U) << "an identity is not a reading";
+  // Longer than 15 characters: truncated to what the answer carries.
+  ASSERT_EQ(ua.EncodeIdentity("0123456789ABCDEFGH", out).frames, 2);
+  ua.Decode(out[0], st, rd);
+  ASSERT_EQ(ua.Decode(out[1], st, rd), DecodeStatus::kIdentity);
+  EXPECT_EQ(std::string(st.identity.data(), st.identity_length), "0123456789ABCDE");
+  // A byte that is not printable ASCII: dropped as malformed, the old identity kept.
+  ua.Decode(CanFrame::Classic(0xF1, {0x02, 'A', 0x07, 'B', 0, 0, 0, 0}), st, rd);
+  EXPECT_EQ(ua.Decode(CanFrame::Classic(0xF2, {0, 0, 0, 0, 0, 0, 0, 0}), st, rd),
+            DecodeStatus::kDropped);
+  EXPECT_EQ(st.identities, 2U);
+  EXPECT_EQ(std::string(st.identity.data(), st.identity_length), "0123456789ABCDE");
 }
 
 TEST(RobotousRftTest, EncodesReadingAsGolden) {

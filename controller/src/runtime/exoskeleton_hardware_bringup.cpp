@@ -45,6 +45,61 @@ void ExoskeletonHardware::FailOnStartupEmcy(std::size_t joint, std::uint64_t cou
   }
 }
 
+void ExoskeletonHardware::CheckSensorIdentities(RuntimeClock& clock) {
+  std::array<std::uint64_t, kCuffs> before{};
+  for (std::size_t c = 0; c < sensors_.size(); ++c) {
+    Sensor& s = *sensors_[c];
+    before[c] = s.cycle.decode.identities;
+    Bus& bus = *buses_[static_cast<std::size_t>(s.layout.bus)];
+    (void)bus.sink->Send(s.layout.profile->IdentityCommand());
+  }
+  for (auto& b : buses_) (void)b->sink->Flush();
+  const auto answered = [&](std::size_t c) {
+    return sensors_[c]->cycle.decode.identities > before[c];
+  };
+  const std::int64_t until = clock.Now() + options_.sdo_timeout_ns;
+  while (clock.Now() < until && !clock.StopRequested()) {
+    bool all = true;
+    for (std::size_t c = 0; c < sensors_.size(); ++c) all = all && answered(c);
+    if (all) break;
+    clock.Wait(*this, 200'000);
+    Spin(clock.Now());
+  }
+  for (std::size_t c = 0; c < sensors_.size(); ++c) {
+    const Sensor& s = *sensors_[c];
+    const hil::SensorEntry& e = *s.layout.entry;
+    const std::string where = "sensor " + e.name + " (ids " +
+                              hil::HexText(s.layout.profile->CommandId(), 3) + "/" +
+                              hil::HexText(s.layout.profile->ResponseIds()[0], 3) + "/" +
+                              hil::HexText(s.layout.profile->ResponseIds()[1], 3) + ")";
+    if (!answered(c)) {
+      Fail(0, where + ": no answer to the identity read (serial number) within " +
+                  std::to_string(options_.sdo_timeout_ns / 1'000'000) +
+                  " ms: sensor absent, unpowered or not this profile");
+      return;
+    }
+    const std::string serial(s.cycle.decode.identity.data(), s.cycle.decode.identity_length);
+    if (!e.serial.empty() && serial != e.serial) {
+      std::string owner;
+      for (const auto& o : sensors_) {
+        if (o->layout.entry->serial == serial) owner = " (the bus map's " + o->layout.entry->name + ")";
+      }
+      Fail(0, where + ": answers with serial number '" + serial + "'" + owner +
+                  ", the bus map expects '" + e.serial +
+                  "': a swapped sensor cable or a sensor on the wrong ids");
+      return;
+    }
+    for (std::size_t k = 0; k < c; ++k) {
+      const auto& o = sensors_[k]->cycle.decode;
+      if (std::string(o.identity.data(), o.identity_length) == serial) {
+        Fail(0, where + ": the same serial number '" + serial + "' as sensor " +
+                    sensors_[k]->layout.entry->name + ": two ids answered by one sensor?");
+        return;
+      }
+    }
+  }
+}
+
 bool ExoskeletonHardware::Activate(RuntimeClock& clock,
                                    const std::function<void(std::string_view)>& progress,
                                    const HoldTorque& hold_torque) {
@@ -52,7 +107,12 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
   const auto tell = [&](const std::string& text) {
     if (progress) progress(text);
   };
-  // 0. Sensors: start command 0x0B now. Every cycle the drives spend enabled at zero torque is
+  // 0a. Sensors: who is on which ids. Each answers the identity read (RFT 0x02, its serial
+  // number) on its response ids; the bus map says which serial belongs there. A swapped cable
+  // (UA's sensor answering on FA's ids) gives plausible readings in the wrong frames, which no
+  // later check tells from interaction forces: it is refused here, before any drive is enabled.
+  CheckSensorIdentities(clock);
+  // 0b. Sensors: start command 0x0B now. Every cycle the drives spend enabled at zero torque is
   // a cycle the exoskeleton hangs on the person unsupported, so the sensors' first readings
   // should come with the SYNCs of the walk, not after it.
   for (auto& s : sensors_) {

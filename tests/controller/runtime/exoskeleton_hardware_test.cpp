@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <utility>
+
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -236,15 +238,56 @@ TEST(ExoskeletonHardwareTest, RefusesWhenASensorDoesNotAnswerAndDisablesTheDrive
   b.Create(0, /*absent_sensor=*/"FA");
   EXPECT_FALSE(b.hw().Activate(b));
   EXPECT_EQ(b.hw().FailedNode(), 0);
-  EXPECT_NE(b.hw().FailureReason().find("sensor FA (command id 0x0E6"), std::string::npos)
-      << b.hw().FailureReason();
-  EXPECT_NE(b.hw().FailureReason().find("no reading within 20 cycles"), std::string::npos)
+  EXPECT_NE(b.hw().FailureReason().find("sensor FA (ids 0x0E6/0x0E7/0x0E8): no answer to the "
+                                        "identity read (serial number) within 500 ms"),
+            std::string::npos)
       << b.hw().FailureReason();
   for (int i = 0; i < 20; ++i) b.Wait(b.hw(), kMs);
   EXPECT_FALSE(b.AnyEnabled());
   for (std::uint8_t n = 1; n <= 9; ++n) {
     EXPECT_EQ(b.Drive(n).drive->state(), hil::cia402::State::kSwitchOnDisabled) << int{n};
   }
+}
+
+TEST(ExoskeletonHardwareTest, RefusesASensorThatSendsNoReading) {
+  Bench b;
+  b.Create();
+  b.Sensor(1).send_readings = false;  // FA answers its identity read, then never streams
+  EXPECT_FALSE(b.hw().Activate(b));
+  EXPECT_NE(b.hw().FailureReason().find("sensor FA (command id 0x0E6"), std::string::npos)
+      << b.hw().FailureReason();
+  EXPECT_NE(b.hw().FailureReason().find("no reading within 20 cycles"), std::string::npos)
+      << b.hw().FailureReason();
+  for (int i = 0; i < 20; ++i) b.Wait(b.hw(), kMs);
+  EXPECT_FALSE(b.AnyEnabled());
+}
+
+// A swapped cable: the sensor on UA's ids is FA's (its serial number), and FA's is UA's. The
+// readings would be plausible forces in the wrong frames: refused before any drive moves.
+TEST(ExoskeletonHardwareTest, RefusesSwappedSensorsByTheirSerialNumbers) {
+  Bench b;
+  b.Create();
+  std::swap(b.Sensor(0).serial, b.Sensor(1).serial);
+  EXPECT_FALSE(b.hw().Activate(b));
+  EXPECT_EQ(b.hw().FailureReason(),
+            "sensor UA (ids 0x0F0/0x0F1/0x0F2): answers with serial number 'EXOHIL-FA-0002' (the "
+            "bus map's FA), the bus map expects 'EXOHIL-UA-0001': a swapped sensor cable or a "
+            "sensor on the wrong ids");
+  for (int i = 0; i < 20; ++i) b.Wait(b.hw(), kMs);
+  EXPECT_FALSE(b.AnyEnabled());
+  for (std::uint8_t n = 1; n <= 9; ++n) {
+    EXPECT_NE(b.Drive(n).drive->state(), hil::cia402::State::kOperationEnabled) << int{n};
+  }
+  // Two ids answered with one serial (a bus map without serials cannot tell a swap, but a
+  // duplicate it can).
+  Bench d;
+  d.Create();
+  d.Sensor(2).serial = d.Sensor(0).serial;
+  EXPECT_FALSE(d.hw().Activate(d));
+  EXPECT_NE(d.hw().FailureReason().find("sensor HA (ids 0x0EC/0x0ED/0x0EE): answers with serial "
+                                        "number 'EXOHIL-UA-0001' (the bus map's UA)"),
+            std::string::npos)
+      << d.hw().FailureReason();
 }
 
 TEST(ExoskeletonHardwareTest, DeactivateQuickStopsThenDisablesEveryDriveAndStopsTheSensors) {

@@ -52,15 +52,21 @@ struct EmulatedDrive {
   bool silent = false;  // frames to it are lost (it sees no SYNC, sends no TPDO)
 };
 
-// An RFT sensor: 0x0B starts, 0x0C stops; while on, one reading per SYNC.
+// An RFT sensor: 0x0B starts, 0x0C stops, 0x02 answers `serial` (the bus map's); while on,
+// one reading per SYNC.
 struct EmulatedSensor {
   EmulatedSensor(hil::VirtualBus& bus, const hil::SensorEntry& entry)
-      : channel(bus.Open()), profile(entry.rft) {}
+      : channel(bus.Open()), profile(entry.rft), serial(entry.serial) {}
   void Handle(const hil::CanFrame& f) {
     const auto c = profile.DecodeCommand(f);
     if (c == hil::rft::SensorCommand::kStart) streaming = true;
     if (c == hil::rft::SensorCommand::kStop) streaming = false;
-    if (f.id == 0x080 && !f.remote && streaming) {
+    if (c == hil::rft::SensorCommand::kReadIdentity && answer_identity) {
+      std::array<hil::CanFrame, hil::rft::kMaxResponseFrames> out{};
+      const auto r = profile.EncodeIdentity(serial, out);
+      for (std::uint8_t i = 0; i < r.frames; ++i) (void)channel->Send(out[i]);
+    }
+    if (f.id == 0x080 && !f.remote && streaming && send_readings) {
       std::array<hil::CanFrame, hil::rft::kMaxResponseFrames> out{};
       const auto r = profile.EncodeReading(wrench, out);
       for (std::uint8_t i = 0; i < r.frames; ++i) (void)channel->Send(out[i]);
@@ -69,6 +75,9 @@ struct EmulatedSensor {
   std::unique_ptr<hil::VirtualBus::Channel> channel;
   hil::rft::RobotousRft profile;
   hil::rft::Wrench wrench{};
+  std::string serial;
+  bool answer_identity = true;
+  bool send_readings = true;
   bool streaming = false;
 };
 

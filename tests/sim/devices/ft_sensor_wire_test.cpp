@@ -56,6 +56,44 @@ FtReading DecodeLastPair(const CaptureSink& sink, const hil::rft::RftParams& hos
   return reading;
 }
 
+// ---- identity ---------------------------------------------------------------------------------
+
+// The identity read is answered at once with the bus map's serial, on the ids the sensor
+// answers on: with UA and FA swapped (sensor_swap), FA's sensor answers on UA's ids with FA's
+// serial, which is how the controller's bring-up tells the swap.
+TEST(SimFtSensorTest, IdentityReadAnswersTheSerialOnTheWireIds) {
+  const hil::BusMap map = hil::DefaultBusMap();
+  CaptureSink sink;
+  SimFtSensor ua(map.sensors[0], FtSensorParams{}, sink);
+  SimFtSensor fa(map.sensors[1], FtSensorParams{}, sink);
+  const hil::rft::RobotousRft host_ua(map.sensors[0].rft);
+  const auto identity = [&](const hil::CanFrame& first, const hil::CanFrame& second) {
+    hil::rft::FtDecodeState ds;
+    FtReading r;
+    host_ua.Decode(first, ds, r);
+    EXPECT_EQ(host_ua.Decode(second, ds, r), DecodeStatus::kIdentity);
+    return std::string(ds.identity.data(), ds.identity_length);
+  };
+  ASSERT_TRUE(ua.HandleFrame(host_ua.IdentityCommand()));
+  EXPECT_FALSE(fa.HandleFrame(host_ua.IdentityCommand())) << "not on FA's command id";
+  ASSERT_EQ(sink.frames.size(), 2U);
+  EXPECT_EQ(identity(sink.frames[0], sink.frames[1]), "EXOHIL-UA-0001");
+  EXPECT_EQ(ua.stats().identity_reads, 1U);
+  sink.frames.clear();
+  ua.SetWireProfile(&fa.profile());
+  fa.SetWireProfile(&ua.profile());
+  EXPECT_FALSE(ua.HandleFrame(host_ua.IdentityCommand())) << "UA's sensor now listens on FA's";
+  ASSERT_TRUE(fa.HandleFrame(host_ua.IdentityCommand()));
+  ASSERT_EQ(sink.frames.size(), 2U);
+  EXPECT_EQ(sink.frames[0].id, 0xF1U);
+  EXPECT_EQ(identity(sink.frames[0], sink.frames[1]), "EXOHIL-FA-0002");
+  // A silent sensor does not answer.
+  sink.frames.clear();
+  fa.SetFault(SensorFault::kSilent);
+  EXPECT_TRUE(fa.HandleFrame(host_ua.IdentityCommand()));
+  EXPECT_TRUE(sink.frames.empty());
+}
+
 // ---- saturation on the wire -----------------------------------------------------------------
 
 // A true Fx of 80 N on the 50 N UA sensor: the model clips it to exactly 50 N, and the wire

@@ -16,8 +16,10 @@
 ///      counts_per_rev: 16384, gear_ratio: 100, rated_torque_mnm: 300}
 /// sensors:
 ///   - {name: UA, profile: robotous-rft, bus: vcan0, ids: [0xF0, 0xF1, 0xF2],
-///      force_range_n: 50, torque_range_nm: 5}
+///      force_range_n: 50, torque_range_nm: 5, serial: EXOHIL-UA-0001}
 /// ```
+/// `serial` (optional): the sensor's serial number, checked against its answer to the identity
+/// read by the bring-up (at most 15 printable ASCII characters, unique).
 /// `event_timer_ms` (optional, 0..65535, 0 = off) is written to the PDO's 0x1400/0x1800 sub 5:
 /// for an RPDO the drive's deadline (CiA 301: no RPDO for that long triggers the drive's 0x6007
 /// reaction, EMCY 0x8250), for a TPDO its event timer. The default map gives RPDO1 50 ms, four
@@ -30,7 +32,8 @@
 /// Checks (each a BusMapError naming the file, the line and the key): node ids 1..127, a node
 /// listed twice on one bus, a joint or sensor name used twice, an undeclared bus, sensor ids
 /// above 0x7FF, any two devices on one bus sharing a CAN id (drives use the CiA 301 predefined
-/// connection set), non-positive counts/gear/torque/ranges.
+/// connection set), non-positive counts/gear/torque/ranges, a serial too long, not printable or
+/// used twice.
 
 #include <array>
 #include <cstdint>
@@ -98,6 +101,9 @@ struct SensorEntry {
   std::string profile = "robotous-rft";  ///< the only profile so far
   std::string bus;
   rft::RftParams rft;
+  /// The sensor's serial number (its answer to the identity read, RFT 0x02; at most 15
+  /// printable ASCII characters, unique in the map); empty: not checked by the bring-up.
+  std::string serial;
   friend bool operator==(const SensorEntry&, const SensorEntry&) = default;
 };
 

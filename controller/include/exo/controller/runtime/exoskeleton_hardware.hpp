@@ -11,7 +11,9 @@
 ///    one canopen::Master and one hil::DriveBringup per bus; maps each drive to its joint in
 ///    chain order (SC1 .. WR3) and each F/T sensor to its cuff (UA, FA, HA). Throws
 ///    std::runtime_error subclasses naming the file, key or interface.
-///  - Activate(): start command 0x0B to every F/T sensor, then the bring-up of every drive of
+///  - Activate(): the identity read of every F/T sensor (RFT 0x02: its serial number must be
+///    the bus map's for those ids, no two alike: a swapped cable is refused), start command
+///    0x0B to every F/T sensor, then the bring-up of every drive of
 ///    every bus (DriveBringup: boot-up, identity, device type, rated torque, SDO configuration
 ///    with 0x60C2, PDO remap, NMT start, CiA 402 walk with zero torque; fault reset only when
 ///    allowed), then, with the drives enabled at zero torque, a wait of at most
@@ -258,6 +260,9 @@ class ExoskeletonHardware {
   struct Joint;
   struct Sensor;
   void Fail(std::uint8_t node, std::string reason);
+  /// Activate()'s first step: every sensor's identity read, answered within the SDO timeout
+  /// with the bus map's serial number (where it has one), no two alike; else Fail().
+  void CheckSensorIdentities(RuntimeClock& clock);
   /// Activate(): Fail() on the first EMCY with a non-zero code among joint `joint`'s `count`
   /// newest (`newest` newest first, or oldest first).
   void FailOnStartupEmcy(std::size_t joint, std::uint64_t count,

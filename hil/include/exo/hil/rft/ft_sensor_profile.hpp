@@ -28,12 +28,15 @@ inline constexpr std::size_t kAxes = 6;
 inline constexpr std::size_t kMaxResponseFrames = 4;
 /// Most response bytes any profile reassembles for one reading.
 inline constexpr std::size_t kMaxResponseBytes = 64;
+/// Longest identity (serial number) any profile reports [characters].
+inline constexpr std::size_t kMaxIdentityChars = 32;
 
 /// What a sensor was asked to do (sensor side).
 enum class SensorCommand : std::uint8_t {
   kNotForThisSensor,  ///< the frame is not on this sensor's command identifier
   kStart,             ///< start continuous output
   kStop,              ///< stop continuous output
+  kReadIdentity,      ///< answer with the sensor's identity (serial number)
   kMalformed,         ///< on the command identifier but not a command this profile knows
 };
 
@@ -55,6 +58,7 @@ enum class DecodeStatus : std::uint8_t {
   kNotForThisSensor,  ///< identifier not one of this sensor's response identifiers
   kPending,           ///< a first part was stored; the reading needs more frames
   kReading,           ///< a complete reading was written to the output
+  kIdentity,          ///< a complete identity answer: FtDecodeState::identity
   kDropped,           ///< the frame (or a pending part) was dropped; see FtDecodeState
 };
 
@@ -62,6 +66,11 @@ enum class DecodeStatus : std::uint8_t {
 struct FtDecodeState {
   std::array<std::uint8_t, kMaxResponseBytes> buffer{};
   std::uint8_t parts = 0;               ///< response frames collected for the pending reading
+  std::uint8_t pending_answer = 0;      ///< the profile's code of the answer being collected
+  /// The last identity answer (serial number, printable ASCII), `identity_length` characters.
+  std::array<char, kMaxIdentityChars> identity{};
+  std::uint8_t identity_length = 0;
+  std::uint64_t identities = 0;         ///< identity answers decoded
   std::uint64_t readings = 0;           ///< complete readings returned
   std::uint64_t dropped_orphan = 0;     ///< later part without the parts before it
   std::uint64_t dropped_unpaired = 0;   ///< first part never completed (a new first came)
@@ -87,7 +96,11 @@ class FtSensorProfile {
   [[nodiscard]] virtual CanFrame StartCommand() const noexcept = 0;
   /// Host side: the frame that stops continuous output.
   [[nodiscard]] virtual CanFrame StopCommand() const noexcept = 0;
-  /// Host side: feeds one received frame; on kReading `out` holds the reading.
+  /// Host side: the frame that asks the sensor for its identity (serial number): the bring-up
+  /// compares it with the bus map's, so that a swapped cable is refused before anything moves.
+  [[nodiscard]] virtual CanFrame IdentityCommand() const noexcept = 0;
+  /// Host side: feeds one received frame; on kReading `out` holds the reading, on kIdentity
+  /// `state.identity` the identity.
   virtual DecodeStatus Decode(const CanFrame& frame, FtDecodeState& state,
                               FtReading& out) const noexcept = 0;
 
@@ -101,6 +114,10 @@ class FtSensorProfile {
   /// indication, together with the axes it clips itself; EncodeResult::overload_mask has both.
   virtual EncodeResult EncodeReading(const Wrench& wrench, std::uint8_t overload_mask,
                                      std::span<CanFrame> out) const noexcept = 0;
+  /// Sensor side: encodes the answer to an identity read (`identity`: printable ASCII,
+  /// truncated to what the profile carries).
+  virtual EncodeResult EncodeIdentity(std::string_view identity,
+                                      std::span<CanFrame> out) const noexcept = 0;
   /// As above for a reading with no saturation of the sensor's own (overload only where the
   /// encoder clips).
   EncodeResult EncodeReading(const Wrench& wrench, std::span<CanFrame> out) const noexcept {

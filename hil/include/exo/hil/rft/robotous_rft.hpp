@@ -2,8 +2,12 @@
 /// @file
 /// The Robotous RFT CAN protocol, exohil's default F/T sensor profile (classic CAN, 11-bit ids).
 ///
-/// Host -> sensor, command id, 8 bytes: byte 0 = 0x0B start continuous output, 0x0C stop;
-/// bytes 1..7 = 0.
+/// Host -> sensor, command id, 8 bytes: byte 0 = 0x0B start continuous output, 0x0C stop,
+/// 0x02 read serial number; bytes 1..7 = 0.
+///
+/// Answer to 0x02 (the sensor's identity), 16 bytes in two frames as below: byte 0 = 0x02,
+/// bytes 1..15 = the serial number, ASCII, padded with 0x00 (Robotous's command set; the
+/// other reads, model name 0x01, firmware 0x03, are not used).
 ///
 /// Sensor -> host, 16 bytes in two 8-byte frames, first on response id 1 then on response id 2
 /// (frame 1 carries bytes 0..7, frame 2 bytes 8..15):
@@ -61,6 +65,8 @@ struct RftParams {
 /// Wire constants of the RFT protocol.
 inline constexpr std::uint8_t kRftStart = 0x0B;
 inline constexpr std::uint8_t kRftStop = 0x0C;
+inline constexpr std::uint8_t kRftReadSerial = 0x02;
+inline constexpr std::size_t kRftSerialChars = 15;  ///< bytes 1..15 of the answer
 inline constexpr double kRftForceCountsPerN = 50.0;
 inline constexpr double kRftTorqueCountsPerNm = 2000.0;
 inline constexpr std::size_t kRftResponseBytes = 16;
@@ -81,12 +87,15 @@ class RobotousRft final : public FtSensorProfile {
   }
   [[nodiscard]] CanFrame StartCommand() const noexcept override;
   [[nodiscard]] CanFrame StopCommand() const noexcept override;
+  [[nodiscard]] CanFrame IdentityCommand() const noexcept override;
   DecodeStatus Decode(const CanFrame& frame, FtDecodeState& state,
                       FtReading& out) const noexcept override;
   [[nodiscard]] SensorCommand DecodeCommand(const CanFrame& frame) const noexcept override;
   using FtSensorProfile::EncodeReading;
   EncodeResult EncodeReading(const Wrench& wrench, std::uint8_t overload_mask,
                              std::span<CanFrame> out) const noexcept override;
+  EncodeResult EncodeIdentity(std::string_view identity,
+                              std::span<CanFrame> out) const noexcept override;
 
   /// Decodes a complete 16-byte response (both frames' payloads concatenated).
   static FtReading DecodeResponseBytes(std::span<const std::uint8_t, kRftResponseBytes> b) noexcept;

@@ -6,7 +6,11 @@
 ///
 /// Protocol behaviour (Robotous RFT, docs/protocol.md section 9): a start command (0x0B on the
 /// command id) switches continuous output on, a stop command (0x0C) off; anything else on the
-/// command id is malformed (counted, ignored). While output is on, every SYNC of the sensor's
+/// command id is malformed (counted, ignored). An identity read (RFT 0x02, read serial number)
+/// is answered at once with the bus map's `serial` (SensorEntry::serial; "SIM-" + the name
+/// when the map has none), on the ids the sensor answers on (the wire profile: a swapped cable
+/// answers on the other sensor's ids with its own serial number), not while silent. While
+/// output is on, every SYNC of the sensor's
 /// bus sends the sample held at that SYNC as the profile's response frames (two for RFT, first
 /// response id 1 then 2). Output is off at power-on. The sample's overload mask (the axes the
 /// model clipped to the range) goes out as the profile's overload indication (RFT: byte 13,
@@ -38,6 +42,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <string>
 
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/canopen/frame_sink.hpp"
@@ -50,6 +55,7 @@ namespace exo::sim::devices {
 struct FtDeviceStats {
   std::uint64_t start_commands = 0;  ///< start commands received
   std::uint64_t stop_commands = 0;   ///< stop commands received
+  std::uint64_t identity_reads = 0;  ///< identity reads (serial number) answered
   std::uint64_t malformed = 0;       ///< frames on the command id that are no command
   std::uint64_t readings_sent = 0;   ///< readings put on the bus (all their frames accepted)
   std::uint64_t tx_failed = 0;       ///< response frames the sink refused
@@ -108,6 +114,7 @@ class SimFtSensor {
 
  private:
   hil::SensorEntry entry_;
+  std::string serial_;  ///< the identity answer
   std::unique_ptr<hil::rft::FtSensorProfile> profile_;
   FtSensorModel model_;
   hil::canopen::FrameSink* sink_;
