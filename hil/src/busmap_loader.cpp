@@ -1,6 +1,6 @@
-#include <algorithm>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -235,14 +235,16 @@ void Validate(const BusMap& map, const std::string& source, const Lines& lines) 
                                          [](char c) { return c >= 0x20 && c <= 0x7E; });
       if (s.serial.size() > rft::kRftSerialChars || !printable) {
         Fail(source, {w.line, key + ".serial"},
-             "'" + s.serial + "': expected at most 15 printable ASCII characters (the RFT's "
-             "serial number answer)");
+             "'" + s.serial +
+                 "': expected at most 15 printable ASCII characters (the RFT's "
+                 "serial number answer)");
       }
       for (std::size_t k = 0; k < i; ++k) {
         if (map.sensors[k].serial == s.serial) {
           Fail(source, {w.line, key + ".serial"},
-               "'" + s.serial + "' is also sensor " + map.sensors[k].name + "'s: serial numbers "
-               "tell the sensors apart");
+               "'" + s.serial + "' is also sensor " + map.sensors[k].name +
+                   "'s: serial numbers "
+                   "tell the sensors apart");
         }
       }
     }

@@ -123,7 +123,7 @@ std::string_view ToString(BringupPhase p) noexcept {
 }
 
 struct DriveBringup::NodeRun {
-  enum class Step : std::uint8_t { kBoot, kIdentify, kConfigure, kVerify, kReady };
+  enum class Step : std::uint8_t { kBoot, kIdentify, kConfigure, kVerify, kVerifyStatus, kReady };
   std::uint8_t node = 0;
   DriveEntry entry;
   std::unique_ptr<canopen::ObjectDictionary> image;
@@ -473,6 +473,36 @@ BringupPhase DriveBringup::Step(std::int64_t now_ns) {
               Fail(n->node, "modes of operation display 0x6061 = " +
                                 (mode ? std::to_string(*mode) : std::string("?")) +
                                 " after writing 0x6060 = 10 (cyclic synchronous torque)");
+              return phase_;
+            }
+            n->step = NodeRun::Step::kVerifyStatus;
+          }
+        }
+        // 0x6041: a drive already in Fault is refused here, before any drive is started (the
+        // walk would refuse it too, but only after NMT start), unless fault reset is allowed.
+        if (n->step == NodeRun::Step::kVerifyStatus) {
+          canopen::SdoClient* sdo = master_.Sdo(n->node);
+          if (!n->upload_started) {
+            n->upload_started = sdo->StartUpload(cia402::idx::kStatusword, 0, now_ns);
+          } else if (sdo->State() != SdoClientState::kBusy) {
+            n->upload_started = false;
+            const auto sw = sdo->Value<std::uint16_t>();
+            const bool aborted = sdo->State() == SdoClientState::kAborted;
+            const SdoAbortCode code = sdo->AbortCode();
+            sdo->Reset();
+            if (aborted || !sw) {
+              Fail(n->node, "SDO upload of 0x6041 failed: " + std::string(canopen::ToString(code)));
+              return phase_;
+            }
+            const auto state = cia402::StateFromStatusword(*sw);
+            const bool faulted =
+                state == cia402::State::kFault || state == cia402::State::kFaultReactionActive;
+            if (faulted && !options_.allow_fault_reset) {
+              const canopen::MasterNodeStatus& st = master_.Node(n->node);
+              Fail(n->node,
+                   "in Fault (statusword " + HexText(*sw, 4) + ", last EMCY " +
+                       (st.emcy_count > 0 ? HexText(st.last_emcy.code, 4) : std::string("none")) +
+                       "); fault reset is not allowed by the configuration");
               return phase_;
             }
             n->step = NodeRun::Step::kReady;

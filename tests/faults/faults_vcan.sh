@@ -597,7 +597,7 @@ elif name in ("sensor_drift", "sensor_swap"):
     else:
         # SR-15. UA and FA answer on each other's ids from power-on (a swapped cable). The
         # bring-up's identity read (0x02 on each command id) gets FA's serial number on UA's
-        # ids and refuses before any drive is configured: exit 1, no enable on the bus.
+        # ids and refuses before the CiA 402 walk enables any drive: exit 1, no enable.
         def serial_on(r1, r2):
             for i, e in enumerate(ev):
                 if e["kind"] == "sensor" and e["id"] == r1 and e["data"].startswith("02"):

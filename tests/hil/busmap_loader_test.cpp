@@ -125,16 +125,17 @@ TEST(BusMapTest, OutOfRangeValuesAreErrors) {
 }
 
 TEST(BusMapTest, SensorSerialIsReadAndChecked) {
-  const BusMap m = ParseBusMap(Edit("torque_range_nm: 5}", "torque_range_nm: 5, serial: RFT-0042}"),
-                               "map.yaml");
+  const BusMap m =
+      ParseBusMap(Edit("torque_range_nm: 5}", "torque_range_nm: 5, serial: RFT-0042}"), "map.yaml");
   EXPECT_EQ(m.sensors.at(0).serial, "RFT-0042");
   EXPECT_TRUE(ParseBusMap(kMinimal, "map.yaml").sensors.at(0).serial.empty()) << "optional";
   ExpectError(Edit("torque_range_nm: 5}", "torque_range_nm: 5, serial: 0123456789ABCDEF}"),
               R"(map\.yaml:7: sensors\[0\]\.serial: '0123456789ABCDEF': expected at most 15 )"
               R"(printable ASCII characters)");
   std::string two = kMinimal;
-  two += "  - {name: T, profile: robotous-rft, bus: can0, ids: [0xE6, 0xE7, 0xE8], "
-         "force_range_n: 50, torque_range_nm: 5, serial: X1}\n";
+  two +=
+      "  - {name: T, profile: robotous-rft, bus: can0, ids: [0xE6, 0xE7, 0xE8], "
+      "force_range_n: 50, torque_range_nm: 5, serial: X1}\n";
   two.replace(two.find("torque_range_nm: 5}"), 19, "torque_range_nm: 5, serial: X1}");
   ExpectError(two, R"(sensors\[1\]\.serial: 'X1' is also sensor S's)");
 }

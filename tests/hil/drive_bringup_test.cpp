@@ -187,6 +187,26 @@ TEST_F(DriveBringupTest, RefusesADriveThatFaultsDuringEnable) {
   }
 }
 
+// A drive already in Fault when the bring-up starts is refused by the verify step's 0x6041
+// upload, before any drive is started (NMT start): no drive leaves pre-operational.
+TEST_F(DriveBringupTest, RefusesADriveInFaultBeforeStartingAny) {
+  Create();
+  bool injected = false;
+  const auto fault = [&] {
+    if (!injected && Drive(4).state() == cia402::State::kSwitchOnDisabled) {
+      Drive(4).Fault(0x2310);
+      injected = true;
+    }
+  };
+  ASSERT_EQ(Run(10000, fault), BringupPhase::kFailed);
+  EXPECT_EQ(bringup_->FailedNode(), 4);
+  EXPECT_NE(bringup_->FailureReason().find("in Fault (statusword"), std::string::npos)
+      << bringup_->FailureReason();
+  for (std::uint8_t n = 1; n <= 9; ++n) {
+    EXPECT_NE(Drive(n).node().State(), canopen::NmtState::kOperational) << "node " << int{n};
+  }
+}
+
 TEST_F(DriveBringupTest, ResetsAFaultOnlyWhenConfiguredTo) {
   BringupOptions o;
   o.allow_fault_reset = true;

@@ -37,8 +37,7 @@ TEST(RobotousRftTest, CommandsMatchGolden) {
 // 0x02, then the 15 serial bytes "EXOHIL-UA-0001" ASCII padded with 0x00 (45 58 4F 48 49 4C 2D |
 // 55 41 2D 30 30 30 31 00).
 TEST(RobotousRftTest, IdentityReadAndAnswerMatchGolden) {
-  const auto g =
-      ReadCandumpLog(std::filesystem::path(EXO_GOLDEN_DIR) / "rft_identity.log").records;
+  const auto g = ReadCandumpLog(std::filesystem::path(EXO_GOLDEN_DIR) / "rft_identity.log").records;
   ASSERT_EQ(g.size(), 3U);
   const RobotousRft ua({.ids = kUpperArmIds});
   EXPECT_EQ(ua.IdentityCommand(), g[0].frame);

@@ -81,8 +81,7 @@ TEST(RequirementsTest, DrivesReactionsReadTheirKeys) {
       << ErrorOf(t);
   t = kGood;
   t.replace(t.find("within_ms: 6000}"), 16, "within_ms: 6000, standstill_within_ms: 7000}");
-  EXPECT_NE(ErrorOf(t).find("standstill_within_ms: needs max_joint_speed_after"),
-            std::string::npos)
+  EXPECT_NE(ErrorOf(t).find("standstill_within_ms: needs max_joint_speed_after"), std::string::npos)
       << ErrorOf(t);
   t = kGood;
   t.replace(t.find("within_ms: 6000}"), 16, "within_ms: 6000, by: master}");

@@ -440,8 +440,8 @@ void JudgeDrives(const Requirement& req, const std::vector<Event>& ev, std::size
       c.Fail(DriveName(de) + ": no statusword " + after + " (no TPDO1, no SDO answer to 0x6041)");
     } else if ((*sw & kStatusMask) == kOperationEnabled) {
       all_left = false;
-      c.Fail(DriveName(de) + ": still Operation enabled (statusword " + Hex4(*sw) + ") " +
-             after + (emcy != 0 && !fig.emcy_ms ? "; no EMCY " + Hex4(emcy) : std::string()));
+      c.Fail(DriveName(de) + ": still Operation enabled (statusword " + Hex4(*sw) + ") " + after +
+             (emcy != 0 && !fig.emcy_ms ? "; no EMCY " + Hex4(emcy) : std::string()));
     } else {
       // The EMCY is the drive's own word for when it reacted; without one, the first
       // statusword out of Operation enabled (a TPDO1, or the SDO read) is the evidence.
@@ -467,13 +467,12 @@ void JudgeDrives(const Requirement& req, const std::vector<Event>& ev, std::size
       }
       if (!fig.standstill_ms) {
         all_still = false;
-        c.Fail(DriveName(de) + (fig.speed.empty()
-                                    ? ": no velocity actual (0x606C) " + after
-                                    : ": no standstill " + after + ": |velocity actual| " +
-                                          Fmt("%.3g", fig.speed.back().second) +
-                                          " rad/s at the last read (" +
-                                          Fmt("%.0f", fig.speed.back().first) + " ms) > " +
-                                          Fmt("%g", bound)));
+        c.Fail(DriveName(de) +
+               (fig.speed.empty()
+                    ? ": no velocity actual (0x606C) " + after
+                    : ": no standstill " + after + ": |velocity actual| " +
+                          Fmt("%.3g", fig.speed.back().second) + " rad/s at the last read (" +
+                          Fmt("%.0f", fig.speed.back().first) + " ms) > " + Fmt("%g", bound)));
       } else {
         if (*fig.standstill_ms > worst_standstill_ms) {
           worst_standstill_ms = *fig.standstill_ms;
@@ -577,9 +576,8 @@ Verdict Judge(const Requirement& req, const std::vector<hil::CandumpRecord>& log
   } else {
     CheckRunningBefore(ev, onset, map, c);
     if (req.reaction.by == ReactionBy::kDrives || req.master == MasterEvent::kSigkill) {
-      const std::int64_t onset_us = req.master == MasterEvent::kSigkill
-                                        ? *facts.master_event_stamp_us
-                                        : ev[onset].stamp_us;
+      const std::int64_t onset_us =
+          req.master == MasterEvent::kSigkill ? *facts.master_event_stamp_us : ev[onset].stamp_us;
       JudgeDrives(req, ev, onset, onset_us, map, v, c);
     } else if (req.reaction.safe_state == SafeState::kHold) {
       JudgeHold(req, ev, onset, k0, end_sync, map, period_us, v, c);

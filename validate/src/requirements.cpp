@@ -97,9 +97,9 @@ std::int64_t CaseEndSync(const Requirement& r, std::int64_t period_us) noexcept 
   const double t_us = static_cast<double>(period_us);
   const std::int64_t k0 = std::llround(r.fault->start_s * 1e6 / t_us) + 1;
   const std::int64_t bound =
-      r.reaction.within_cycles
-          ? *r.reaction.within_cycles
-          : static_cast<std::int64_t>(std::ceil(r.reaction.within_ms.value_or(0.0) * 1000.0 / t_us));
+      r.reaction.within_cycles ? *r.reaction.within_cycles
+                               : static_cast<std::int64_t>(
+                                     std::ceil(r.reaction.within_ms.value_or(0.0) * 1000.0 / t_us));
   const std::int64_t hold = r.reaction.safe_state == SafeState::kHold ? r.reaction.hold_cycles : 0;
   return k0 + bound + hold + kCaseTailCycles;
 }
@@ -194,8 +194,8 @@ Reaction ReadReaction(const YamlReader& r, const YAML::Node& node, const std::st
         r.Integer(node["emcy"], YamlReader::Child(key, "emcy"), 1, 0xFFFF));
   }
   if (node["standstill_within_ms"]) {
-    out.standstill_within_ms = r.NonNegative(node["standstill_within_ms"],
-                                             YamlReader::Child(key, "standstill_within_ms"));
+    out.standstill_within_ms =
+        r.NonNegative(node["standstill_within_ms"], YamlReader::Child(key, "standstill_within_ms"));
     if (!out.max_joint_speed_after) {
       r.Fail(node["standstill_within_ms"], YamlReader::Child(key, "standstill_within_ms"),
              "needs max_joint_speed_after (the standstill threshold [rad/s])");
@@ -213,7 +213,8 @@ Reaction ReadReaction(const YamlReader& r, const YAML::Node& node, const std::st
       r.Fail(node, key, "by: drives is judged on the drives' own clock: expected within_ms");
     }
     if (out.safe_state == SafeState::kHold) {
-      r.Fail(node["safe_state"], state_key, "by: drives: the drives' own safe state is quick_stop "
+      r.Fail(node["safe_state"], state_key,
+             "by: drives: the drives' own safe state is quick_stop "
              "or disable (out of Operation enabled)");
     }
   }

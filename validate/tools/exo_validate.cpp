@@ -334,7 +334,8 @@ class Runner {
           c->Reset();
           c->StartUpload(index, 0, tool::MonotonicNs());
         }
-        while (std::any_of(clients.begin(), clients.end(), [](const auto& c) { return c->Busy(); })) {
+        while (
+            std::any_of(clients.begin(), clients.end(), [](const auto& c) { return c->Busy(); })) {
           ch.Wait(std::chrono::milliseconds(5));
           const std::int64_t now = tool::MonotonicNs();
           while (ch.Receive(rx)) {

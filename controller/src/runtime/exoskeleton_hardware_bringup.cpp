@@ -45,7 +45,7 @@ void ExoskeletonHardware::FailOnStartupEmcy(std::size_t joint, std::uint64_t cou
   }
 }
 
-void ExoskeletonHardware::CheckSensorIdentities(RuntimeClock& clock) {
+std::array<std::uint64_t, kCuffs> ExoskeletonHardware::SendIdentityReads() {
   std::array<std::uint64_t, kCuffs> before{};
   for (std::size_t c = 0; c < sensors_.size(); ++c) {
     Sensor& s = *sensors_[c];
@@ -54,10 +54,16 @@ void ExoskeletonHardware::CheckSensorIdentities(RuntimeClock& clock) {
     (void)bus.sink->Send(s.layout.profile->IdentityCommand());
   }
   for (auto& b : buses_) (void)b->sink->Flush();
+  return before;
+}
+
+void ExoskeletonHardware::CheckSensorIdentities(RuntimeClock& clock,
+                                                const std::array<std::uint64_t, kCuffs>& before,
+                                                std::int64_t deadline_ns) {
   const auto answered = [&](std::size_t c) {
     return sensors_[c]->cycle.decode.identities > before[c];
   };
-  const std::int64_t until = clock.Now() + options_.sdo_timeout_ns;
+  const std::int64_t until = deadline_ns;
   while (clock.Now() < until && !clock.StopRequested()) {
     bool all = true;
     for (std::size_t c = 0; c < sensors_.size(); ++c) all = all && answered(c);
@@ -82,7 +88,8 @@ void ExoskeletonHardware::CheckSensorIdentities(RuntimeClock& clock) {
     if (!e.serial.empty() && serial != e.serial) {
       std::string owner;
       for (const auto& o : sensors_) {
-        if (o->layout.entry->serial == serial) owner = " (the bus map's " + o->layout.entry->name + ")";
+        if (o->layout.entry->serial == serial)
+          owner = " (the bus map's " + o->layout.entry->name + ")";
       }
       Fail(0, where + ": answers with serial number '" + serial + "'" + owner +
                   ", the bus map expects '" + e.serial +
@@ -110,8 +117,12 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
   // 0a. Sensors: who is on which ids. Each answers the identity read (RFT 0x02, its serial
   // number) on its response ids; the bus map says which serial belongs there. A swapped cable
   // (UA's sensor answering on FA's ids) gives plausible readings in the wrong frames, which no
-  // later check tells from interaction forces: it is refused here, before any drive is enabled.
-  CheckSensorIdentities(clock);
+  // later check tells from interaction forces. The answers are judged once the drives are
+  // configured and started (NMT), before the CiA 402 walk enables any (below): the drives' own
+  // refusals (boot-up, identity, configuration) come first.
+  const std::array<std::uint64_t, kCuffs> identities_before = SendIdentityReads();
+  const std::int64_t identity_deadline = clock.Now() + options_.sdo_timeout_ns;
+  bool identities_checked = false;
   // 0b. Sensors: start command 0x0B now. Every cycle the drives spend enabled at zero torque is
   // a cycle the exoskeleton hangs on the person unsupported, so the sensors' first readings
   // should come with the SYNCs of the walk, not after it.
@@ -136,6 +147,17 @@ bool ExoskeletonHardware::Activate(RuntimeClock& clock,
     Spin(now);
     all_done = true;
     bool failed = false;
+    // A bus done configuring (NMT start sent, the walk not begun): the sensors' identities.
+    if (!identities_checked && std::any_of(buses_.begin(), buses_.end(), [](const auto& b) {
+          if (!b->bringup) return false;
+          const hil::BringupPhase q = b->bringup->Phase();
+          return q == hil::BringupPhase::kStarting || q == hil::BringupPhase::kEnabling ||
+                 q == hil::BringupPhase::kDone;
+        })) {
+      identities_checked = true;
+      CheckSensorIdentities(clock, identities_before, identity_deadline);
+      if (!failure_.empty()) break;
+    }
     for (auto& bus : buses_) {
       if (!bus->bringup) continue;
       const hil::BringupPhase p = bus->bringup->Step(now);

@@ -6,8 +6,10 @@
 #   1. node 5 does not boot (exo-drive-emu --nodes 1-4,6-9);
 #   2. node 7 has the wrong device type (its EDS says 0x00020191, a CiA 401 I/O module);
 #   3. node 4 is in Fault (exo-drive-emu --fault 4:2310@0.2, before the walk; fault reset is off);
-#   4. every drive is fine but no F/T sensor answers (exo-drive-emu has none): the drives reached
-#      Operation enabled and must have been disabled again.
+#   4. every drive is fine but no F/T sensor answers (exo-drive-emu has none): its identity read
+#      (serial number) is unanswered, which the bring-up judges once the drives are configured
+#      and before the CiA 402 walk: no drive may ever report Operation enabled. (The drive cases
+#      1..3 fail before that point, so their reasons are the drives'.)
 # Heartbeat loss 5 s: User-Mode Linux on a loaded machine stalls processes (docs/controller.md).
 # Run under scripts/vcan-run. Usage: bringup_refusals_vcan.sh EXO_CONTROLLER EXO_DRIVE_EMU SRC
 set -uo pipefail
@@ -81,14 +83,15 @@ run wrong-device-type "node 7 (WR1): device type 0x00020191 is not a CiA 402 dri
   --bus-map "$work/bus_map_wrong7.yaml"
 run fault "node 4 (SH2): " --fault 4:2310@0.2
 grep -q "Fault" "$work/fault.err" || { echo "FAIL fault: the reason does not say Fault"; fail=1; }
-run no-sensor "sensor UA (command id 0x0F0, responses 0x0F1/0x0F2 on vcan0): no reading within 20 cycles"
-# Case 4 reached Operation enabled on every drive first: the capture must show it, and the
-# disable that followed (controlword 0x0000 in the last RPDO1 of every node).
+run no-sensor "sensor UA (ids 0x0F0/0x0F1/0x0F2): no answer to the identity read (serial number)"
+# Case 4: refused before the walk: no drive ever reported Operation enabled, and every drive's
+# last RPDO1 is disable voltage (the refusal's safe state).
 n_enabled=$(grep -cE ' 18[1-9]#..1[23]' "$work/no-sensor.log" || true)
-[ "$n_enabled" -gt 0 ] || { echo "FAIL no-sensor: no drive ever reported Operation enabled"; fail=1; }
+[ "$n_enabled" -eq 0 ] || { echo "FAIL no-sensor: $n_enabled TPDO1s report Operation enabled"; fail=1; }
 for n in 1 2 3 4 5 6 7 8 9; do
   last=$(grep -E " 20$n#" "$work/no-sensor.log" | tail -1 | sed 's/.*#//')
-  [ "${last:0:4}" = "0000" ] || { echo "FAIL no-sensor: node $n's last RPDO1 is '$last', not disable voltage"; fail=1; }
+  [ -z "$last" ] || [ "${last:0:4}" = "0000" ] ||
+    { echo "FAIL no-sensor: node $n's last RPDO1 is '$last', not disable voltage"; fail=1; }
 done
 [ "$fail" -eq 0 ] || exit 1
 echo "every refusal named the node or sensor; no drive left enabled"

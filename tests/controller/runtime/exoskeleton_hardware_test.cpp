@@ -6,13 +6,12 @@
 
 #include <gtest/gtest.h>
 
-#include <utility>
-
 #include <array>
 #include <cmath>
 #include <fstream>
 #include <functional>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "runtime_bench.hpp"

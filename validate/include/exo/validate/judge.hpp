@@ -44,13 +44,13 @@ std::string_view ToString(Outcome o) noexcept;
 /// after the onset (the kill, or SYNC k0's time stamp), on the drives' wall clock.
 struct DriveFigures {
   std::string joint;
-  std::optional<double> emcy_ms;        ///< the required EMCY
-  std::optional<double> left_ms;        ///< out of Operation enabled (EMCY, else statusword)
+  std::optional<double> emcy_ms;  ///< the required EMCY
+  std::optional<double> left_ms;  ///< out of Operation enabled (EMCY, else statusword)
   /// the first |velocity actual| <= the bound at or after left_ms (the brake stopped it)
   std::optional<double> standstill_ms;
   double slip_rad = 0;  ///< largest travel after standstill_ms [rad] (the hold gave way)
-  std::uint16_t final_statusword = 0;   ///< the last statusword seen
-  double excursion_rad = 0;             ///< largest |q - q(onset)| [rad at the joint]
+  std::uint16_t final_statusword = 0;             ///< the last statusword seen
+  double excursion_rad = 0;                       ///< largest |q - q(onset)| [rad at the joint]
   std::vector<std::pair<double, double>> speed;   ///< (ms, |velocity actual| [rad/s])
   std::vector<std::pair<double, double>> travel;  ///< (ms, q - q(onset) [rad])
 };

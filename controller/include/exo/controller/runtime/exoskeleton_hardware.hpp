@@ -12,11 +12,11 @@
 ///    chain order (SC1 .. WR3) and each F/T sensor to its cuff (UA, FA, HA). Throws
 ///    std::runtime_error subclasses naming the file, key or interface.
 ///  - Activate(): the identity read of every F/T sensor (RFT 0x02: its serial number must be
-///    the bus map's for those ids, no two alike: a swapped cable is refused), start command
-///    0x0B to every F/T sensor, then the bring-up of every drive of
-///    every bus (DriveBringup: boot-up, identity, device type, rated torque, SDO configuration
-///    with 0x60C2, PDO remap, NMT start, CiA 402 walk with zero torque; fault reset only when
-///    allowed), then, with the drives enabled at zero torque, a wait of at most
+///    the bus map's for those ids, no two alike: a swapped cable is refused once the drives are
+///    configured, before any is enabled), start command 0x0B to every F/T sensor, then the bring-up
+///    of every drive of every bus (DriveBringup: boot-up, identity, device type, rated torque, SDO
+///    configuration with 0x60C2, PDO remap, NMT start, CiA 402 walk with zero torque; fault reset
+///    only when allowed), then, with the drives enabled at zero torque, a wait of at most
 ///    sensor_start_cycles for the sensors that have not sent a reading during the walk's SYNCs
 ///    (so the run starts the cycle the drives are enabled). Blocking. Refuses (returns false and
 ///    FailureReason() names the node or sensor and why) when any check fails on any bus; then
@@ -260,9 +260,14 @@ class ExoskeletonHardware {
   struct Joint;
   struct Sensor;
   void Fail(std::uint8_t node, std::string reason);
-  /// Activate()'s first step: every sensor's identity read, answered within the SDO timeout
-  /// with the bus map's serial number (where it has one), no two alike; else Fail().
-  void CheckSensorIdentities(RuntimeClock& clock);
+  /// Activate()'s first step: the identity read to every sensor; returns each sensor's count of
+  /// identity answers before it.
+  std::array<std::uint64_t, kCuffs> SendIdentityReads();
+  /// Once a bus is configured, before the CiA 402 walk: every sensor answered by `deadline_ns`
+  /// (waits for it) with the
+  /// bus map's serial number (where it has one), no two alike; else Fail().
+  void CheckSensorIdentities(RuntimeClock& clock, const std::array<std::uint64_t, kCuffs>& before,
+                             std::int64_t deadline_ns);
   /// Activate(): Fail() on the first EMCY with a non-zero code among joint `joint`'s `count`
   /// newest (`newest` newest first, or oldest first).
   void FailOnStartupEmcy(std::size_t joint, std::uint64_t count,

@@ -95,7 +95,7 @@ inline constexpr std::uint16_t kRpdoTimeout = 0x8250;      ///< RPDO timeout (Ci
 /// SYNC timeout (0x2010): CiA 301 "communication - generic", the code CANopenNode's SYNC
 /// consumer uses for its timeout (CO_EM_SYNC_TIME_OUT).
 inline constexpr std::uint16_t kSyncTimeout = 0x8100;
-inline constexpr std::uint16_t kFollowingError = 0x8611;   ///< following error
+inline constexpr std::uint16_t kFollowingError = 0x8611;  ///< following error
 }  // namespace err
 
 }  // namespace exo::hil::cia402

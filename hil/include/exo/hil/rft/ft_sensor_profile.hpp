@@ -65,8 +65,8 @@ enum class DecodeStatus : std::uint8_t {
 /// Host-side reassembly state of one sensor, plus drop counters (monotonic).
 struct FtDecodeState {
   std::array<std::uint8_t, kMaxResponseBytes> buffer{};
-  std::uint8_t parts = 0;               ///< response frames collected for the pending reading
-  std::uint8_t pending_answer = 0;      ///< the profile's code of the answer being collected
+  std::uint8_t parts = 0;           ///< response frames collected for the pending reading
+  std::uint8_t pending_answer = 0;  ///< the profile's code of the answer being collected
   /// The last identity answer (serial number, printable ASCII), `identity_length` characters.
   std::array<char, kMaxIdentityChars> identity{};
   std::uint8_t identity_length = 0;
