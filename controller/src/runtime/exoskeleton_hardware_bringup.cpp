@@ -91,16 +91,27 @@ void ExoskeletonHardware::CheckSensorIdentities(RuntimeClock& clock,
         if (o->layout.entry->serial == serial)
           owner = " (the bus map's " + o->layout.entry->name + ")";
       }
-      Fail(0, where + ": answers with serial number '" + serial + "'" + owner +
-                  ", the bus map expects '" + e.serial +
-                  "': a swapped sensor cable or a sensor on the wrong ids");
+      std::string reason = where;
+      reason += ": answers with serial number '";
+      reason += serial;
+      reason += "'";
+      reason += owner;
+      reason += ", the bus map expects '";
+      reason += e.serial;
+      reason += "': a swapped sensor cable or a sensor on the wrong ids";
+      Fail(0, std::move(reason));
       return;
     }
     for (std::size_t k = 0; k < c; ++k) {
       const auto& o = sensors_[k]->cycle.decode;
       if (std::string(o.identity.data(), o.identity_length) == serial) {
-        Fail(0, where + ": the same serial number '" + serial + "' as sensor " +
-                    sensors_[k]->layout.entry->name + ": two ids answered by one sensor?");
+        std::string reason = where;
+        reason += ": the same serial number '";
+        reason += serial;
+        reason += "' as sensor ";
+        reason += sensors_[k]->layout.entry->name;
+        reason += ": two ids answered by one sensor?";
+        Fail(0, std::move(reason));
         return;
       }
     }
