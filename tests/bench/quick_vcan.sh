@@ -2,7 +2,9 @@
 # exo-bench's quick sweep (flexibility, one subject, one trial, ff and bas+fcm, 5 s of the lap)
 # on the real binaries over vcan0 (run under scripts/vcan-run): every run measured from its bus
 # log, every measure finite and within the sensors' range (exo-bench's own check, exit 0), the
-# report and its table written, and a second analysis of the same logs gives the same table.
+# report and its table written, and a second analysis of the same logs gives the same table;
+# then the same sweep as two shards (--shard 1/2, 2/2: the same seeds run again) merged
+# (exo-bench merge) gives a table identical to the unsharded one.
 # Usage: quick_vcan.sh EXO_SIM EXO_CONTROLLER SRC
 set -uo pipefail
 sim=${1:?usage}; ctl=${2:?usage}; src=${3:?usage}
@@ -13,6 +15,19 @@ rc=0
 /usr/bin/python3 scripts/exo-bench flexibility --quick --inside --sim "$sim" --controller "$ctl" \
   --out "$out" || rc=$?
 [ "$rc" -eq 0 ] || { echo "FAIL: exo-bench exit $rc"; exit 1; }
+for i in 1 2; do
+  /usr/bin/python3 scripts/exo-bench flexibility --quick --inside --sim "$sim" --controller "$ctl" \
+    --shard "$i/2" --out "$out/shard$i" > "$out/shard$i.log" 2>&1 ||
+    { echo "FAIL: shard $i/2"; tail -5 "$out/shard$i.log"; exit 1; }
+done
+/usr/bin/python3 scripts/exo-bench merge flexibility --out "$out/merged" "$out/shard1" \
+  "$out/shard2" || { echo "FAIL: exo-bench merge"; exit 1; }
+if ! cmp -s "$out/flexibility/table.json" "$out/merged/flexibility/table.json"; then
+  echo "FAIL: shards 1/2 + 2/2 merged differ from the unsharded sweep"
+  diff "$out/flexibility/table.json" "$out/merged/flexibility/table.json" | head -20
+  exit 1
+fi
+echo "quick sweep: shards 1/2 + 2/2 merged = the unsharded table (the same seeds, run again)"
 /usr/bin/python3 - "$out" "$src" <<'PY'
 import json, math, sys
 from pathlib import Path
