@@ -6,10 +6,13 @@ Only what exo-bench needs: per SYNC, each sensor's reading (the RFT response pai
 RFT_RESP1 with RFT_Answer 0x0B, then RFT_RESP2; docs/protocol.md section 9) and each drive's
 statusword, position [rad at the joint] and velocity [rad/s]."""
 
+import logging
 import math
 import re
 
-import canmatrix.formats
+# canmatrix logs a warning per optional format it lacks (ldf, xls, xlsx) when imported: noise.
+logging.getLogger("canmatrix").setLevel(logging.ERROR)
+import canmatrix.formats  # noqa: E402
 
 SENSORS = ("UA", "FA", "HA")
 JOINTS = ("SC1", "SC2", "SH1", "SH2", "EL1", "EL2", "WR1", "WR2", "WR3")
