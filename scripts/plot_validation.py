@@ -57,9 +57,15 @@ def main():
         b = float(meta["max_joint_speed"])
         for s in (b, -b):
             ax2.axhline(s, color="r", ls=":", lw=1)
-    ax1.set_ylabel("target torque [per mille]")
-    ax2.set_ylabel("joint speed [rad/s]")
-    ax2.set_xlabel("simulated time [s] (SYNC x T)")
+    finish(fig, ax1, ax2, ("target torque [per mille]", "joint speed [rad/s]",
+                           "simulated time [s] (SYNC x T)"), title, out)
+
+
+def finish(fig, ax1, ax2, labels, title, out):
+    """Labels (top y, bottom y, x), title, legend, and the PNG."""
+    ax1.set_ylabel(labels[0])
+    ax2.set_ylabel(labels[1])
+    ax2.set_xlabel(labels[2])
     ax1.set_title(title, fontsize=10)
     ax1.legend(ncol=6, fontsize=7, loc="upper left")
     fig.tight_layout()
@@ -87,13 +93,8 @@ def plot_drives(meta, rows, out, title):
         ax.grid(alpha=0.3)
     if "max_joint_speed" in meta:
         ax1.axhline(float(meta["max_joint_speed"]), color="r", ls=":", lw=1)
-    ax1.set_ylabel("|velocity actual| [rad/s]")
-    ax2.set_ylabel("q - q(onset) [rad]")
-    ax2.set_xlabel("time after the onset [ms] (the drives' clock)")
-    ax1.set_title(title, fontsize=10)
-    ax1.legend(ncol=6, fontsize=7, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(out, dpi=80)
+    finish(fig, ax1, ax2, ("|velocity actual| [rad/s]", "q - q(onset) [rad]",
+                           "time after the onset [ms] (the drives' clock)"), title, out)
 
 
 if __name__ == "__main__":
