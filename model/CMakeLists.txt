@@ -21,3 +21,9 @@ exo_target_warnings(exo_model)
 add_executable(exo-make-arm tools/make_arm.cpp)
 target_link_libraries(exo-make-arm PRIVATE exo::model exo::cli)
 exo_target_warnings(exo-make-arm)
+
+# exo-kinematics: the exoskeleton's forward kinematics for rows of joint positions (exo-bench's
+# hand path and speed from the drives' encoders).
+add_executable(exo-kinematics tools/exo_kinematics.cpp)
+target_link_libraries(exo-kinematics PRIVATE exo::model exo::cli)
+exo_target_warnings(exo-kinematics)

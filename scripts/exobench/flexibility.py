@@ -7,7 +7,7 @@ import json
 import math
 from pathlib import Path
 
-from . import canlog, metrics
+from . import bench, metrics
 
 SCENARIO = "slider_track"
 SCENARIO_DURATION_S = 21.0  # config/scenarios/slider_track.yaml: 1 s ramp, 20 s lap (incl. ramp-out)
@@ -34,29 +34,41 @@ PAPER = {
 }
 COLUMNS = [c for c, _, _ in metrics.MAJOR]
 
+NAME = "flexibility"
+DEFAULT_METHODS = METHODS
+QUICK_METHODS = ("ff", "bas+fcm")
+DEFAULT_TRIALS = 5
+QUICK_S = 5.0  # --quick: the first 5 s of the lap
 
-def cycles(period_s, tare_samples, quick_s=None):
-    """Controller cycles of one run: the tare, then the lap (or `quick_s` seconds of it)."""
-    return tare_samples + int(round((quick_s or SCENARIO_DURATION_S) / period_s))
+
+def plan(ctx, methods, subjects, trials, quick):
+    """methods x subjects x trials runs of the slider task, in that order; each trial's seed
+    1000 subject + trial (its sensor noise, donning and motor noise), the same for every method
+    (a paired comparison: every method meets the same donnings)."""
+    window = QUICK_S if quick else SCENARIO_DURATION_S
+    specs = []
+    for m in methods:
+        for s in subjects:
+            for t in range(1, trials + 1):
+                specs.append(bench.RunSpec(NAME, f"{m}-s{s}-t{t}", len(specs), m, s, t, SCENARIO,
+                                           window, seed=1000 * s + t))
+    return specs
 
 
-def analyse(run_dir, dbc, counts_per_rad, tare_samples, run_cycles):
-    """The run's measures from its bus.log alone: {column: [values]} of the tared major
-    components over the task window (after the tare, up to the controller's last run cycle)
-    and the window's SYNCs. Raises ValueError when the run cannot be measured."""
-    log = canlog.read(Path(run_dir) / "bus.log", dbc, counts_per_rad)
-    start = canlog.first_run_sync(log)
-    if start is None:
-        raise ValueError(f"{run_dir}: the drives never were all in Operation enabled")
-    readings, bias = metrics.tared(log, tare_samples, start)
-    first = min(min(r) for r in readings.values())
-    last = start + run_cycles - 1
-    if log.syncs < last:
-        raise ValueError(f"{run_dir}: {log.syncs} SYNCs, the run needs {last}")
-    series = metrics.major_series(readings, first, last)
-    return {"first_sync": first, "last_sync": last, "start_sync": start, "bias": bias,
+def analyse(spec, ctx):
+    """The run's measures from its bus log alone: {column: [values]} of the tared major
+    components over the task window. Raises ValueError when the run cannot be measured."""
+    run = bench.measure(spec, ctx)
+    series = {c: bench.component(run, s, a) for c, s, a in metrics.MAJOR}
+    return {"first_sync": run.first_sync, "last_sync": run.last_sync,
+            "start_sync": run.start_sync, "bias": run.bias,
             "series": {c: [v for _, v in pts] for c, pts in series.items()},
-            "syncs": [k for k, _ in series[COLUMNS[0]]], "dropped_frames": log.dropped}
+            "syncs": [k for k, _ in series[COLUMNS[0]]], "dropped_frames": run.log.dropped}
+
+
+def summary(t):
+    return [f"{m}: " + ", ".join(f"{c} {v[0]:.2f}/{v[1]:.2f}" for c, v in cols.items())
+            for m, cols in t.items()]
 
 
 def table(results):
@@ -123,20 +135,15 @@ def report(results, out_dir, quick, failures):
         lines += [f"- {f}" for f in failures]
     if _plot(results, out_dir / "curves.png"):
         lines += ["", "![mean curves](curves.png)", "",
-                  "Mean of each major component over the runs of a method against the time since "
-                  "the tare ended; the band spans the runs' minimum to maximum."]
+                  "Mean of each major component over the runs of a method against the task time; "
+                  "the band spans the runs' minimum to maximum."]
     (out_dir / "report.md").write_text("\n".join(lines) + "\n")
     return t
 
 
 def _plot(results, path):
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return False
-    if not results:
+    plt = bench.matplotlib_pyplot()
+    if plt is None or not results:
         return False
     fig, axes = plt.subplots(len(COLUMNS), 1, sharex=True, figsize=(9, 12))
     for m in [m for m in METHODS if any(r["method"] == m for r in results)]:
@@ -154,7 +161,7 @@ def _plot(results, path):
             ax.set_ylabel(f"${c}$ [{'N m' if c.startswith('T') else 'N'}]", fontsize=8)
             ax.grid(alpha=0.3)
     axes[0].legend(ncol=5, fontsize=7)
-    axes[-1].set_xlabel("time since the tare [s]")
+    axes[-1].set_xlabel("task time [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=70)
     plt.close(fig)

@@ -62,3 +62,61 @@ def major_series(tared_readings, first_sync, last_sync):
 def flexibility_table(series):
     """{column: (MAV, MAD)} of major_series()."""
     return {name: mav_mad([v for _, v in pts]) for name, pts in series.items()}
+
+
+# Accuracy (the seed paper, "Accuracy"): radial lines from the reference's centre; on each, the
+# distance between its crossing with the drawn trace and its crossing with the reference.
+
+def ray_crossings(centre, angle, polyline):
+    """Distances r > 0 from `centre` along the ray at `angle` [rad] (plane coordinates u, v)
+    where the polyline [(u, v), ...] crosses it, in the polyline's order."""
+    cu, cv = centre
+    du, dv = math.cos(angle), math.sin(angle)
+    out = []
+    for (u0, v0), (u1, v1) in zip(polyline, polyline[1:]):
+        # centre + r d = p0 + s (p1 - p0), 0 <= s <= 1, r > 0
+        eu, ev = u1 - u0, v1 - v0
+        det = du * (-ev) - dv * (-eu)
+        if abs(det) < 1e-15:
+            continue
+        wu, wv = u0 - cu, v0 - cv
+        r = (wu * (-ev) - wv * (-eu)) / det
+        s = (du * wv - dv * wu) / det
+        if r > 0 and -1e-12 <= s <= 1.0 + 1e-12:  # a vertex on the ray: both segments
+            out.append(r)
+    return out
+
+
+def radial_errors(reference, drawn, centre, lines=360):
+    """[(position, error)] over `lines` radial lines from `centre`, counter-clockwise from the
+    reference's start: position in [0, 1) is the line's angle from the start over 2 pi (the
+    paper's "position", counter-clockwise from the starting point), error [same unit as the
+    coordinates] the distance between the drawn trace's crossing nearest the reference's and the
+    reference's (the reference crossing nearest the centre where it has several). Lines that one
+    of the traces does not cross (a partial trace) are left out."""
+    a0 = math.atan2(reference[0][1] - centre[1], reference[0][0] - centre[0])
+    out = []
+    for i in range(lines):
+        a = a0 + 2 * math.pi * i / lines
+        ref = ray_crossings(centre, a, reference)
+        got = ray_crossings(centre, a, drawn)
+        if not ref or not got:
+            continue
+        r_ref = min(ref)
+        r = min(got, key=lambda x: abs(x - r_ref))
+        out.append((i / lines, abs(r - r_ref)))
+    return out
+
+
+def mean_std(values):
+    """(mean, population standard deviation)."""
+    if not values:
+        raise ValueError("no samples")
+    m = sum(values) / len(values)
+    return m, math.sqrt(sum((x - m) ** 2 for x in values) / len(values))
+
+
+def max_abs(values):
+    if not values:
+        raise ValueError("no samples")
+    return max(abs(v) for v in values)

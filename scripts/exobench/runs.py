@@ -6,26 +6,8 @@ import os
 import signal
 import subprocess
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-
-
-@dataclass
-class RunSpec:
-    """What one run is: the experiment's cell and how to run it."""
-    experiment: str
-    method: str
-    subject: int
-    trial: int
-    scenario: str
-    cycles: int
-    seed: int
-    folder: Path
-    extra_sim: list = field(default_factory=list)
-
-    @property
-    def name(self):
-        return f"{self.method}-s{self.subject}-t{self.trial}"
 
 
 @dataclass
@@ -37,13 +19,16 @@ class Binaries:
 
 
 def run(spec, binaries, iface, timeout_s=600):
-    """Runs `spec` on `iface`; returns (ok, why). The folder gets the run's files."""
+    """Runs `spec` (bench.RunSpec) on `iface`; returns (ok, why). The folder gets the run's
+    files. exo-sim gets the trial's seed twice: --seed (sensor noise) and --trial-seed (the
+    trial's donning and the person's motor noise, docs/simulator.md)."""
     d = spec.folder
     d.mkdir(parents=True, exist_ok=True)
     sim_err = open(d / "sim.err", "w")
     sim = subprocess.Popen(
         [str(binaries.sim), "--config", str(binaries.sim_config), "--scenario", spec.scenario,
-         "--subject", str(spec.subject), "--seed", str(spec.seed), "--can", iface,
+         "--subject", str(spec.subject), "--seed", str(spec.seed), "--trial-seed", str(spec.seed),
+         "--can", iface,
          "--log-bus", str(d / "bus.log"), "--log-truth", str(d / "truth.csv"), *spec.extra_sim],
         stdout=subprocess.DEVNULL, stderr=sim_err)
     try:
@@ -61,7 +46,8 @@ def run(spec, binaries, iface, timeout_s=600):
         with open(d / "controller.out", "w") as out, open(d / "controller.err", "w") as err:
             ctl = subprocess.run(
                 [str(binaries.controller), "--config", str(binaries.config), "--can", iface,
-                 "--method", spec.method, "--lock-step", "--cycles", str(spec.cycles),
+                 "--method", spec.label.get("controller_method", spec.method), "--lock-step",
+                 "--cycles", str(spec.cycles), *spec.extra_ctl,
                  "--heartbeat-timeout-ms", "5000", "--frame-timeout-ms", "2000",
                  "--sdo-timeout-ms", "3000", "--log", str(d / "signals.csv")],
                 stdout=out, stderr=err, timeout=timeout_s, check=False)

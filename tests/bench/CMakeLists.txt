@@ -1,13 +1,13 @@
 # exo-bench (scripts/exo-bench, docs/experiments.md): its measures on a hand-made log (label
 # unit) and the quick sweep on the real binaries over vcan (label vcan).
 add_test(NAME BenchMetricsTest
-         COMMAND ${EXO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/metrics_test.py)
+         COMMAND ${EXO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/metrics_test.py $<TARGET_FILE:exo-kinematics>)
 set_tests_properties(BenchMetricsTest PROPERTIES LABELS "unit" TIMEOUT 60)
 
 include(${PROJECT_SOURCE_DIR}/tests/vcan/VcanTest.cmake)
 exo_add_vcan_test(NAME exo_bench_quick_vcan
                   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/quick_vcan.sh
                           $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>
-                          ${PROJECT_SOURCE_DIR}
+                          $<TARGET_FILE:exo-kinematics> ${PROJECT_SOURCE_DIR}
                   COUNT 1
                   TIMEOUT 400)

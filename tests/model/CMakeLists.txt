@@ -5,8 +5,9 @@ add_executable(exo_model_tests ${EXO_MODEL_TEST_SOURCES})
 target_link_libraries(exo_model_tests PRIVATE exo::model exo::sim exo_test_allocation_counter GTest::gmock GTest::gtest
                                               GTest::gtest_main)
 target_compile_definitions(exo_model_tests PRIVATE EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                           EXO_MAKE_ARM="$<TARGET_FILE:exo-make-arm>")
-add_dependencies(exo_model_tests exo-make-arm)
+                           EXO_MAKE_ARM="$<TARGET_FILE:exo-make-arm>"
+                           EXO_KINEMATICS="$<TARGET_FILE:exo-kinematics>")
+add_dependencies(exo_model_tests exo-make-arm exo-kinematics)
 exo_target_warnings(exo_model_tests)
 gtest_discover_tests(exo_model_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 
