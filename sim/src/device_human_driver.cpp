@@ -73,7 +73,7 @@ void HumanArmDriver::ComputeArmTorques(const SimWorld& world, double time_s, dou
   human::Vector9 qd;
   ReadArm(world, q, qd);
   ReferenceAt(time_s, sample_);
-  const human::Vector9& tau = motor_.Compute(q, qd, sample_);
+  const human::Vector9& tau = motor_.Compute(q, qd, sample_, time_s);  // noise at simulated time
   effort_.Add(tau, dt_s);
   for (int i = 0; i < 9; ++i) {
     const auto j = static_cast<std::size_t>(arm_joint_[static_cast<std::size_t>(i)]);

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -19,6 +20,18 @@ MotorParameters DefaultMotorParameters(const Model9& model) {
   p.max_torque = model.effort_limit();
   p.feedforward_scale = 1.0;
   return p;
+}
+
+double MotorNoiseParams::Shape(int joint, double t) const noexcept {
+  if (joint < 0 || joint >= 9 || num_sines <= 0) return 0.0;
+  const auto j = static_cast<std::size_t>(joint);
+  const int k_end = std::min(num_sines, kMaxSines);
+  double sum = 0.0;
+  for (int k = 0; k < k_end; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    sum += std::sin(omega[j][i] * t + phase[j][i]);
+  }
+  return std::sqrt(2.0 / static_cast<double>(k_end)) * sum;
 }
 
 void HumanEffort::Add(const Vector9& tau, double dt) noexcept {
@@ -44,14 +57,32 @@ HumanMotorModel::HumanMotorModel(std::shared_ptr<const Model9> model,
   if (!std::isfinite(parameters_.feedforward_scale) || parameters_.feedforward_scale < 0.0) {
     throw std::runtime_error("HumanMotorModel: feedforward_scale must be finite and >= 0");
   }
+  const MotorNoiseParams& n = parameters_.noise;
+  if (!std::isfinite(n.base_nm) || n.base_nm < 0.0 || !std::isfinite(n.signal_fraction) ||
+      n.signal_fraction < 0.0) {
+    throw std::runtime_error(
+        "HumanMotorModel: noise base_nm and signal_fraction must be finite and >= 0");
+  }
+  if (n.num_sines < 0 || n.num_sines > MotorNoiseParams::kMaxSines) {
+    throw std::runtime_error("HumanMotorModel: noise num_sines " + std::to_string(n.num_sines) +
+                             " outside [0, " + std::to_string(MotorNoiseParams::kMaxSines) + "]");
+  }
+  for (std::size_t j = 0; j < 9; ++j) {
+    for (std::size_t k = 0; k < static_cast<std::size_t>(n.num_sines); ++k) {
+      if (!std::isfinite(n.omega[j][k]) || !std::isfinite(n.phase[j][k])) {
+        throw std::runtime_error("HumanMotorModel: noise frequencies and phases must be finite");
+      }
+    }
+  }
 }
 
-const Vector9& HumanMotorModel::Compute(const Vector9& q, const Vector9& qd,
-                                        const TaskSample& ref) noexcept {
+const Vector9& HumanMotorModel::Compute(const Vector9& q, const Vector9& qd, const TaskSample& ref,
+                                        double time_s) noexcept {
   ++stats_.calls;
   if (!q.allFinite() || !qd.allFinite()) {
     ++stats_.bad_inputs;
     tau_.setZero();
+    noise_.setZero();
     return tau_;
   }
   // One RNEA pass gives M(q) qdd_ref + h(q, qd) + g(q).
@@ -59,6 +90,16 @@ const Vector9& HumanMotorModel::Compute(const Vector9& q, const Vector9& qd,
   tau_ = parameters_.feedforward_scale * feedforward +
          parameters_.stiffness.cwiseProduct(ref.q - q) +
          parameters_.damping.cwiseProduct(ref.qd - qd);
+  // Signal-dependent noise on the command, before the saturation (the command cannot exceed
+  // the person's strength, noise included). Skipped when off, so the torques stay bit for bit
+  // those of the noise-free model.
+  const MotorNoiseParams& n = parameters_.noise;
+  if (n.enabled()) {
+    for (int j = 0; j < 9; ++j) {
+      noise_(j) = (n.base_nm + n.signal_fraction * std::abs(tau_(j))) * n.Shape(j, time_s);
+    }
+    tau_ += noise_;
+  }
   const Vector9 clipped = tau_.cwiseMax(-parameters_.max_torque).cwiseMin(parameters_.max_torque);
   if (clipped != tau_) ++stats_.saturated;
   tau_ = clipped;
@@ -68,7 +109,7 @@ const Vector9& HumanMotorModel::Compute(const Vector9& q, const Vector9& qd,
 const Vector9& HumanMotorModel::Compute(const Vector9& q, const Vector9& qd, Task& task,
                                         double t) noexcept {
   task.Sample(t, sample_);
-  return Compute(q, qd, sample_);
+  return Compute(q, qd, sample_, t);
 }
 
 }  // namespace exo::sim::human

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// The simulated person: a human::HumanMotorModel tracking a human::Task, plugged into the
-/// SimWorld through its ArmTorqueSource hook (called every physics sub-step).
+/// SimWorld through its ArmTorqueSource hook (called every physics sub-step); the motor model's
+/// noise (if its parameters have any) is evaluated at the sub-step's simulated time.
 ///
 /// Reference timeline (simulated time t [s] from the first physics step):
 ///   0 <= t < hold_s              hold the donning pose (the pose the arm starts in, normally
