@@ -55,3 +55,27 @@ faults: []
 # bus plays (joint names or node ids). exo-sim does not emulate them and moves their simulated
 # joints from the real drives' TPDOs (position, velocity). exo-sim --hardware adds to these.
 hardware_drives: []
+
+# One trial's own variation, used only with exo-sim --trial-seed N (docs/simulator.md "Trials"):
+# drawn reproducibly from N, written to the ground truth's header. Without a trial seed the
+# donning is nominal (the scenario's straps) and the person has no motor noise.
+trial:
+  donning:
+    # Per cuff (UA, FA, HA) and cuff axis (x along the segment, y anterior, z lateral): SD of the
+    # donning offset added to the strap's offset, normal, truncated at 2 SD. Cuff misalignment
+    # after donning is of the order of 1 cm and some degrees: 5 mm / 3 deg SD put 95 % of the
+    # trials within 1 cm / 6 deg per axis.
+    offset_mm_std: [5, 5, 5]     # [mm], each in [0, 25]
+    offset_deg_std: [3, 3, 3]    # [deg], each in [0, 15] (rotation vector components)
+    # Strap tightness factor per cuff, uniform in [lo, hi]: multiplies the strap's stiffness
+    # and damping (both translational and rotational); tightness varies with the person and
+    # the donning.
+    tightness: [0.7, 1.3]
+  motor_noise:
+    # Signal-dependent motor noise (Harris and Wolpert 1998): per joint RMS torque
+    # base_nm + signal_fraction x |tau|, shape a sum of `sines` sines of frequencies uniform in
+    # band_hz and random phases, unit RMS (a function of simulated time only).
+    base_nm: 0.05          # [N m], in [0, 1]
+    signal_fraction: 0.05  # [-], in [0, 0.5]
+    band_hz: [0.5, 5.0]    # [Hz], within [0.01, 50]
+    sines: 8               # per joint, 1 .. 16

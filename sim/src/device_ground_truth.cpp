@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "exo/model/kinematics.hpp"
 #include "exo/sim/devices/ground_truth.hpp"
 
 namespace exo::sim::devices {
@@ -36,7 +37,11 @@ std::vector<std::string> GroundTruthColumns(const SimWorld& world, const SimBus&
     const std::string p = "ft_" + bus.sensor(i).entry().name + "_";
     for (const char* a : kAxes) c.push_back(p + a);
   }
-  if (human != nullptr) c.emplace_back("effort_sq");
+  if (human != nullptr) {
+    for (const char* a : {"effort_sq", "hand_p_x", "hand_p_y", "hand_p_z", "act_bb", "act_ad"}) {
+      c.emplace_back(a);
+    }
+  }
   return c;
 }
 
@@ -49,6 +54,15 @@ GroundTruthWriter::GroundTruthWriter(const std::filesystem::path& path, const Si
       human_(human),
       stream_buffer_(1 << 20),
       line_(kLineBytes) {
+  if (human != nullptr) {
+    const human::Model9& arm = human->model();
+    hand_frame_ = arm.FrameIndex("hand_end");  // throws naming it when the arm has none
+    elbow_flexion_ = arm.JointIndex("elbow_flexion");
+    shoulder_flexion_ = arm.JointIndex("shoulder_flexion");
+    const auto e = static_cast<Eigen::Index>(elbow_flexion_);
+    const auto s = static_cast<Eigen::Index>(shoulder_flexion_);
+    activation_.emplace(human::ScaledFlexorGroups(arm.effort_limit()(e), arm.effort_limit()(s)));
+  }
   file_ = std::fopen(path.c_str(), "w");
   if (file_ == nullptr) {
     throw std::runtime_error(path.string() + ": cannot open the ground-truth file for writing: " +
@@ -104,9 +118,9 @@ void GroundTruthWriter::OnCycle(const CycleInfo& info) noexcept {
   for (int j = 0; j < nj; ++j) Put(w.drive(j).velocity_rad_s());
   for (int j = 0; j < nj; ++j) Put(w.drive(j).command_nm());
   for (int j = 0; j < nj; ++j) Put(w.drive(j).dry_friction_nm());
+  human::Vector9 q = human::Vector9::Zero();
+  human::Vector9 qd = human::Vector9::Zero();
   if (human_ != nullptr) {
-    human::Vector9 q;
-    human::Vector9 qd;
     human_->ReadArm(w, q, qd);
     human_->ReferenceAt(info.time_s, ref_);
     for (int i = 0; i < 9; ++i) Put(q(i));
@@ -129,7 +143,26 @@ void GroundTruthWriter::OnCycle(const CycleInfo& info) noexcept {
   for (std::size_t i = 0; i < bus_->num_sensors(); ++i) {
     for (const double v : bus_->sensor(i).true_wrench()) Put(v);
   }
-  if (human_ != nullptr) Put(human_->effort().squared_torque);
+  if (human_ != nullptr) {
+    Put(human_->effort().squared_torque);
+    exo::model::ForwardKinematics(human_->model(), arm_data_, q);
+    Eigen::Isometry3d hand;
+    if (exo::model::FramePlacement(human_->model(), arm_data_, hand_frame_, hand) ==
+        exo::model::ModelStatus::kOk) {
+      for (int a = 0; a < 3; ++a) Put(hand.translation()(a));
+    } else {
+      for (int a = 0; a < 3; ++a) Put(nan);
+    }
+    const auto tau = w.arm_torques();
+    const auto applied = [&](int model_joint) {
+      const auto j = static_cast<std::size_t>(human_->ArmJoint(model_joint));
+      return j < tau.size() ? tau[j] : nan;
+    };
+    const human::MuscleActivation act =
+        activation_->Compute(applied(elbow_flexion_), applied(shoulder_flexion_));
+    Put(act.biceps_pct);
+    Put(act.anterior_deltoid_pct);
+  }
   line_[used_++] = '\n';
   if (std::fwrite(line_.data(), 1, used_, file_) != used_) ++write_errors_;
   ++rows_;

@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "exo/sim/devices/sim_config.hpp"
+#include "exo/sim/human/motor_model.hpp"
+#include "exo/support/format.hpp"
 #include "exo/support/yaml_reader.hpp"
 
 namespace exo::sim::devices {
@@ -28,6 +30,61 @@ std::array<double, 6> Six(const YamlReader& r, const YAML::Node& node, const std
   return out;
 }
 
+/// Three numbers, each in [lo, hi].
+std::array<double, 3> Three(const YamlReader& r, const YAML::Node& node, const std::string& key,
+                            double lo, double hi, const char* what) {
+  (void)r.Numbers(node, key, 3, what);  // a list of three finite numbers
+  std::array<double, 3> out{};
+  for (std::size_t i = 0; i < 3; ++i) out[i] = r.Number(node[i], YamlReader::Item(key, i), lo, hi);
+  return out;
+}
+
+/// [lo, hi] with min <= lo <= hi <= max.
+std::array<double, 2> Interval(const YamlReader& r, const YAML::Node& node, const std::string& key,
+                               double min, double max) {
+  const std::vector<double> v = r.Numbers(node, key, 2, "lo hi");
+  for (std::size_t i = 0; i < 2; ++i) (void)r.Number(node[i], YamlReader::Item(key, i), min, max);
+  if (v[0] > v[1]) {
+    r.Fail(node, key,
+           "expected lo <= hi, got [" + support::FormatNumber(v[0]) + ", " +
+               support::FormatNumber(v[1]) + "]");
+  }
+  return {v[0], v[1]};
+}
+
+void ParseTrial(const YamlReader& r, const YAML::Node& t, TrialConfig& c) {
+  r.CheckKeys(t, "trial", {"donning", "motor_noise"});
+  if (const YAML::Node d = t["donning"]) {
+    r.CheckKeys(d, "trial.donning", {"offset_mm_std", "offset_deg_std", "tightness"});
+    if (d["offset_mm_std"]) {
+      c.offset_mm_std =
+          Three(r, d["offset_mm_std"], "trial.donning.offset_mm_std", 0, 25, "x y z in mm");
+    }
+    if (d["offset_deg_std"]) {
+      c.offset_deg_std =
+          Three(r, d["offset_deg_std"], "trial.donning.offset_deg_std", 0, 15, "x y z in deg");
+    }
+    if (d["tightness"]) {
+      c.tightness = Interval(r, d["tightness"], "trial.donning.tightness", 0.1, 3);
+    }
+  }
+  if (const YAML::Node n = t["motor_noise"]) {
+    r.CheckKeys(n, "trial.motor_noise", {"base_nm", "signal_fraction", "band_hz", "sines"});
+    if (n["base_nm"]) c.noise_base_nm = r.Number(n["base_nm"], "trial.motor_noise.base_nm", 0, 1);
+    if (n["signal_fraction"]) {
+      c.noise_signal_fraction =
+          r.Number(n["signal_fraction"], "trial.motor_noise.signal_fraction", 0, 0.5);
+    }
+    if (n["band_hz"]) {
+      c.noise_band_hz = Interval(r, n["band_hz"], "trial.motor_noise.band_hz", 0.01, 50);
+    }
+    if (n["sines"]) {
+      c.noise_sines = static_cast<int>(
+          r.Integer(n["sines"], "trial.motor_noise.sines", 1, human::MotorNoiseParams::kMaxSines));
+    }
+  }
+}
+
 SimConfig Parse(const support::YamlReader& r) {
   const YAML::Node& root = r.root();
   const std::filesystem::path& base = r.base_dir();
@@ -40,7 +97,7 @@ SimConfig Parse(const support::YamlReader& r) {
   if (root.IsNull()) return c;
   r.CheckKeys(root, "",
               {"paths", "cycle_period_us", "master_loss_periods", "physics", "human", "sensors",
-               "drives", "report", "faults", "hardware_drives"});
+               "drives", "report", "faults", "hardware_drives", "trial"});
   if (const YAML::Node p = root["paths"]) {
     r.CheckKeys(p, "paths", {"bus_map", "exoskeleton", "subjects", "scenarios"});
     if (p["bus_map"]) c.bus_map = r.Path(p["bus_map"], "paths.bus_map");
@@ -123,6 +180,7 @@ SimConfig Parse(const support::YamlReader& r) {
       }
     }
   }
+  if (const YAML::Node t = root["trial"]) ParseTrial(r, t, c.trial);
   if (const YAML::Node p = root["report"]) {
     r.CheckKeys(p, "report", {"period_s"});
     if (p["period_s"]) c.report_period_s = r.Number(p["period_s"], "report.period_s", 0.01, 3600);

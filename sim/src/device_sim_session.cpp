@@ -26,15 +26,51 @@ void Apply(const std::optional<human::StrapSettings>& s, StrapParams& p) {
   if (s->damping_nms_per_rad) p.damping_angular = ToBt(*s->damping_nms_per_rad, 1.0);
 }
 
+/// The trial's drawn donning on top of the scenario's: offsets added, gains times tightness.
+void Apply(const CuffDonning& d, StrapParams& p) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  for (int a = 0; a < 3; ++a) {
+    const auto i = static_cast<std::size_t>(a);
+    p.offset_position[a] += d.offset_mm[i] * 1e-3;
+    p.offset_rotation[a] += d.offset_deg[i] * kDeg;
+  }
+  p.stiffness_linear *= d.tightness;
+  p.stiffness_angular *= d.tightness;
+  p.damping_linear *= d.tightness;
+  p.damping_angular *= d.tightness;
+}
+
+/// No load at all: zero gains give exactly zero strap wrench whatever the displacement.
+void Unstrap(StrapParams& p) {
+  p.stiffness_linear.setZero();
+  p.stiffness_angular.setZero();
+  p.damping_linear.setZero();
+  p.damping_angular.setZero();
+}
+
+std::string SessionLabel(const std::optional<std::uint64_t>& trial_seed, bool unstrapped) {
+  std::string s;
+  if (trial_seed) s += "trial_seed " + std::to_string(*trial_seed);
+  if (unstrapped) s += std::string(s.empty() ? "" : ", ") + "unstrapped";
+  return s.empty() ? "nominal" : s;
+}
+
 }  // namespace
 
-SceneParams SceneFor(const human::Scenario& scenario, const WorldParams& world) {
+SceneParams SceneFor(const human::Scenario& scenario, const WorldParams& world,
+                     const TrialDraw* trial, bool unstrapped) {
   SceneParams p;
   p.world = world;
   for (StrapParams& s : p.straps) {
     if (s.name == "UA") Apply(scenario.straps.ua, s);
     if (s.name == "FA") Apply(scenario.straps.fa, s);
     if (s.name == "HA") Apply(scenario.straps.ha, s);
+    if (trial != nullptr) {
+      for (const CuffDonning& d : trial->cuffs) {
+        if (d.name == s.name) Apply(d, s);
+      }
+    }
+    if (unstrapped) Unstrap(s);
   }
   return p;
 }
@@ -49,6 +85,8 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
   scenario_ = human::FindScenario(scenarios, options.scenario);
   subject_ = options.subject != 0 ? options.subject : scenario_.subject;
   seed_ = options.seed.value_or(config.seed);
+  unstrapped_ = options.unstrapped;
+  if (options.trial_seed) trial_ = DrawTrial(config.trial, *options.trial_seed);
 
   exo_urdf_ = model::LoadConfiguredExoskeleton(config.exoskeleton.string());
   std::shared_ptr<const human::Model9> arm_model;
@@ -66,12 +104,15 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
   wp.friction = config.friction;
   wp.joint_limits = config.joint_limits;
   wp.solver_iterations = config.solver_iterations;
-  world_ = std::make_unique<SimWorld>(*exo_urdf_, arm_urdf_.get(), SceneFor(scenario_, wp));
+  world_ =
+      std::make_unique<SimWorld>(*exo_urdf_, arm_urdf_.get(),
+                                 SceneFor(scenario_, wp, trial_ ? &*trial_ : nullptr, unstrapped_));
 
   if (config.human) {
     human::Task task(scenario_.task, arm_model, scenario_.source + ": " + scenario_.name);
     human::MotorParameters motor = human::DefaultMotorParameters(*arm_model);
     motor.feedforward_scale = config.feedforward_scale;
+    if (trial_) motor.noise = trial_->motor_noise;
     human_ = std::make_unique<HumanArmDriver>(*world_, arm_model, std::move(task), motor,
                                               HumanTimeline{config.hold_s, config.lead_in_s});
     world_->SetArmTorqueSource(human_.get());
@@ -98,16 +139,23 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
   bus_->SetFaults(faults);
 
   if (!options.truth_path.empty()) {
-    truth_ = std::make_unique<GroundTruthWriter>(
-        options.truth_path, *world_, *bus_, human_.get(),
-        std::vector<std::string>{
-            "config " + config.source.string(),
-            "scenario " + scenario_.name + " (" + scenario_.source + ")",
-            "subject " + std::to_string(subject_), "seed " + std::to_string(seed_),
-            "cycle_period_s " + std::to_string(static_cast<double>(config.cycle_period_ns) * 1e-9),
-            "sub_step_s " + std::to_string(wp.sub_step_s),
-            "human hold_s " + std::to_string(config.hold_s) + " lead_in_s " +
-                std::to_string(config.lead_in_s)});
+    std::vector<std::string> header{
+        "config " + config.source.string(),
+        "scenario " + scenario_.name + " (" + scenario_.source + ")",
+        "subject " + std::to_string(subject_),
+        "seed " + std::to_string(seed_),
+        "cycle_period_s " + std::to_string(static_cast<double>(config.cycle_period_ns) * 1e-9),
+        "sub_step_s " + std::to_string(wp.sub_step_s),
+        "human hold_s " + std::to_string(config.hold_s) + " lead_in_s " +
+            std::to_string(config.lead_in_s)};
+    if (trial_) {
+      header.push_back("trial_seed " + std::to_string(trial_->seed));
+      for (const CuffDonning& c : trial_->cuffs) header.push_back("trial " + DescribeCuff(c));
+      header.push_back("trial " + DescribeMotorNoise(config.trial));
+    }
+    if (unstrapped_) header.emplace_back("unstrapped");
+    truth_ = std::make_unique<GroundTruthWriter>(options.truth_path, *world_, *bus_, human_.get(),
+                                                 header);
     bus_->SetObserver(truth_.get());
   }
 }
@@ -122,6 +170,8 @@ SimState SimSession::State() const {
   s.scenario = scenario_.name;
   s.subject = subject_;
   s.seed = seed_;
+  if (trial_) s.trial_seed = trial_->seed;
+  s.unstrapped = unstrapped_;
   s.world = world_->State();
   if (human_) s.human = human_->State();
   for (std::size_t i = 0; i < bus_->num_sensors(); ++i) {
@@ -144,6 +194,12 @@ void SimSession::SetState(const SimState& s) {
   }
   if (s.seed != seed_) {
     refuse("saved with seed " + std::to_string(s.seed) + ", this run has " + std::to_string(seed_));
+  }
+  const std::optional<std::uint64_t> trial_seed =
+      trial_ ? std::optional<std::uint64_t>(trial_->seed) : std::nullopt;
+  if (s.trial_seed != trial_seed || s.unstrapped != unstrapped_) {
+    refuse("saved with " + SessionLabel(s.trial_seed, s.unstrapped) + ", this run has " +
+           SessionLabel(trial_seed, unstrapped_));
   }
   if (s.human.has_value() != (human_ != nullptr)) {
     refuse(human_ ? "has no person, this run simulates one" : "has a person, this run none");

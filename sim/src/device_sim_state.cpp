@@ -128,6 +128,8 @@ void SaveSimState(const SimState& s, const std::filesystem::path& path) {
       << "scenario: \"" << s.scenario << "\"\n"
       << "subject: " << s.subject << "\n"
       << "seed: " << s.seed << "\n";
+  if (s.trial_seed) out << "trial_seed: " << *s.trial_seed << "\n";
+  if (s.unstrapped) out << "unstrapped: true\n";
   const WorldState& w = s.world;
   out << "world:\n"
       << "  time_s: " << FormatNumber(w.time_s) << "\n"
@@ -182,7 +184,9 @@ void SaveSimState(const SimState& s, const std::filesystem::path& path) {
 SimState LoadSimState(const std::filesystem::path& path) {
   const YamlReader r = YamlReader::FromFile(path);
   const YAML::Node& root = r.root();
-  r.CheckKeys(root, "", {"format", "scenario", "subject", "seed", "world", "human", "sensors"});
+  r.CheckKeys(root, "",
+              {"format", "scenario", "subject", "seed", "trial_seed", "unstrapped", "world",
+               "human", "sensors"});
   const YAML::Node format = r.Required(root, "", "format", kFormat);
   if (r.String(format, "format") != kFormat) {
     r.Fail(format, "format", std::string("expected '") + kFormat + "', got " + format.Scalar());
@@ -192,6 +196,8 @@ SimState LoadSimState(const std::filesystem::path& path) {
   s.subject = static_cast<int>(
       r.Integer(r.Required(root, "", "subject", "a subject id"), "subject", 1, 1'000'000));
   s.seed = ReadCount(r, root, "", "seed");
+  if (root["trial_seed"]) s.trial_seed = ReadCount(r, root, "", "trial_seed");
+  if (root["unstrapped"]) s.unstrapped = ReadBool(r, root, "", "unstrapped");
   s.world = ReadWorld(r, r.Required(root, "", "world", "a mapping"));
   if (const YAML::Node h = root["human"]) s.human = ReadHuman(r, h);
   const YAML::Node sensors = r.Required(root, "", "sensors", "a list of sensor states");

@@ -37,8 +37,9 @@ namespace dev = exo::sim::devices;
 constexpr exo::cli::ToolText kText{
     .name = "exo-sim",
     .synopsis = R"(exo-sim --scenario NAME [--config FILE] [--subject N] [--can IFACE[,IFACE...]]
-               [--log-truth FILE] [--log-bus FILE] [--seed N] [--duration S]
-               [--fault SPEC]... [--scheduling batch|normal] [--master-loss-periods N]
+               [--log-truth FILE] [--log-bus FILE] [--seed N] [--trial-seed N]
+               [--unstrapped] [--duration S] [--fault SPEC]...
+               [--scheduling batch|normal] [--master-loss-periods N]
                [--hardware JOINT]...
                [--load-state FILE] [--save-state FILE [--save-state-at S]])",
     .description =
@@ -141,15 +142,28 @@ void AddOptions(CLI::App& app, Options& o, std::vector<std::string>& faults) {
          "sensor noise seed; default: the configuration's sensors.seed")
       ->type_name("N")
       ->transform(cli::IntegerIn(0, INT64_MAX));
+  app.add_option_function<std::uint64_t>(
+         "--trial-seed", [&o](std::uint64_t seed) { o.session.trial_seed = seed; },
+         "this trial's own variation, drawn reproducibly from N (config trial:): per\n"
+         "cuff (UA, FA, HA) a donning offset (normal per axis, truncated at 2 SD;\n"
+         "default SD 5 mm, 3 deg) added to the strap's offset and a strap tightness\n"
+         "(uniform, default 0.7..1.3) times its stiffness and damping; and the\n"
+         "person's signal-dependent motor noise, RMS (0.05 N m + 0.05 |tau|) per joint\n"
+         "(band 0.5..5 Hz). In the truth's header; default: nominal donning, no noise")
+      ->type_name("N")
+      ->transform(cli::IntegerIn(0, INT64_MAX));
+  app.add_flag("--unstrapped", o.session.unstrapped,
+               "the person without the exoskeleton: the straps carry no load (zero stiffness\n"
+               "and damping); the drives and sensors still answer on the bus");
   app.add_option("--duration", o.duration_s,
                  "exit after S seconds; default: run until SIGINT / SIGTERM")
       ->type_name("S")
       ->transform(cli::NumberIn(1e-6, 1e9));
   app.add_option("--load-state", o.load_state,
                  "start the physics, the person and the sensor noise from a state saved by\n"
-                 "--save-state (same configuration, scenario, subject and seed); the devices\n"
-                 "start at power-on and the master brings them up again (docs/simulator.md\n"
-                 "\"Saved states\")")
+                 "--save-state (same configuration, scenario, subject, seed, --trial-seed and\n"
+                 "--unstrapped); the devices start at power-on and the master brings them\n"
+                 "up again (docs/simulator.md \"Saved states\")")
       ->type_name("FILE");
   auto* save = app.add_option("--save-state", o.save_state,
                               "write the simulator's state (exact; --load-state reads it) at the\n"
@@ -354,6 +368,17 @@ int Run(int argc, char** argv) {
                bus.num_drives(), bus.num_sensors(), bus.num_buses(),
                static_cast<double>(config.cycle_period_ns) * 1e-6, bus.sub_steps_per_cycle(),
                session->world().params().world.sub_step_s * 1e3);
+  if (const auto& trial = session->trial()) {
+    std::string line = "exo-sim: trial seed " + std::to_string(trial->seed) + ":";
+    for (const dev::CuffDonning& c : trial->cuffs) line += " " + dev::DescribeCuff(c) + ";";
+    line += " " + dev::DescribeMotorNoise(config.trial);
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  if (session->unstrapped()) {
+    std::fprintf(stderr,
+                 "exo-sim: unstrapped: the straps carry no load (the person without the "
+                 "exoskeleton); the devices answer as always\n");
+  }
 
   // The bus map's rated torque against the joint's own limit (the URDF effort): a drive whose
   // rated torque the joint cannot carry clips demands above the limit (statusword bit 11).

@@ -22,6 +22,9 @@ expect() {
 # grep exits at the first match and exo-sim, still writing, gets SIGPIPE.
 help=$("$sim" --help) || { echo "FAIL: --help exit status $?"; fail=1; }
 grep -q -- '--scenario NAME' <<< "$help" || { echo "FAIL: --help"; fail=1; }
+for option in --trial-seed --unstrapped; do
+  grep -q -- "$option" <<< "$help" || { echo "FAIL: --help does not describe $option"; fail=1; }
+done
 expect 2 "no scenario 'elbow_flexion@9' \(scenarios: arm_lift@0.5" --scenario elbow_flexion@9
 expect 2 "--scenario NAME is required" --config "$src/config/sim.yaml"
 printf 'physics:\n  friction: maybe\n' > "$work/bad.yaml"
@@ -37,6 +40,10 @@ printf 'paths: {bus_map: %s, exoskeleton: %s, subjects: %s, scenarios: scenarios
 expect 2 "broken.yaml:4: peak_speed: speed 4 rad/s outside" --config "$work/cfg/sim.yaml" --scenario broken@4
 expect 2 "subject" --scenario elbow_flexion@1.5 --subject 99
 expect 2 "--seed: 'x' is not an integer in 0\.\." --scenario elbow_flexion@1.5 --seed x
+expect 2 "--trial-seed: 'x' is not an integer in 0\.\." --scenario elbow_flexion@1.5 --trial-seed x
+printf 'trial:\n  donning:\n    tightness: [1.3, 0.7]\n' > "$work/bad4.yaml"
+expect 2 "bad4.yaml:3: trial.donning.tightness: expected lo <= hi, got \[1.3, 0.7\]" \
+  --config "$work/bad4.yaml" --scenario elbow_flexion@1.5 --trial-seed 1
 expect 2 "fault 'melt:EL2@1': unknown kind 'melt' \(expected one of: emcy," \
   --scenario elbow_flexion@1.5 --fault melt:EL2@1
 printf 'faults:\n  - emcy=0x2310:EL2\n' > "$work/bad3.yaml"

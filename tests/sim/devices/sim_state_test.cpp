@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -38,10 +39,14 @@ std::filesystem::path Scratch(const std::string& name) {
 /// channel, with the three sensors streaming (so their noise generators run).
 class Bench {
  public:
-  explicit Bench(std::uint64_t seed) : vbus_("vcan0"), master_(vbus_.Open()) {
+  explicit Bench(std::uint64_t seed, std::optional<std::uint64_t> trial_seed = std::nullopt,
+                 bool unstrapped = false)
+      : vbus_("vcan0"), master_(vbus_.Open()) {
     SessionOptions so;
     so.scenario = "elbow_flexion@1.5";
     so.seed = seed;
+    so.trial_seed = trial_seed;
+    so.unstrapped = unstrapped;
     session_ = std::make_unique<SimSession>(LoadSimConfig(SourcePath("config/sim.yaml")), so,
                                             [&](const hil::BusEntry&) { return vbus_.Open(); });
     session_->bus().Start(now_);
@@ -91,9 +96,10 @@ class Bench {
 };
 
 /// Saves after `before` cycles, runs `after` more, and runs a fresh session from the file.
-void ExpectBitIdenticalContinuation(int before, int after) {
+void ExpectBitIdenticalContinuation(int before, int after,
+                                    std::optional<std::uint64_t> trial_seed = std::nullopt) {
   const std::filesystem::path file = Scratch("sim_state_" + std::to_string(before) + ".yaml");
-  Bench original(7);
+  Bench original(7, trial_seed);
   for (int k = 0; k < before; ++k) original.Cycle();
   SaveSimState(original.session().State(), file);
   std::vector<std::vector<std::uint64_t>> expected;
@@ -102,7 +108,7 @@ void ExpectBitIdenticalContinuation(int before, int after) {
     expected.push_back(original.Fingerprint());
   }
 
-  Bench restored(7);
+  Bench restored(7, trial_seed);
   restored.session().SetState(LoadSimState(file));
   for (int k = 0; k < after; ++k) {
     restored.Cycle();
@@ -124,6 +130,13 @@ TEST(SimStateTest, RestoredWhileTheJointsStickContinuesBitIdentically) {
 // Saved at 2.5 s, in the task: the person drags the exoskeleton, the sensors stream.
 TEST(SimStateTest, RestoredInTheTaskContinuesBitIdentically) {
   ExpectBitIdenticalContinuation(200, 80);
+}
+
+// With a trial seed: the trial's donning is rebuilt from the seed, and its motor noise is a
+// function of simulated time, so nothing of it is in the state and the continuation is still
+// exact (in the task, where the noise acts on a moving arm).
+TEST(SimStateTest, RestoredWithATrialSeedContinuesBitIdentically) {
+  ExpectBitIdenticalContinuation(200, 80, 11);
 }
 
 TEST(SimStateTest, FileRoundTripIsExact) {
@@ -172,6 +185,33 @@ TEST(SimStateTest, AStateThatDoesNotFitIsRefusedWithTheReason) {
   } catch (const std::runtime_error& e) {
     EXPECT_THAT(e.what(), HasSubstr("exo_q: 8 entries (expected 9"));
   }
+  // The trial seed and the strapping are part of what a state was saved from.
+  const std::filesystem::path trial_file = Scratch("state_trial.yaml");
+  Bench trial(7, 5);
+  trial.Cycle();
+  SaveSimState(trial.session().State(), trial_file);
+  EXPECT_EQ(LoadSimState(trial_file).trial_seed, std::optional<std::uint64_t>(5));
+  const auto refusal = [](Bench& bench, const std::filesystem::path& path) {
+    try {
+      bench.session().SetState(LoadSimState(path));
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("taken");
+  };
+  Bench other_trial(7, 6);
+  EXPECT_THAT(refusal(other_trial, trial_file),
+              HasSubstr("saved with trial_seed 5, this run has trial_seed 6"));
+  EXPECT_THAT(refusal(seven, trial_file),
+              HasSubstr("saved with trial_seed 5, this run has nominal"));
+  Bench unstrapped(7, 5, true);
+  EXPECT_THAT(refusal(unstrapped, trial_file),
+              HasSubstr("saved with trial_seed 5, this run has trial_seed 5, unstrapped"));
+  SaveSimState(unstrapped.session().State(), trial_file);
+  EXPECT_TRUE(LoadSimState(trial_file).unstrapped);
+  Bench same(7, 5, true);
+  EXPECT_EQ(refusal(same, trial_file), "taken");
+  std::filesystem::remove(trial_file);
   // A damaged file names its line and key.
   {
     std::ofstream(file) << "format: exohil-sim-state 1\nscenario: x\nsubject: 1\nseed: 1\n"

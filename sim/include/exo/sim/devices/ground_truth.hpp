@@ -8,7 +8,7 @@
 /// comma-separated column names, then one comma-separated row per cycle. Numbers are printed
 /// with 9 significant digits ("%.9g"), "nan" where a value does not exist (the hand reference
 /// of a joint task). Without an arm (human.enabled: false) the arm_, ref_, strap_ and effort
-/// columns are left out. Row k holds the state at the instant
+/// columns (and the hand_p_ and act_ columns) are left out. Row k holds the state at the instant
 /// the TPDOs of SYNC k sampled: simulated time (k - 1) T; after a master loss (sim_bus.hpp)
 /// the rows of the cycles run without SYNC follow, with the same k and cycles_since_sync
 /// 1, 2, ... Columns (GroundTruthColumns()):
@@ -30,6 +30,12 @@
 ///   ft_<S>_fx..fz, _tx..tz         true wrench in sensor S's frame, before noise, bias,
 ///                                  saturation and quantisation [N, N m]
 ///   effort_sq                      human effort so far: integral of sum tau^2 [N^2 m^2 s]
+///   hand_p_x, hand_p_y, hand_p_z   the hand point (frame hand_end, the point hand tasks
+///                                  track) at arm_q_*, by the arm model's forward kinematics
+///                                  [m, arm base frame, as ref_p_*]
+///   act_bb, act_ad                 biceps brachii / anterior deltoid activation from the
+///                                  elbow / shoulder flexion torque arm_tau_* [% MVC]
+///                                  (human::MuscleActivationModel, the subject's strength)
 ///
 /// Writing: OnCycle() formats into a fixed buffer (no allocation) and writes to a stdio stream
 /// with a 1 MiB buffer; Flush() (and the destructor) flush it. Write errors are counted.
@@ -37,11 +43,14 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "exo/model/model.hpp"
 #include "exo/sim/devices/human_driver.hpp"
 #include "exo/sim/devices/sim_bus.hpp"
+#include "exo/sim/human/muscle_activation.hpp"
 #include "exo/sim/sim_world.hpp"
 
 namespace exo::sim::devices {
@@ -85,6 +94,11 @@ class GroundTruthWriter final : public CycleObserver {
   bool first_ = true;
   std::size_t columns_ = 0;
   human::TaskSample ref_;
+  exo::model::Data<9> arm_data_;  // the hand's forward kinematics (no allocation per row)
+  int hand_frame_ = -1;
+  int elbow_flexion_ = -1;  // model joint indices
+  int shoulder_flexion_ = -1;
+  std::optional<human::MuscleActivationModel> activation_;
   std::uint64_t rows_ = 0;
   std::uint64_t write_errors_ = 0;
 };

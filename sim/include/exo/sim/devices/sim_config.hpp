@@ -17,6 +17,9 @@
 /// report: {period_s: 1.0}
 /// faults: []                    # e.g. ["emcy=0x2310:EL2@2.0+0.5", "sensor_stuck:UA@3"]
 /// hardware_drives: []           # Mixed HIL: drives a real drive plays, e.g. [EL2]
+/// trial:                        # exo-sim --trial-seed N: this trial's donning and motor noise
+///   donning: {offset_mm_std: [5, 5, 5], offset_deg_std: [3, 3, 3], tightness: [0.7, 1.3]}
+///   motor_noise: {base_nm: 0.05, signal_fraction: 0.05, band_hz: [0.5, 5.0], sines: 8}
 /// ```
 /// Errors throw SimConfigError "<file>:<line>: <key>: <what was expected>".
 
@@ -34,6 +37,27 @@ namespace exo::sim::devices {
 
 /// A configuration error; what() names the file, the line and the key (exo::support's reader).
 using SimConfigError = support::ConfigError;
+
+/// The distributions a trial's donning and motor noise are drawn from (config `trial:`; used
+/// only with a trial seed, exo-sim --trial-seed; trial.hpp draws them).
+struct TrialConfig {
+  /// Per cuff and axis of the cuff frame (x along the segment, y anterior, z lateral): SD of the
+  /// donning offset's translation [mm], each in [0, 25]; normal, truncated at 2 SD.
+  std::array<double, 3> offset_mm_std{5.0, 5.0, 5.0};
+  /// SD of the donning offset's rotation (rotation vector components) [deg], each in [0, 15].
+  std::array<double, 3> offset_deg_std{3.0, 3.0, 3.0};
+  /// Strap tightness factor per cuff, uniform in [lo, hi], 0.1 <= lo <= hi <= 3 [-]: multiplies
+  /// the strap's stiffness and damping, translational and rotational.
+  std::array<double, 2> tightness{0.7, 1.3};
+  /// Motor noise (human::MotorNoiseParams): RMS at zero command [N m], in [0, 1].
+  double noise_base_nm = 0.05;
+  /// RMS growth per |command| [-], in [0, 0.5].
+  double noise_signal_fraction = 0.05;
+  /// Band of the noise's sine frequencies [Hz], 0.01 <= lo <= hi <= 50.
+  std::array<double, 2> noise_band_hz{0.5, 5.0};
+  /// Sines per joint, 1 .. human::MotorNoiseParams::kMaxSines.
+  int noise_sines = 8;
+};
 
 /// The parsed configuration (paths absolute or relative to the working directory).
 struct SimConfig {
@@ -66,6 +90,8 @@ struct SimConfig {
   std::vector<FaultSpec> faults;
   /// Mixed HIL: drives played by real hardware (joint names or node ids; sim_bus.hpp).
   std::vector<std::string> hardware_drives;
+  /// Distributions of a trial's donning and motor noise (used with a trial seed only).
+  TrialConfig trial;
 
   /// The physics sub-step: T / ceil(T / max_sub_step_s) [s] (a whole number per cycle).
   [[nodiscard]] double SubStep() const noexcept;

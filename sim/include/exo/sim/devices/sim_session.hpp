@@ -10,7 +10,12 @@
 /// straps are put on); the scenario's strap overrides (docs/scenarios.md `straps`) replace the
 /// default strap parameters: offset_mm [mm] -> offset position, offset_deg -> offset rotation
 /// (taken as a rotation vector [deg], equal to XYZ angles for small donning angles),
-/// stiffness_n_per_mm x 1000 -> N/m, the rest in their SI units.
+/// stiffness_n_per_mm x 1000 -> N/m, the rest in their SI units. With a trial seed
+/// (SessionOptions::trial_seed, exo-sim --trial-seed) the trial's drawn donning (trial.hpp) is
+/// applied on top: its offsets added to the straps' offsets (mm -> m, deg -> rad, componentwise
+/// on the rotation vector), its tightness multiplying each strap's four gain vectors, and the
+/// person's motor noise drawn with it. Unstrapped (SessionOptions::unstrapped) every strap's
+/// stiffness and damping are 0: the straps carry no load, the exoskeleton stays on the bus.
 ///
 /// Construction is configuration: it throws std::runtime_error whose message names the file
 /// and key (configuration, bus map, scenario, subject) or the device at fault.
@@ -30,6 +35,7 @@
 #include "exo/sim/devices/sim_bus.hpp"
 #include "exo/sim/devices/sim_config.hpp"
 #include "exo/sim/devices/sim_state.hpp"
+#include "exo/sim/devices/trial.hpp"
 #include "exo/sim/human/scenario.hpp"
 #include "exo/sim/sim_world.hpp"
 
@@ -44,7 +50,12 @@ struct SessionOptions {
   std::string scenario;               ///< scenario name (docs/scenarios.md), required
   int subject = 0;                    ///< config/subjects.yaml id; 0 = the scenario's
   std::optional<std::uint64_t> seed;  ///< sensor noise seed; empty = the configuration's
-  std::filesystem::path truth_path;   ///< ground-truth file; empty = none
+  /// This trial's donning and motor noise drawn from this seed (config `trial:`); empty = the
+  /// nominal donning and no motor noise.
+  std::optional<std::uint64_t> trial_seed;
+  /// The person without the exoskeleton: straps of zero stiffness and damping (no load).
+  bool unstrapped = false;
+  std::filesystem::path truth_path;  ///< ground-truth file; empty = none
   /// Faults injected in addition to the configuration's `faults` (exo-sim --fault).
   std::vector<FaultSpec> faults;
   /// Puts bus faults' error frames on the bus (SimBus::SetErrorFrameEmitter); may be empty
@@ -74,6 +85,9 @@ class SimSession {
   [[nodiscard]] const SimConfig& config() const noexcept { return config_; }
   [[nodiscard]] int subject() const noexcept { return subject_; }
   [[nodiscard]] std::uint64_t seed() const noexcept { return seed_; }
+  /// The trial drawn from SessionOptions::trial_seed; empty without one.
+  [[nodiscard]] const std::optional<TrialDraw>& trial() const noexcept { return trial_; }
+  [[nodiscard]] bool unstrapped() const noexcept { return unstrapped_; }
   /// Flushes the ground truth (if any).
   void Flush() noexcept;
 
@@ -81,9 +95,9 @@ class SimSession {
   /// cycles, not inside one).
   [[nodiscard]] SimState State() const;
   /// Sets the simulator to a State() saved by a session of the same configuration, scenario,
-  /// subject and seed, so that its physics, person and sensor noise continue bit for bit from
-  /// there. The CANopen devices are not part of it: they are as at power-on (the master brings
-  /// them up again), see docs/simulator.md "Saved states".
+  /// subject, seed, trial seed and strapping, so that its physics, person and sensor noise continue
+  /// bit for bit from there. The CANopen devices are not part of it: they are as at power-on (the
+  /// master brings them up again), see docs/simulator.md "Saved states".
   /// @throws std::runtime_error naming what does not fit (nothing is changed then)
   void SetState(const SimState& state);
 
@@ -93,6 +107,8 @@ class SimSession {
   human::Scenario scenario_;
   int subject_ = 1;
   std::uint64_t seed_ = 1;
+  std::optional<TrialDraw> trial_;
+  bool unstrapped_ = false;
   std::shared_ptr<urdf::ModelInterface> exo_urdf_;
   std::shared_ptr<urdf::ModelInterface> arm_urdf_;
   std::unique_ptr<SimWorld> world_;
@@ -102,7 +118,9 @@ class SimSession {
 };
 
 /// Scene parameters of a scenario: `world` plus the scenario's strap overrides applied to the
-/// default straps (see the file comment).
-SceneParams SceneFor(const human::Scenario& scenario, const WorldParams& world);
+/// default straps, then the trial's donning (`trial`, may be null) and, `unstrapped`, zero
+/// strap gains (see the file comment).
+SceneParams SceneFor(const human::Scenario& scenario, const WorldParams& world,
+                     const TrialDraw* trial = nullptr, bool unstrapped = false);
 
 }  // namespace exo::sim::devices
