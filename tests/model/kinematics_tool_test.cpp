@@ -3,6 +3,7 @@
 // central differences of its own positions along a path, and its refusal of bad rows.
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -11,7 +12,6 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <vector>
 
 #include "exo/model/kinematics.hpp"
