@@ -130,6 +130,12 @@ def report(results, out_dir, quick, failures):
         lower = [c for c in COLUMNS if t["bas+fcm"][c][0] < t["ff"][c][0]]
         lines += ["", f"Ranking: bas+fcm below ff in {len(lower)} of {len(COLUMNS)} components "
                   f"({', '.join(lower) or 'none'}); the paper: all 7."]
+    if len(t) > 1:
+        lowest = {c: min(t, key=lambda m: t[m][c][0]) for c in COLUMNS}
+        wins = sum(1 for c in COLUMNS if lowest[c] == "bas+fcm")
+        lines += ["", "Lowest MAV per component: " +
+                  ", ".join(f"{c} {m}" for c, m in lowest.items()) +
+                  f"; bas+fcm lowest in {wins} of {len(COLUMNS)} (the paper: 7 of 7)."]
     if failures:
         lines += ["", "Runs that failed (not in the table):", ""]
         lines += [f"- {f}" for f in failures]
