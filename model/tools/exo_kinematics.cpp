@@ -50,6 +50,8 @@ constexpr exo::cli::ToolText kText{
 };
 
 constexpr int kJoints = 9;
+constexpr std::size_t kPositionFields = 9;       ///< a row of positions
+constexpr std::size_t kWithVelocityFields = 18;  ///< a row of positions and velocities
 using Model9 = exo::model::Model<kJoints>;
 
 /// Splits `line` at commas into numbers; false (with `why`) when a field is not a finite number.
@@ -63,16 +65,17 @@ bool ParseRow(const std::string& line, std::vector<double>& out, std::string& wh
     char* stop = nullptr;
     errno = 0;
     const double v = std::strtod(field.c_str(), &stop);
-    while (stop != nullptr && (*stop == ' ' || *stop == '\t' || *stop == '\r')) ++stop;
-    if (field.empty() || stop == field.c_str() || *stop != '\0' || errno != 0 ||
-        !std::isfinite(v)) {
+    const char* rest = stop == nullptr ? field.c_str() : stop;
+    const bool parsed = rest != field.c_str();
+    while (*rest == ' ' || *rest == '\t' || *rest == '\r') ++rest;
+    if (field.empty() || !parsed || *rest != '\0' || errno != 0 || !std::isfinite(v)) {
       why = "field " + std::to_string(out.size() + 1) + " '" + field + "' is not a finite number";
       return false;
     }
     out.push_back(v);
     start = end + 1;
   }
-  if (out.size() != kJoints && out.size() != 2 * kJoints) {
+  if (out.size() != kPositionFields && out.size() != kWithVelocityFields) {
     why = std::to_string(out.size()) + " fields, expected 9 positions [rad] or 9 positions and " +
           "9 velocities";
     return false;
@@ -117,7 +120,7 @@ int main(int argc, char** argv) {
         std::cerr << "exo-kinematics: standard input line " << number << ": " << why << "\n";
         return 1;
       }
-      const bool with_velocity = row.size() == 2 * kJoints;
+      const bool with_velocity = row.size() == kWithVelocityFields;
       if (fields == 0) {
         fields = row.size();
         std::printf("p_x,p_y,p_z,q_w,q_x,q_y,q_z%s\n",
@@ -135,7 +138,9 @@ int main(int argc, char** argv) {
       std::printf("%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g", p.x(), p.y(), p.z(), rotation.w(),
                   rotation.x(), rotation.y(), rotation.z());
       if (with_velocity) {
-        for (int i = 0; i < kJoints; ++i) qd(i) = row[static_cast<std::size_t>(kJoints + i)];
+        for (int i = 0; i < kJoints; ++i) {
+          qd(i) = row[kPositionFields + static_cast<std::size_t>(i)];
+        }
         exo::model::FrameJacobian(model, data, frame, exo::model::JointRange{0, kJoints},
                                   exo::model::ReferenceFrame::kWorldAligned, jacobian);
         const Eigen::Matrix<double, 6, 1> twist = jacobian * qd;
