@@ -135,13 +135,12 @@ def report(results, out_dir, quick, failures):
                          f"({', '.join(f'{m} {v[0]:.3f}' for m, v in by.items())} mm); the "
                          "paper: bas+fcm.")
     lines.append("")
-    if failures:
-        lines += ["Runs that failed (not in the table):", ""] + [f"- {f}" for f in failures] + [""]
+    lines += bench.failed_runs(failures)
     if _plot(results, out_dir / "traces.png"):
-        lines += ["![traces and errors](traces.png)", "",
-                  "Top: each method's first run's drawn trace over the reference (dotted). "
-                  "Bottom: the error along the position, counter-clockwise from the start, mean "
-                  "over the runs of a method.", ""]
+        lines += bench.figure("traces and errors", "traces.png",
+                              "Top: each method's first run's drawn trace over the reference "
+                              "(dotted). Bottom: the error along the position, counter-clockwise "
+                              "from the start, mean over the runs of a method.")
     (out_dir / "report.md").write_text("\n".join(lines))
     return t
 

@@ -178,13 +178,12 @@ def report(results, out_dir, quick, failures):
     trend = _trend(t)
     if trend:
         lines += [trend, ""]
-    if failures:
-        lines += ["Runs that failed (not in the table):", ""] + [f"- {f}" for f in failures] + [""]
+    lines += bench.failed_runs(failures)
     if _plot(t, out_dir / "bars.png"):
-        lines += ["![assistant component per speed](bars.png)", "",
-                  "Bars: the mean over subjects of the maximum assistant component, error bars the "
-                  "largest deviation; compound motions stacked (dark: forearm cuff, light: upper "
-                  "arm cuff), as the paper's figure.", ""]
+        lines += bench.figure("assistant component per speed", "bars.png",
+                              "Bars: the mean over subjects of the maximum assistant component, "
+                              "error bars the largest deviation; compound motions stacked (dark: "
+                              "forearm cuff, light: upper arm cuff), as the paper's figure.")
     (out_dir / "report.md").write_text("\n".join(lines))
     return t
 

@@ -175,3 +175,15 @@ def spec_of(result, folder):
     return RunSpec("", result["name"], result["index"], result["method"], result["subject"],
                    result["trial"], result["scenario"], result["window_s"], seed=result["seed"],
                    folder=Path(folder), label=label)
+
+
+def failed_runs(failures):
+    """A report's lines listing the runs that failed (none: no lines)."""
+    if not failures:
+        return []
+    return ["Runs that failed (not in the table):", ""] + [f"- {f}" for f in failures] + [""]
+
+
+def figure(alt, file, caption):
+    """A report's lines showing the figure `file` (next to report.md) with its caption."""
+    return [f"![{alt}]({file})", "", caption, ""]

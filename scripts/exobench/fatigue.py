@@ -128,12 +128,11 @@ def report(results, out_dir, quick, failures):
                  all(t["bas+fcm"][mu][1] < t[c][mu][1] for mu, _ in MUSCLES)]
         lines += [f"Ranking: bas+fcm's mean activation of both muscles is below "
                   f"{', '.join(below) or 'no other condition'}; the paper: below all three.", ""]
-    if failures:
-        lines += ["Runs that failed (not in the table):", ""] + [f"- {f}" for f in failures] + [""]
+    lines += bench.failed_runs(failures)
     if _plot(results, out_dir / "activation.png", period=results[0]["period_s"] if results
              else 0.0125):
-        lines += ["![activation](activation.png)", "",
-                  "Activation over the task, each condition's first run.", ""]
+        lines += bench.figure("activation", "activation.png",
+                              "Activation over the task, each condition's first run.")
     (out_dir / "report.md").write_text("\n".join(lines))
     return t
 

@@ -10,7 +10,6 @@ from pathlib import Path
 from . import bench, metrics
 
 SCENARIO = "slider_track"
-SCENARIO_DURATION_S = 21.0  # config/scenarios/slider_track.yaml: 1 s ramp, 20 s lap (incl. ramp-out)
 METHODS = ("ff", "vmc", "bas", "fcm", "bas+fcm")
 
 # The paper's table (MAV / MAD [N, N m]), for the report's comparison: the paper's published
@@ -45,7 +44,7 @@ def plan(ctx, methods, subjects, trials, quick):
     """methods x subjects x trials runs of the slider task, in that order; each trial's seed
     1000 subject + trial (its sensor noise, donning and motor noise), the same for every method
     (a paired comparison: every method meets the same donnings)."""
-    window = QUICK_S if quick else SCENARIO_DURATION_S
+    window = QUICK_S if quick else float(ctx.scenarios[SCENARIO]["duration_s"])
     specs = []
     for m in methods:
         for s in subjects:
@@ -136,14 +135,13 @@ def report(results, out_dir, quick, failures):
         lines += ["", "Lowest MAV per component: " +
                   ", ".join(f"{c} {m}" for c, m in lowest.items()) +
                   f"; bas+fcm lowest in {wins} of {len(COLUMNS)} (the paper: 7 of 7)."]
-    if failures:
-        lines += ["", "Runs that failed (not in the table):", ""]
-        lines += [f"- {f}" for f in failures]
+    lines.append("")
+    lines += bench.failed_runs(failures)
     if _plot(results, out_dir / "curves.png"):
-        lines += ["", "![mean curves](curves.png)", "",
-                  "Mean of each major component over the runs of a method against the task time; "
-                  "the band spans the runs' minimum to maximum."]
-    (out_dir / "report.md").write_text("\n".join(lines) + "\n")
+        lines += bench.figure("mean curves", "curves.png",
+                              "Mean of each major component over the runs of a method against "
+                              "the task time; the band spans the runs' minimum to maximum.")
+    (out_dir / "report.md").write_text("\n".join(lines))
     return t
 
 

@@ -137,12 +137,11 @@ def report(results, out_dir, quick, failures):
         lines.append(f"{m}: " + "; ".join(f"{mo}: {x['linear']:.3f} m/s, {x['angular']:.3f} rad/s"
                                           for mo, x in v["by_motion"].items()))
     lines.append("")
-    if failures:
-        lines += ["Runs that failed (not in the table):", ""] + [f"- {f}" for f in failures] + [""]
+    lines += bench.failed_runs(failures)
     if _plot(results, out_dir / "hand_speed.png"):
-        lines += ["![end-effector speed](hand_speed.png)", "",
-                  "The end effector's linear velocity (x, y, z and its norm, base axes) over the "
-                  "task, per motion and method.", ""]
+        lines += bench.figure("end-effector speed", "hand_speed.png",
+                              "The end effector's linear velocity (x, y, z and its norm, base "
+                              "axes) over the task, per motion and method.")
     (out_dir / "report.md").write_text("\n".join(lines))
     return t
 
