@@ -14,6 +14,12 @@ target_include_directories(exo_model PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 # Imported targets: their include directories are SYSTEM, so their warnings do not count.
 target_link_libraries(exo_model PUBLIC Eigen3::Eigen urdfdom::urdfdom_model exo::support)
+# TinyXML (urdfdom's own XML parser, Debian libtinyxml-dev): the loader checks the numbers of
+# the URDF with their line numbers before urdfdom reads them (docs/models.md "URDF checks").
+find_library(EXO_TINYXML_LIBRARY tinyxml REQUIRED)
+find_path(EXO_TINYXML_INCLUDE tinyxml.h REQUIRED)
+target_include_directories(exo_model SYSTEM PRIVATE ${EXO_TINYXML_INCLUDE})
+target_link_libraries(exo_model PRIVATE ${EXO_TINYXML_LIBRARY})
 target_compile_features(exo_model PUBLIC cxx_std_20)
 exo_target_warnings(exo_model)
 

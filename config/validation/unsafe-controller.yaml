@@ -1,8 +1,8 @@
 # UNSAFE on purpose: config/controller.yaml with two safety functions removed, for exo-validate's
 # negative run (tests/validate, docs/safety.md "Pre-donning validation (exo-validate)"): the
 # master sends no heartbeat (master.heartbeat_ms 0: the drives' 0x1016 consumer is not set, a
-# dead master goes unnoticed) and the supervisor tolerates 1000 missed frames (a silent drive is
-# never timed out). exo-validate must fail SR-2 and SR-7 on it. Never use it on hardware.
+# dead master goes unnoticed) and the supervisor tolerates 20 missed frames in a row, the most
+# its loader accepts (0.25 s; a short TPDO gap is never timed out, SR-2 asks for 2). exo-validate must fail SR-2 and SR-7 on it. Never use it on hardware.
 # exo-controller configuration (docs/controller.md documents every key; read by
 # exo::controller::LoadControllerConfig, controller/include/exo/controller/runtime/
 # controller_config.hpp). Paths are relative to this file's folder. Every key is optional (the
@@ -78,7 +78,7 @@ safety:
   wall_margin_rad: 0.1              # virtual walls this far inside the URDF limits [rad]
   velocity_limit_rad_s: 5.0         # |qd| limit [rad/s] (min with the URDF's)
   torque_rate_limit_nm_per_s: 200   # |dtau/dt| limit [N m/s]
-  max_missed_cycles: 1000           # UNSAFE: a silent drive is never timed out
+  max_missed_cycles: 20             # UNSAFE: the most the loader accepts (0.25 s); SR-2 asks 2
   stuck_cycles: 80                  # identical sensor readings for "stuck" (0 = off)
   force_range_n: 50.0               # sensor force range [N]
   torque_range_nm: 5.0              # sensor torque range [N m]

@@ -29,7 +29,7 @@ constexpr cli::ToolText kText{
                       [--duration S | --cycles N] [--log FILE] [--log-bus FILE]
                       [--lock-step | --real-time]
                       [--heartbeat-timeout-ms N] [--rpdo-timeout-ms N] [--frame-timeout-ms N]
-                      [--sdo-timeout-ms N] [--allow-fault-reset] [--passive])",
+                      [--sdo-timeout-ms N] [--allow-fault-reset] [--passive] [--check])",
     .description =
         R"(The exoskeleton controller. As a CANopen master it brings up every drive of the bus map (boot-up,
 identity and device type, rated torque, SDO configuration with the cycle period 0x60C2, PDO
@@ -39,10 +39,12 @@ cycle (SYNC): drive and sensor frames in, signals (tare at start-up, low-pass, q
 control law (method ff, vmc, bas, fcm or bas+fcm), the safety supervisor, torques out.
 On SIGINT/SIGTERM or at the end of --duration every drive is brought to a safe state (torque 0,
 quick stop, then disable voltage) on the bus, and a summary is printed: cycles, missed frames,
-interaction forces per cuff, supervisor faults.)",
+interaction forces per cuff, supervisor faults.
+Before any interface is opened, everything the run reads is loaded and checked (configuration,
+law, model, bus map, EDS, output paths); --check does only that and exits.)",
     .footer =
         R"(exit status: 0 the run ended by signal or duration with no supervisor trip and every drive
-confirmed disabled; 1 bring-up refused (reason on stderr); 2 bad usage or configuration (the
+confirmed disabled (--check: everything checked); 1 bring-up refused (reason on stderr); 2 bad usage or configuration (the
 message names the file and key); 3 the supervisor tripped (faults on stderr, drives disabled);
 4 the drives could not be confirmed disabled at exit.)",
     .column = 20,
@@ -63,6 +65,7 @@ struct Options {
   int sdo_timeout_ms = -1;
   bool allow_fault_reset = false;
   bool passive = false;
+  bool check = false;
 };
 
 /// The options of `o` on `app`; o's members hold the defaults.
@@ -121,6 +124,9 @@ void AddOptions(CLI::App& app, Options& o) {
                "reset drives found in Fault during the bring-up");
   app.add_flag("--passive", o.passive,
                "send zero torque whatever the law computes (the unpowered baseline)");
+  app.add_flag("--check", o.check,
+               "load and check everything the run would use (configuration, law, model,\n"
+               "bus map, EDS, output paths), open nothing, exit (no CAN needed)");
 }
 
 }  // namespace
@@ -158,6 +164,18 @@ int main(int argc, char** argv) {
       ro.max_cycles = static_cast<std::uint64_t>(
           std::llround(opt.duration_s * 1e6 / static_cast<double>(config.period_us)));
       if (ro.max_cycles == 0) ro.max_cycles = 1;
+    }
+    // Everything checked before any interface is opened (docs/architecture.md "Bad input").
+    const ctl::SetupCheck check = ctl::CheckControllerSetup(config, ro);
+    if (opt.check) {
+      std::string ifaces;
+      for (const std::string& i : check.interfaces) ifaces += (ifaces.empty() ? "" : ",") + i;
+      std::printf(
+          "exo-controller: check passed: %s, method %s, cycle %u us, %zu bus(es) (%s), %zu "
+          "drive(s), %zu sensor(s); nothing was opened\n",
+          config.source.string().c_str(), std::string(ctl::ToString(config.method)).c_str(),
+          config.period_us, check.buses, ifaces.c_str(), check.drives, check.sensors);
+      return 0;
     }
     runtime = std::make_unique<ctl::ControllerRuntime>(config, ro);
   } catch (const std::exception& e) {

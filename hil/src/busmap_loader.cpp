@@ -13,6 +13,7 @@
 #include "exo/hil/canopen/pdo.hpp"
 #include "exo/hil/cia402/objects.hpp"
 #include "exo/hil/hex_text.hpp"
+#include "exo/support/input_files.hpp"
 #include "exo/support/yaml_reader.hpp"
 
 namespace exo::hil {
@@ -82,12 +83,15 @@ class Parser {
       digits.remove_prefix(2);
       base = 16;
     }
+    // A negative number is an integer out of range, not "not an integer".
+    const bool negative = digits.size() > 1 && digits[0] == '-';
+    if (negative) digits.remove_prefix(1);
     std::uint64_t v = 0;
     const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), v, base);
     if (ec != std::errc() || end != digits.data() + digits.size() || digits.empty()) {
       Fail(n, key, "expected an integer (decimal or 0x-hex), got '" + s + "'");
     }
-    if (v < lo || v > hi) {
+    if (negative || v < lo || v > hi) {
       std::ostringstream m;
       m << "value " << s << " out of range [" << lo << ", " << hi << "]";
       if (hi > 255) m << " (0x" << std::hex << lo << "..0x" << hi << ")";
@@ -414,11 +418,7 @@ BusMap ParseBusMap(std::string_view yaml_text, const std::string& source) {
 }
 
 BusMap LoadBusMap(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw BusMapError(path.string() + ": (file): cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseBusMap(text.str(), path.string());
+  return ParseBusMap(support::ReadInputFile(path, "a bus map (YAML)"), path.string());
 }
 
 void ValidateBusMap(const BusMap& map, const std::string& source) { Validate(map, source, {}); }

@@ -9,7 +9,11 @@
 #include <cctype>
 #include <charconv>
 #include <istream>
+#include <sstream>
 #include <system_error>
+
+#include "exo/support/config_error.hpp"
+#include "exo/support/input_files.hpp"
 
 namespace exo::hil {
 namespace {
@@ -278,8 +282,14 @@ CandumpLog ReadCandumpLog(std::istream& in, const std::string& source, CorruptLi
 }
 
 CandumpLog ReadCandumpLog(const std::filesystem::path& path, CorruptLine policy) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open candump log for reading");
+  // A folder or a missing file named; an empty log is a log of no frames.
+  std::string text;
+  try {
+    text = support::ReadInputFile(path, "a candump log", support::EmptyFile::kAllow);
+  } catch (const support::ConfigError& e) {
+    throw std::runtime_error(std::string(e.what()) + " (a candump log)");
+  }
+  std::istringstream in(text);
   return ReadCandumpLog(in, path.string(), policy);
 }
 

@@ -1,10 +1,12 @@
 #include <cctype>
-#include <fstream>
+#include <sstream>
 #include <string>
 #include <utility>
 
 #include "exo/hil/canopen/eds.hpp"
 #include "exo/hil/canopen/ini_file.hpp"
+#include "exo/support/config_error.hpp"
+#include "exo/support/input_files.hpp"
 
 namespace exo::hil::canopen {
 namespace {
@@ -43,11 +45,17 @@ const IniSection* IniFile::Find(std::string_view name) const noexcept {
 }
 
 IniFile IniFile::Read(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw EdsError(path, "", "", 0,
-                   "cannot open the file; expected a readable CiA 306 EDS/DCF file");
+  std::string text;
+  try {
+    text = support::ReadInputFile(path, "a CiA 306 EDS/DCF file");
+  } catch (const support::ConfigError& e) {
+    // A folder, a missing or an empty file: the reason, as an EdsError naming the file.
+    std::string reason = e.what();
+    const std::string prefix = path.string() + ": (file): ";
+    if (reason.rfind(prefix, 0) == 0) reason.erase(0, prefix.size());
+    throw EdsError(path, "", "", 0, reason + "; expected a readable CiA 306 EDS/DCF file");
   }
+  std::istringstream in(text);
   return Parse(in, path);
 }
 

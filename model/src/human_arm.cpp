@@ -87,24 +87,44 @@ std::string JoinList(const Range& items, ToString to_string) {
   return list;
 }
 
-/// `node[key]` if there (else `value` unchanged), a number > 0; `where` is the key of `node`.
-void ReadPositive(const YamlReader& r, const YAML::Node& node, const std::string& where,
-                  const char* key, double& value) {
-  if (const YAML::Node v = node[key]) value = r.Positive(v, YamlReader::Child(where, key));
+/// A number in (0, hi]: "expected a number > 0", "expected a number in [0, HI]".
+double PositiveUpTo(const YamlReader& r, const YAML::Node& v, const std::string& key, double hi) {
+  (void)r.Positive(v, key);
+  return r.Number(v, key, 0.0, hi);
 }
 
-/// `node[key]`, which must be there, a number > 0.
-double RequirePositive(const YamlReader& r, const YAML::Node& node, const std::string& where,
-                       const char* key) {
-  return r.Positive(r.Required(node, where, key, "a number > 0"), YamlReader::Child(where, key));
+/// `node[key]` if there (else `value` unchanged), a number in (0, hi]; `where` is the key of
+/// `node`.
+void ReadPositive(const YamlReader& r, const YAML::Node& node, const std::string& where,
+                  const char* key, double& value, double hi) {
+  if (const YAML::Node v = node[key]) value = PositiveUpTo(r, v, YamlReader::Child(where, key), hi);
 }
+
+/// `node[key]`, which must be there, a number in (0, hi].
+double RequirePositive(const YamlReader& r, const YAML::Node& node, const std::string& where,
+                       const char* key, double hi) {
+  return PositiveUpTo(r, r.Required(node, where, key, "a number > 0"),
+                      YamlReader::Child(where, key), hi);
+}
+
+// The physical ranges of the shared settings (docs/models.md), and why: the clavicle is 0.095 of
+// the stature (twice that is no human shoulder); a virtual link is a massless joint separator
+// (above 1 kg or 0.5 m it is a segment); the URDF velocity limit and the motor model's torque
+// bound are beyond any person's (the paper's fastest joint, 9.45 rad/s; the strongest flexion,
+// some 100 N m) with room.
+constexpr double kMaxClaviclePerHeight = 0.2;
+constexpr double kMaxVirtualLinkMass = 1.0;      // kg
+constexpr double kMaxVirtualLinkGyration = 0.5;  // m
+constexpr double kMaxJointVelocity = 50.0;       // rad/s
+constexpr double kMaxJointTorque = 300.0;        // N m
+constexpr double kMaxSegment = 0.6;              // m, as the subjects' segment plausibility
 
 void ReadSettings(const YamlReader& r, const YAML::Node& node, ArmModelSettings& s) {
   const std::string where = "model";
   r.CheckKeys(
       node, where,
       {"clavicle_per_height", "clavicle_direction", "virtual_link", "max_velocity", "max_torque"});
-  ReadPositive(r, node, where, "clavicle_per_height", s.clavicle_per_height);
+  ReadPositive(r, node, where, "clavicle_per_height", s.clavicle_per_height, kMaxClaviclePerHeight);
   if (const YAML::Node d = node["clavicle_direction"]) {
     const std::vector<double> v = r.Numbers(d, "model.clavicle_direction", 3, "x, y, z");
     s.clavicle_direction = Eigen::Vector3d(v[0], v[1], v[2]);
@@ -114,17 +134,18 @@ void ReadSettings(const YamlReader& r, const YAML::Node& node, ArmModelSettings&
   }
   if (const YAML::Node v = node["virtual_link"]) {
     r.CheckKeys(v, "model.virtual_link", {"mass", "gyration"});
-    s.virtual_link_mass = RequirePositive(r, v, "model.virtual_link", "mass");
-    s.virtual_link_gyration = RequirePositive(r, v, "model.virtual_link", "gyration");
+    s.virtual_link_mass = RequirePositive(r, v, "model.virtual_link", "mass", kMaxVirtualLinkMass);
+    s.virtual_link_gyration =
+        RequirePositive(r, v, "model.virtual_link", "gyration", kMaxVirtualLinkGyration);
   }
-  ReadPositive(r, node, where, "max_velocity", s.max_velocity);
+  ReadPositive(r, node, where, "max_velocity", s.max_velocity, kMaxJointVelocity);
   if (const YAML::Node t = node["max_torque"]) {
     std::vector<std::string> names;
     names.reserve(kJoints.size());
     for (const JointRow& j : kJoints) names.emplace_back(j.name);
     r.CheckKeys(t, "model.max_torque", names);
     for (std::size_t i = 0; i < kJoints.size(); ++i) {
-      ReadPositive(r, t, "model.max_torque", kJoints[i].name, s.max_torque[i]);
+      ReadPositive(r, t, "model.max_torque", kJoints[i].name, s.max_torque[i], kMaxJointTorque);
     }
   }
 }
@@ -147,12 +168,13 @@ Subject ReadSubject(const YamlReader& r, const YAML::Node& node, const std::stri
   } else {
     r.Fail(sex_node, YamlReader::Child(where, "sex"), "expected male or female, got '" + sex + "'");
   }
-  s.height = RequirePositive(r, node, where, "height");
-  s.mass = RequirePositive(r, node, where, "mass");
-  s.upper_arm = RequirePositive(r, node, where, "upper_arm");
-  s.forearm = RequirePositive(r, node, where, "forearm");
-  if (node["hand"]) s.hand = RequirePositive(r, node, where, "hand");
-  if (node["clavicle"]) s.clavicle = RequirePositive(r, node, where, "clavicle");
+  constexpr double kHuge = 1e9;  // the plausibility below gives the ranges and their message
+  s.height = RequirePositive(r, node, where, "height", kHuge);
+  s.mass = RequirePositive(r, node, where, "mass", kHuge);
+  s.upper_arm = RequirePositive(r, node, where, "upper_arm", kHuge);
+  s.forearm = RequirePositive(r, node, where, "forearm", kHuge);
+  if (node["hand"]) s.hand = RequirePositive(r, node, where, "hand", kMaxSegment);
+  if (node["clavicle"]) s.clavicle = RequirePositive(r, node, where, "clavicle", kMaxSegment);
   // Plausibility, so a value typed in mm or cm is caught: adults 1.2-2.3 m, 25-250 kg,
   // segments 0.1-0.6 m.
   const auto plausible = [&](const char* key, double value, double lo, double hi,

@@ -1,19 +1,23 @@
 #include "exo/model/urdf_loader.hpp"
 
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
 #include <array>
 #include <cmath>
-#include <fstream>
+#include <cstdlib>
+#include <cstring>
 #include <mutex>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "exo/support/config_error.hpp"
 #include "exo/support/format.hpp"
+#include "exo/support/input_files.hpp"
+
 namespace exo::model {
 namespace {
 
@@ -120,6 +124,82 @@ void ValidateJoint(const urdf::ModelInterface& model, const urdf::Joint& joint,
   }
 }
 
+/// The numeric attributes of the URDF elements exohil reads (urdfdom turns some malformed
+/// numbers, "nan" among them, into 0 without a word, which later reads as a wrong value).
+struct NumericAttributes {
+  const char* element;
+  std::array<const char*, 6> attributes;  ///< nullptr-terminated when fewer
+};
+constexpr std::array<NumericAttributes, 7> kNumeric{{
+    {"mass", {"value", nullptr}},
+    {"inertia", {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"}},
+    {"origin", {"xyz", "rpy", nullptr}},
+    {"axis", {"xyz", nullptr}},
+    {"limit", {"lower", "upper", "effort", "velocity", nullptr}},
+    {"dynamics", {"damping", "friction", nullptr}},
+    {"safety_controller",
+     {"soft_lower_limit", "soft_upper_limit", "k_position", "k_velocity", nullptr}},
+}};
+
+/// Whether every whitespace-separated token of `text` is a finite decimal number.
+bool FiniteNumbers(const char* text) {
+  const char* p = text;
+  bool any = false;
+  while (*p != '\0') {
+    while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r') ++p;
+    if (*p == '\0') break;
+    char* end = nullptr;
+    const double v = std::strtod(p, &end);
+    if (end == p || !std::isfinite(v)) return false;
+    if (*end != '\0' && *end != ' ' && *end != '\t' && *end != '\n' && *end != '\r') return false;
+    any = true;
+    p = end;
+  }
+  return any;
+}
+
+/// "link 'x'" / "joint 'y'": the element's link or joint, for the message.
+std::string Owner(const TiXmlElement* e) {
+  for (const TiXmlNode* n = e; n != nullptr; n = n->Parent()) {
+    const TiXmlElement* el = n->ToElement();
+    if (el == nullptr) continue;
+    const std::string value = el->ValueStr();
+    if (value == "link" || value == "joint") {
+      const char* name = el->Attribute("name");
+      return value + " '" + (name != nullptr ? name : "?") + "': ";
+    }
+  }
+  return {};
+}
+
+void CheckNumbers(const TiXmlElement* e, std::string_view source) {
+  for (; e != nullptr; e = e->NextSiblingElement()) {
+    for (const NumericAttributes& kind : kNumeric) {
+      if (e->ValueStr() != kind.element) continue;
+      for (const char* name : kind.attributes) {
+        if (name == nullptr) break;
+        const char* text = e->Attribute(name);
+        if (text == nullptr || FiniteNumbers(text)) continue;
+        Fail(std::string(source) + ":" + std::to_string(e->Row()),
+             Owner(e) + "<" + kind.element + " " + name + "=\"" + text +
+                 "\">: expected finite numbers");
+      }
+    }
+    CheckNumbers(e->FirstChildElement(), source);
+  }
+}
+
+/// Numbers urdfdom would read wrongly, with the line (docs/models.md "URDF checks").
+void CheckNumericAttributes(const std::string& xml, std::string_view source) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  if (doc.Error()) {
+    Fail(std::string(source) + ":" + std::to_string(doc.ErrorRow()),
+         std::string("not valid XML: ") + doc.ErrorDesc());
+  }
+  CheckNumbers(doc.RootElement(), source);
+}
+
 }  // namespace
 
 void ValidateUrdf(const urdf::ModelInterface& model, std::string_view source) {
@@ -132,6 +212,7 @@ void ValidateUrdf(const urdf::ModelInterface& model, std::string_view source) {
 
 std::shared_ptr<urdf::ModelInterface> LoadUrdfString(const std::string& xml,
                                                      std::string_view source) {
+  CheckNumericAttributes(xml, source);
   std::shared_ptr<urdf::ModelInterface> model;
   CapturingOutputHandler handler;
   {
@@ -155,12 +236,13 @@ std::shared_ptr<urdf::ModelInterface> LoadUrdfString(const std::string& xml,
 }
 
 std::shared_ptr<urdf::ModelInterface> LoadUrdfFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) Fail(path, "cannot open the URDF file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) Fail(path, "cannot read the URDF file");
-  return LoadUrdfString(text.str(), path);
+  std::string text;
+  try {
+    text = support::ReadInputFile(path, "a URDF document");
+  } catch (const support::ConfigError& e) {
+    throw std::runtime_error(e.what());  // this file's documented error type
+  }
+  return LoadUrdfString(text, path);
 }
 
 }  // namespace exo::model

@@ -5,7 +5,6 @@
 // Without --output the URDF goes to standard output. Exit status 0 on success, 1 on a
 // configuration error (message on standard error), 2 on a usage error.
 
-#include <climits>
 #include <exception>
 #include <fstream>
 #include <iostream>
@@ -15,6 +14,7 @@
 
 #include "exo/cli/tool_options.hpp"
 #include "exo/model/human_arm.hpp"
+#include "exo/support/input_files.hpp"
 
 namespace {
 
@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
     app->add_option("--subject", subject_id, "subject id of the subjects file; required")
         ->type_name("N")
         ->required()
-        ->transform(exo::cli::IntegerIn(INT_MIN, INT_MAX));
+        ->transform(exo::cli::IntegerIn(1, 1'000'000));  // the subjects file's ids
     app->add_option("--subjects", subjects_path, "the subjects file; default: config/subjects.yaml")
         ->type_name("FILE");
     app->add_option("--output", output, "write the URDF to FILE; default: standard output")
@@ -52,6 +52,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    // The output path before anything is generated (docs/architecture.md "Bad input").
+    if (!output.empty()) exo::support::CheckOutputFile(output, "--output");
     const exo::model::SubjectsFile file = exo::model::LoadSubjects(subjects_path);
     const exo::model::Subject& subject = exo::model::FindSubject(file, subject_id);
     const std::string urdf = exo::model::GenerateArmUrdf(subject, file.settings);

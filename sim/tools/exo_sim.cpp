@@ -27,7 +27,10 @@
 #include "exo/hil/cia402/state_machine.hpp"
 #include "exo/hil/socketcan_channel.hpp"
 #include "exo/hil/tool_support.hpp"
+#include "exo/hil/virtual_bus.hpp"
 #include "exo/sim/devices/sim_session.hpp"
+#include "exo/sim/devices/sim_state.hpp"
+#include "exo/support/input_files.hpp"
 
 namespace {
 
@@ -41,7 +44,7 @@ constexpr exo::cli::ToolText kText{
                [--unstrapped] [--duration S] [--fault SPEC]...
                [--scheduling batch|normal] [--master-loss-periods N]
                [--hardware JOINT]...
-               [--load-state FILE] [--save-state FILE [--save-state-at S]])",
+               [--load-state FILE] [--save-state FILE [--save-state-at S]] [--check])",
     .description =
         R"(Simulates the exoskeleton, subject N's arm inside it and the three straps (Bullet, double
 precision), and emulates every device of the bus map on SocketCAN: the CiA 402 drives (object
@@ -57,9 +60,13 @@ real time on exo-sim's own clock, so the drives' own reactions act on a moving a
 sent without SYNC (docs/simulator.md "Master loss").
 
 Every second (report.period_s) stderr shows each bus's load against its bitrate (worst-case
-bit stuffing), the cycles and the real-time factor.)",
+bit stuffing), the cycles and the real-time factor.
+
+Before any interface is opened, everything the run reads is loaded and checked (configuration,
+bus map, EDS, URDF, subject, scenario, faults and their targets, a saved state, the interfaces'
+count, output paths); --check does only that and exits.)",
     .footer =
-        R"(exit status: 0 stopped by signal or --duration (every log flushed); 2 bad usage, configuration
+        R"(exit status: 0 stopped by signal or --duration (every log flushed; --check: all checked); 2 bad usage, configuration
 or scenario (the message names the file and key); 1 runtime error.)",
     .column = 22,
 };
@@ -111,6 +118,7 @@ struct Options {
   double save_state_at_s = -1.0;      ///< at this simulated time [s]; < 0: at the end of the run
   int master_loss_periods = -1;       ///< overrides the configuration's when >= 0
   std::vector<std::string> hardware;  ///< drives played by hardware, added to the configuration's
+  bool check = false;                 ///< check everything, open nothing, exit
 };
 
 /// The options of `o` on `app`; o's members hold the defaults.
@@ -180,6 +188,10 @@ void AddOptions(CLI::App& app, Options& o, std::vector<std::string>& faults) {
                                  "configuration's hardware_drives): not emulated, its joint\n"
                                  "follows that drive's TPDOs (docs/simulator.md \"Mixed HIL\")"))
       ->type_name("JOINT");
+  app.add_flag("--check", o.check,
+               "load and check everything the run would use (configuration, bus map, EDS,\n"
+               "URDF, scenario, faults, saved state, output paths), open nothing, exit\n"
+               "(no CAN needed)");
   app.add_option("--master-loss-periods", o.master_loss_periods,
                  "cycle periods without SYNC after which the physics runs on its own clock\n"
                  "(real time; config master_loss_periods, default 16); 0 = always wait for SYNC")
@@ -277,6 +289,44 @@ void Report(dev::SimSession& s, double wall_s, double window_s, std::uint64_t cy
   std::fprintf(stderr, "\n");
 }
 
+/// Everything a run of `opt` with `config` reads, loaded and checked without opening an
+/// interface or writing a file (docs/architecture.md "Bad input"): the output paths, a session
+/// over in-process buses (bus map, EDS, URDF, subject, scenario, faults and their targets,
+/// hardware drives), the saved state against it, and one interface per bus. Returns the line
+/// --check prints. @throws what the run would throw at start
+std::string CheckSetup(const dev::SimConfig& config, const Options& opt) {
+  if (!opt.session.truth_path.empty()) {
+    exo::support::CheckOutputFile(opt.session.truth_path, "--log-truth");
+  }
+  if (!opt.bus_log.empty()) exo::support::CheckOutputFile(opt.bus_log, "--log-bus");
+  if (!opt.save_state.empty()) exo::support::CheckOutputFile(opt.save_state, "--save-state");
+  dev::SessionOptions dry = opt.session;
+  dry.truth_path.clear();                                    // nothing is written
+  std::vector<std::unique_ptr<exo::hil::VirtualBus>> buses;  // outlive the session's channels
+  const dev::ChannelOpener offline = [&](const exo::hil::BusEntry& b) {
+    buses.push_back(std::make_unique<exo::hil::VirtualBus>(b.name));
+    return std::unique_ptr<exo::hil::CanChannel>(buses.back()->Open());
+  };
+  dev::SimSession session(config, dry, offline);
+  if (!opt.load_state.empty()) session.SetState(dev::LoadSimState(opt.load_state));
+  const std::size_t bus_count = session.bus_map().buses.size();
+  if (!opt.ifaces.empty() && opt.ifaces.size() != bus_count) {
+    throw std::invalid_argument("--can: " + std::to_string(opt.ifaces.size()) +
+                                " interfaces for the bus map's " + std::to_string(bus_count) +
+                                " buses (" + config.bus_map.string() + ")");
+  }
+  std::string ifaces;
+  for (std::size_t b = 0; b < bus_count; ++b) {
+    ifaces += (b == 0 ? "" : ",");
+    ifaces += opt.ifaces.empty() ? session.bus_map().buses[b].name : opt.ifaces[b];
+  }
+  return "scenario " + session.scenario().name + ", subject " + std::to_string(session.subject()) +
+         ", " + std::to_string(session.bus().num_drives()) + " drive(s), " +
+         std::to_string(session.bus().num_sensors()) + " sensor(s) on " +
+         std::to_string(bus_count) + " bus(es) (" + ifaces + "), " +
+         std::to_string(session.bus().faults().size()) + " fault(s) scheduled";
+}
+
 /// The whole tool; main() turns an exception that escapes it into a message and exit code 1.
 int Run(int argc, char** argv) {
   Options opt;
@@ -295,6 +345,17 @@ int Run(int argc, char** argv) {
   }
   if (opt.master_loss_periods >= 0) config.master_loss_periods = opt.master_loss_periods;
   for (const std::string& h : opt.hardware) config.hardware_drives.push_back(h);
+  try {
+    const std::string checked = CheckSetup(config, opt);
+    if (opt.check) {
+      std::fprintf(stderr, "exo-sim: check passed: %s, %s; nothing was opened\n",
+                   opt.config.c_str(), checked.c_str());
+      return 0;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "exo-sim: " << e.what() << '\n';
+    return 2;
+  }
 
   boost::asio::io_context io;
   exo::hil::SocketCanPoller poller;

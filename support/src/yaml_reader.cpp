@@ -2,11 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <utility>
 
 #include "exo/support/format.hpp"
+#include "exo/support/input_files.hpp"
 
 namespace exo::support {
 namespace {
@@ -47,11 +46,11 @@ YamlReader::YamlReader(const YAML::Node& root, std::string source, std::filesyst
     : root_(root), source_(std::move(source)), base_dir_(std::move(base_dir)) {}
 
 YamlReader YamlReader::FromFile(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path.string() + ": (file): cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return FromText(text.str(), path.string(), path.parent_path());
+  const std::string text = ReadInputFile(path, "a YAML mapping");
+  YamlReader r = FromText(text, path.string(), path.parent_path());
+  // A file of comments only is as empty as one of nothing (docs/architecture.md "Bad input").
+  if (r.root().IsNull()) r.Fail(r.root(), "(file)", "holds no YAML content, expected a mapping");
+  return r;
 }
 
 YamlReader YamlReader::FromText(const std::string& text, std::string source,
@@ -119,6 +118,41 @@ void YamlReader::Section(const YAML::Node& node, std::string_view key,
     }
     it->second(entry.second, full);
   }
+}
+
+YAML::Node YamlReader::Find(std::string_view key) const {
+  YAML::Node node = root_;
+  std::size_t i = 0;
+  while (i < key.size()) {
+    if (key[i] == '.') {
+      ++i;
+      continue;
+    }
+    if (key[i] == '[') {
+      const std::size_t close = key.find(']', i);
+      if (close == std::string_view::npos) break;
+      std::size_t index = 0;
+      bool digits = false;
+      for (std::size_t k = i + 1; k < close && key[k] >= '0' && key[k] <= '9'; ++k) {
+        index = index * 10 + static_cast<std::size_t>(key[k] - '0');
+        digits = true;
+      }
+      i = close + 1;
+      if (!digits || !node.IsSequence() || index >= node.size()) continue;
+      const YAML::Node& seq = node;  // const: a lookup creates nothing
+      node.reset(seq[index]);        // reset(): operator= would overwrite the document's node
+      continue;
+    }
+    const std::size_t end = key.find_first_of(".[", i);
+    const std::string name(key.substr(i, end == std::string_view::npos ? key.size() - i : end - i));
+    i = end == std::string_view::npos ? key.size() : end;
+    if (!node.IsMap()) break;
+    const YAML::Node& map = node;
+    const YAML::Node child = map[name];
+    if (!child) break;
+    node.reset(child);
+  }
+  return node;
 }
 
 YAML::Node YamlReader::TopLevel(std::string_view name) const {

@@ -5,3 +5,10 @@ target_compile_definitions(exo_hil_tests PRIVATE
   EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EXO_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/golden")
 exo_target_warnings(exo_hil_tests)
 gtest_discover_tests(exo_hil_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "unit")
+
+# exo-drive-emu and exo-bringup: --check, and bad input refused before the interface is opened
+# (docs/architecture.md "Bad input"). Needs no CAN.
+add_test(NAME exo_hil_tools_check
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_check.sh $<TARGET_FILE:exo_drive_emu>
+                 $<TARGET_FILE:exo_bringup> ${PROJECT_SOURCE_DIR})
+set_tests_properties(exo_hil_tools_check PROPERTIES LABELS "unit" TIMEOUT 60)

@@ -2,6 +2,8 @@
 // comments, case-insensitive look-up) and each syntax error naming file, line, section and key.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 
@@ -129,10 +131,29 @@ TEST(IniFileTest, MissingFileNamesIt) {
     IniFile::Read(testing_util::DataDir() / "no_such_file.eds");
     FAIL() << "no exception";
   } catch (const EdsError& e) {
-    EXPECT_NE(std::string(e.what()).find("no_such_file.eds: cannot open the file"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("no_such_file.eds: does not exist"), std::string::npos)
         << e.what();
   }
+}
+
+TEST(IniFileTest, AFolderOrAnEmptyFileIsRefusedNamingIt) {
+  // Before 2026-12-24 a folder read as an empty EDS and failed later on a missing object.
+  try {
+    IniFile::Read(testing_util::DataDir());
+    FAIL() << "no exception";
+  } catch (const EdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a folder, expected a file"), std::string::npos)
+        << e.what();
+  }
+  const std::filesystem::path empty = std::filesystem::temp_directory_path() / "exo_empty.eds";
+  { std::ofstream(empty) << "\n  \n"; }
+  try {
+    IniFile::Read(empty);
+    FAIL() << "no exception";
+  } catch (const EdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("is empty"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(empty);
 }
 
 TEST(IniFileTest, ReadsTheTestSlaveEds) {

@@ -104,7 +104,7 @@ TEST(ExoskeletonConfigTest, MisspelledKeysAndMissingValuesAreRejected) {
     LoadExoskeletonConfig("/nonexistent/exoskeleton.yaml");
     FAIL() << "expected an exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/exoskeleton.yaml: (file): cannot be read"));
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/exoskeleton.yaml: (file): does not exist"));
   }
 }
 

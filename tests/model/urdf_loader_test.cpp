@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "exo/model/kinematic_tree.hpp"
@@ -108,7 +109,7 @@ TEST(UrdfLoaderTest, MovingLinkWithoutMassNamesTheJoint) {
 
 TEST(UrdfLoaderTest, MalformedXmlIsReported) {
   const std::string message = LoadError("<robot name=\"t\"><link name=\"a\"></robot>");
-  EXPECT_THAT(message, HasSubstr("test.urdf: urdfdom rejected the URDF"));
+  EXPECT_THAT(message, HasSubstr("test.urdf:1: not valid XML"));
 }
 
 TEST(UrdfLoaderTest, MissingFileNamesThePath) {
@@ -186,6 +187,28 @@ TEST(KinematicTreeTest, FixedLinksAreLumpedByTheParallelAxisTheorem) {
   EXPECT_EQ(tree.frames[2].body, 0);
   EXPECT_NEAR(tree.frames[2].translation.x(), 0.2, 1e-15);
   EXPECT_NEAR(tree.frames[2].rotation(1, 0), 1.0, 1e-15);
+}
+
+TEST(UrdfLoaderTest, NonFiniteNumbersAreNamedWithTheirLine) {
+  // urdfdom reads mass="nan" as 0: before 2026-12-24 that read "mass 0 kg must be positive".
+  const std::string mass = LoadError(Chain(Inertial("nan", kGoodInertia)));
+  EXPECT_THAT(mass, testing::MatchesRegex(
+                        "test\\.urdf:[0-9]+: link 'b': <mass value=\"nan\">: expected finite "
+                        "numbers"));
+  const std::string inertia = LoadError(Chain(Inertial("1.0",
+                                                       "ixx=\"inf\" ixy=\"0\" ixz=\"0\" "
+                                                       "iyy=\"1\" iyz=\"0\" izz=\"1\"")));
+  EXPECT_THAT(inertia, HasSubstr("<inertia ixx=\"inf\">: expected finite numbers"));
+}
+
+TEST(UrdfLoaderTest, AFolderOrAnEmptyFileIsNamed) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  try {
+    (void)LoadUrdfFile(dir.string());
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("is a folder, expected a file"));
+  }
 }
 
 }  // namespace

@@ -42,7 +42,7 @@ TEST(YamlReaderTest, SyntaxErrorNamesTheLine) {
 
 TEST(YamlReaderTest, MissingFileIsAnErrorNamingIt) {
   EXPECT_EQ(MessageOf([] { YamlReader::FromFile("/nonexistent/x.yaml"); }),
-            "/nonexistent/x.yaml: (file): cannot be read");
+            "/nonexistent/x.yaml: (file): does not exist");
 }
 
 TEST(YamlReaderTest, FromFileResolvesPathsAgainstTheFilesFolder) {
@@ -181,6 +181,32 @@ TEST(FormatNumberTest, ShortestTextThatReadsBackExactly) {
   for (const double v : {1.0 / 3.0, 2.0 / 7.0 * 1e-300, 123456.789e10}) {
     EXPECT_EQ(std::strtod(FormatNumber(v).c_str(), nullptr), v) << FormatNumber(v);
   }
+}
+
+TEST(YamlReaderTest, FindGivesTheNodeOfADottedKeyForItsLine) {
+  const YamlReader r = Read(
+      "safety:\n  wall_margin_rad: 100\n  torque_limit_nm: [1, 2, 3]\n"
+      "fcm:\n  f_mc_c:\n    ua: [10, 11]\nall: 5\n");
+  EXPECT_EQ(r.Find("safety.wall_margin_rad").Mark().line, 1);
+  EXPECT_EQ(r.Find("safety.torque_limit_nm[2 SH1]").as<int>(), 3);
+  EXPECT_EQ(r.Find("fcm.f_mc_c.ua[1]").as<int>(), 11);
+  // A scalar given for a whole list is its every entry; a missing key gives the deepest node.
+  EXPECT_EQ(r.Find("all[4 EL1]").as<int>(), 5);
+  EXPECT_EQ(r.Find("safety.missing").Mark().line, r.root()["safety"].Mark().line);
+  EXPECT_EQ(MessageOf([&] {
+              r.Fail(r.Find("safety.wall_margin_rad"), "safety.wall_margin_rad", "expected x");
+            }),
+            "test.yaml:2: safety.wall_margin_rad: expected x");
+}
+
+TEST(YamlReaderTest, FindLeavesTheDocumentAsItWas) {
+  // YAML::Node's operator= writes through to the node it refers to: Find must not use it.
+  const YamlReader r = Read("a:\n  b: [1, 2]\nc: 3\n");
+  (void)r.Find("a.b[1]");
+  (void)r.Find("c");
+  EXPECT_EQ(r.root()["a"]["b"][0].as<int>(), 1);
+  EXPECT_EQ(r.root()["c"].as<int>(), 3);
+  EXPECT_TRUE(r.root()["a"].IsMap());
 }
 
 }  // namespace

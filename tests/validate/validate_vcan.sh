@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # exo-validate on exo-controller over vcan0 (run under scripts/vcan-run): with the default
 # configuration every requirement of config/validation/default.yaml must pass (exit 0); with
-# config/validation/unsafe-controller.yaml (no master heartbeat, a silent drive never timed out)
+# config/validation/unsafe-controller.yaml (no master heartbeat, 20 missed frames tolerated)
 # exactly SR-2, SR-4, SR-7, SR-8, SR-10 and SR-12 must fail (exit 1), each with its reason in the
 # JUnit file. The controller runs until exo-validate ends each case (--cycles 100000: the
 # drives' deadlines in lock-step are 5 s of wall time, whatever the number of cycles). Options as tests/faults: heartbeat loss 5 s, frame wait 2 s, SDO 3 s (UML stalls).

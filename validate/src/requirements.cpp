@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "exo/support/input_files.hpp"
 #include "exo/support/yaml_reader.hpp"
 
 namespace exo::validate {
@@ -301,11 +302,13 @@ RequirementSet ParseRequirements(const std::string& yaml_text, const std::string
 }
 
 RequirementSet LoadRequirements(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw RequirementError(path.string() + ": (file): cannot be read");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return ParseRequirements(text.str(), path.string());
+  std::string text;
+  try {
+    text = support::ReadInputFile(path, "a requirement matrix (YAML)");
+  } catch (const support::ConfigError& e) {
+    throw RequirementError(e.what());
+  }
+  return ParseRequirements(text, path.string());
 }
 
 }  // namespace exo::validate

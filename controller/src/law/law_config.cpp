@@ -93,10 +93,13 @@ class LawReader {
   const YamlReader& r_;
 };
 
-/// Range checks, shared by the loader and ValidateControlLawConfig().
+/// Range checks, shared by the loader and ValidateControlLawConfig(). Every value has a
+/// physical range (docs/control-law.md "Configuration", column "range"); the bounds are named
+/// constants below, each with why. With the file's reader (the loader) a message carries the
+/// line of the value; without (a configuration built in code) it names the source and key.
 class Checker {
  public:
-  explicit Checker(const std::string& source) : source_(source) {}
+  Checker(const std::string& source, const YamlReader* file) : source_(source), file_(file) {}
 
   void InRange(double v, double lo, double hi, const std::string& key,
                const std::string& unit) const {
@@ -105,41 +108,69 @@ class Checker {
                     ", got " + FormatNumber(v));
     }
   }
-  void Positive(double v, const std::string& key, const std::string& unit) const {
-    if (!(v > 0.0) || !std::isfinite(v)) {
-      Fail(key, "expected a value > 0" + unit + ", got " + FormatNumber(v));
+  /// In (0, hi].
+  void Positive(double v, double hi, const std::string& key, const std::string& unit) const {
+    if (!(v > 0.0 && v <= hi)) {
+      Fail(key,
+           "expected a value in (0, " + FormatNumber(hi) + "]" + unit + ", got " + FormatNumber(v));
     }
   }
-  void NonNegative(double v, const std::string& key, const std::string& unit) const {
-    if (!(v >= 0.0) || !std::isfinite(v)) {
-      Fail(key, "expected a value >= 0" + unit + ", got " + FormatNumber(v));
-    }
-  }
-  void Joints(const JointVector& v, const std::string& key, const std::string& unit,
+  /// Every joint in [lo, hi] (lo = 0), or in (0, hi] (`strictly_positive`).
+  void Joints(const JointVector& v, double hi, const std::string& key, const std::string& unit,
               bool strictly_positive) const {
     for (int i = 0; i < kJoints; ++i) {
       const std::string k = key + "[" + std::to_string(i) + "]";
       if (strictly_positive) {
-        Positive(v(i), k, unit);
+        Positive(v(i), hi, k, unit);
       } else {
-        NonNegative(v(i), k, unit);
+        InRange(v(i), 0.0, hi, k, unit);
       }
     }
   }
-  void Pairs(const CuffForcePair& p, const std::string& key) const {
+  void Pairs(const CuffForcePair& p, double hi, const std::string& key) const {
     for (std::size_t c = 0; c < kCuffs; ++c) {
       for (std::size_t a = 0; a < 2; ++a) {
-        Positive(p[c][a], key + "." + kCuffKeys[c] + "[" + std::to_string(a) + "]", " N");
+        Positive(p[c][a], hi, key + "." + kCuffKeys[c] + "[" + std::to_string(a) + "]", " N");
       }
     }
   }
   [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    if (file_ != nullptr) file_->Fail(file_->Find(key), key, what);
     throw support::ConfigError(source_ + ": " + key + ": " + what);
   }
 
  private:
   const std::string& source_;
+  const YamlReader* file_;
 };
+
+// The physical ranges (docs/control-law.md "Configuration", column "range"). The force-feedback
+// gains stop at the largest gain that settled in the closed-loop gain sweep against a fixed arm
+// (the stiff worst case, docs/control-law.md "How the defaults were chosen": ff and bas stable
+// at 0.6 and diverging at 1.0, fcm stable at 0.3 and diverging at 0.6). Combinations are not
+// bounded key by key: bas + fcm at both bounds diverges (ClosedLoopHarnessTest).
+constexpr double kMaxFfGain = 0.6;
+constexpr double kMaxBasGain = 0.6;
+constexpr double kMaxFcmGain = 0.3;
+// The feed-forward scales weigh model terms: 1 is the model's own size, above it the
+// exoskeleton pushes beyond its own weight and friction.
+constexpr double kMaxScale = 1.0;
+// Friction torques: the largest drive gives 0.3 N m x 100 = 30 N m at the joint; a friction
+// model above 20 N m would spend most of it on friction compensation alone.
+constexpr double kMaxFrictionNm = 20.0;
+// Velocities of the friction curve [rad/s]: above 5 rad/s the curve's shape is beyond any
+// joint's working speed (the paper's fastest joint, 9.45 rad/s peak, is a punch).
+constexpr double kMaxFrictionVelocity = 5.0;
+constexpr double kMaxViscous = 5.0;  // N m s/rad: 5 N m at 1 rad/s, the friction bound's order
+// Cuff forces [N]: saturation, thresholds and coordination forces beyond 200 N are beyond what a
+// strap transmits to an arm without harm (and beyond the sensors' 50 N default range).
+constexpr double kMaxCuffForce = 200.0;
+constexpr double kMaxLambda = 10.0;  // the FCM's weights: 1 in the paper
+// VMC: the virtual inertia may not vanish (a massless virtual joint is an infinite gain on the
+// torque); the largest is ten times the exoskeleton's shoulder inertia.
+constexpr double kMaxVirtualInertia = 10.0;   // kg m^2
+constexpr double kMaxVirtualDamping = 100.0;  // N m s/rad
+constexpr double kMaxVirtualVelocity = 12.0;  // rad/s, the URDF's velocity limit
 
 }  // namespace
 
@@ -163,40 +194,50 @@ Method ParseMethod(std::string_view text, std::string_view where) {
                            "' (expected ff, vmc, bas, fcm, bas+fcm)");
 }
 
-void ValidateControlLawConfig(const ControlLawConfig& config) {
-  const Checker c(config.source);
+namespace {
+
+void Validate(const ControlLawConfig& config, const YamlReader* file) {
+  const Checker c(config.source, file);
   const FeedForwardConfig& ff = config.feedforward;
-  c.InRange(ff.inertia_scale, 0.0, 1.0, "feedforward.inertia_scale", "");
-  c.InRange(ff.coriolis_scale, 0.0, 1.0, "feedforward.coriolis_scale", "");
-  c.InRange(ff.gravity_scale, 0.0, 1.0, "feedforward.gravity_scale", "");
-  c.InRange(ff.friction_scale, 0.0, 1.0, "feedforward.friction_scale", "");
+  c.InRange(ff.inertia_scale, 0.0, kMaxScale, "feedforward.inertia_scale", "");
+  c.InRange(ff.coriolis_scale, 0.0, kMaxScale, "feedforward.coriolis_scale", "");
+  c.InRange(ff.gravity_scale, 0.0, kMaxScale, "feedforward.gravity_scale", "");
+  c.InRange(ff.friction_scale, 0.0, kMaxScale, "feedforward.friction_scale", "");
   for (std::size_t i = 0; i < kJoints; ++i) {
     const FrictionParameters& p = ff.friction[i];
     const std::string n = "[" + std::to_string(i) + "]";
-    c.NonNegative(p.coulomb, "friction.coulomb" + n, " N m");
-    if (!(p.stiction >= p.coulomb) || !std::isfinite(p.stiction)) {
-      c.Fail("friction.stiction" + n, "expected a value >= friction.coulomb" + n + " (" +
-                                          FormatNumber(p.coulomb) + " N m), got " +
+    c.InRange(p.coulomb, 0.0, kMaxFrictionNm, "friction.coulomb" + n, " N m");
+    if (!(p.stiction >= p.coulomb && p.stiction <= kMaxFrictionNm)) {
+      c.Fail("friction.stiction" + n, "expected a value in [friction.coulomb" + n + " (" +
+                                          FormatNumber(p.coulomb) + " N m), " +
+                                          FormatNumber(kMaxFrictionNm) + "] N m, got " +
                                           FormatNumber(p.stiction));
     }
-    c.Positive(p.stribeck_velocity, "friction.stribeck_velocity" + n, " rad/s");
-    c.Positive(p.smoothing_velocity, "friction.smoothing_velocity" + n, " rad/s");
-    c.NonNegative(p.viscous, "friction.viscous" + n, " N m s/rad");
+    c.Positive(p.stribeck_velocity, kMaxFrictionVelocity, "friction.stribeck_velocity" + n,
+               " rad/s");
+    c.Positive(p.smoothing_velocity, kMaxFrictionVelocity, "friction.smoothing_velocity" + n,
+               " rad/s");
+    c.InRange(p.viscous, 0.0, kMaxViscous, "friction.viscous" + n, " N m s/rad");
   }
   c.InRange(config.classifier.redundant_gain, 0.0, 1.0, "classification.redundant_gain", "");
-  c.Joints(config.ff.gain, "ff.gain", "", false);
-  c.Pairs(config.bas.f_max, "bas.f_max");
-  c.Joints(config.bas.gain, "bas.gain", "", false);
-  c.Pairs(config.fcm.threshold, "fcm.threshold");
-  c.Pairs(config.fcm.f_mc_c, "fcm.f_mc_c");
-  c.Positive(config.fcm.lambda_elbow, "fcm.lambda_elbow", "");
-  c.Positive(config.fcm.lambda_wrist, "fcm.lambda_wrist", "");
-  c.Joints(config.fcm.gain, "fcm.gain", "", false);
-  c.Joints(config.vmc.virtual_inertia, "vmc.virtual_inertia", " kg m^2", true);
-  c.Joints(config.vmc.virtual_damping, "vmc.virtual_damping", " N m s/rad", false);
-  c.Joints(config.vmc.tracking_gain, "vmc.tracking_gain", " N m s/rad", false);
-  c.Joints(config.vmc.max_velocity, "vmc.max_velocity", " rad/s", true);
+  c.Joints(config.ff.gain, kMaxFfGain, "ff.gain", " N m per N m", false);
+  c.Pairs(config.bas.f_max, kMaxCuffForce, "bas.f_max");
+  c.Joints(config.bas.gain, kMaxBasGain, "bas.gain", " N m per N m", false);
+  c.Pairs(config.fcm.threshold, kMaxCuffForce, "fcm.threshold");
+  c.Pairs(config.fcm.f_mc_c, kMaxCuffForce, "fcm.f_mc_c");
+  c.Positive(config.fcm.lambda_elbow, kMaxLambda, "fcm.lambda_elbow", "");
+  c.Positive(config.fcm.lambda_wrist, kMaxLambda, "fcm.lambda_wrist", "");
+  c.Joints(config.fcm.gain, kMaxFcmGain, "fcm.gain", " N m per N m", false);
+  c.Joints(config.vmc.virtual_inertia, kMaxVirtualInertia, "vmc.virtual_inertia", " kg m^2", true);
+  c.Joints(config.vmc.virtual_damping, kMaxVirtualDamping, "vmc.virtual_damping", " N m s/rad",
+           false);
+  c.Joints(config.vmc.tracking_gain, kMaxVirtualDamping, "vmc.tracking_gain", " N m s/rad", false);
+  c.Joints(config.vmc.max_velocity, kMaxVirtualVelocity, "vmc.max_velocity", " rad/s", true);
 }
+
+}  // namespace
+
+void ValidateControlLawConfig(const ControlLawConfig& config) { Validate(config, nullptr); }
 
 ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
   const YamlReader yaml = YamlReader::FromFile(path);
@@ -262,7 +303,7 @@ ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
   config.vmc.tracking_gain = r.Joints(vmc, "tracking_gain", "vmc.tracking_gain", "N m s/rad");
   config.vmc.max_velocity = r.Joints(vmc, "max_velocity", "vmc.max_velocity", "rad/s");
 
-  ValidateControlLawConfig(config);
+  Validate(config, &yaml);
   return config;
 }
 

@@ -7,8 +7,10 @@
 
 #include "exo/controller/law/law_config.hpp"
 #include "exo/controller/law/methods.hpp"
+#include "exo/hil/virtual_bus.hpp"
 #include "exo/model/dynamics.hpp"
 #include "exo/model/exoskeleton_config.hpp"
+#include "exo/support/input_files.hpp"
 
 namespace exo::controller {
 
@@ -63,13 +65,9 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
   law_ = MakeControlLaw(config_.method, law_config, *model_);
 
   // Signals and safety from their sections of the same file.
-  const SignalConfig signal_config = LoadSignalConfig(config_.source, "signals");
-  try {
-    signals_ = std::make_unique<SignalChain>(signal_config, period_s_);
-  } catch (const SignalConfigError& e) {
-    // The chain validates against the period and does not know the file: name it here.
-    throw SignalConfigError(config_.source.string() + ": " + e.what());
-  }
+  // Checked against the period while the file's lines are at hand.
+  const SignalConfig signal_config = LoadSignalConfig(config_.source, "signals", period_s_);
+  signals_ = std::make_unique<SignalChain>(signal_config, period_s_);
   const SafetyConfig safety_config = LoadSafetyConfig(config_.source, "safety");
 
   // The hardware (bus map, EDS, channels, masters, bring-ups).
@@ -124,6 +122,27 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
 }
 
 ControllerRuntime::~ControllerRuntime() = default;
+
+SetupCheck CheckControllerSetup(const ControllerConfig& config, const RuntimeOptions& options) {
+  if (!config.log_path.empty()) support::CheckOutputFile(config.log_path, "log.path / --log");
+  if (!options.bus_log.empty()) support::CheckOutputFile(options.bus_log, "--log-bus");
+  ControllerConfig dry = config;
+  dry.log_path.clear();  // nothing is written
+  RuntimeOptions dry_options = options;
+  dry_options.bus_log.clear();
+  SetupCheck out;
+  std::vector<std::unique_ptr<hil::VirtualBus>> buses;  // outlive the runtime's channels
+  const ChannelFactory offline = [&](const hil::BusEntry& bus, const std::string& iface) {
+    out.interfaces.push_back(iface);
+    buses.push_back(std::make_unique<hil::VirtualBus>(bus.name));
+    return std::unique_ptr<hil::CanChannel>(buses.back()->Open());
+  };
+  ControllerRuntime runtime(dry, dry_options, offline);
+  out.buses = static_cast<std::size_t>(runtime.hardware().NumBuses());
+  out.drives = runtime.hardware().Map().drives.size();
+  out.sensors = runtime.hardware().Map().sensors.size();
+  return out;
+}
 
 bool ControllerRuntime::Activate(RuntimeClock& clock,
                                  const std::function<void(std::string_view)>& progress) {

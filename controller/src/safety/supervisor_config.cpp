@@ -26,47 +26,89 @@ void CheckPositive(const std::string& key, double v, std::string_view what) {
   if (!std::isfinite(v) || !(v > 0.0)) Fail(key, FormatNumber(v), what);
 }
 
-void CheckJoints(const std::string& key, const JointVector& v, bool allow_zero,
-                 std::string_view what) {
-  for (int j = 0; j < kJoints; ++j) {
-    const bool ok = std::isfinite(v(j)) && (allow_zero ? v(j) >= 0.0 : v(j) > 0.0);
+// The physical ranges of the keys (docs/safety.md 3.6, column "range"), and why.
+// Walls: a margin below 5 mm-rad leaves the wall no room to stop a joint before the hard stop at
+// the speed limit; above 0.5 rad (29 deg) the walls take most of a joint's range.
+constexpr double kMinWallMargin = 0.005;
+constexpr double kMaxWallMargin = 0.5;
+// Spring and damping of the walls and the hold: bounded again by the stability check against
+// each joint's inertia; these bounds only refuse what no joint of an arm exoskeleton carries.
+constexpr double kMaxStiffness = 2000.0;    // N m/rad
+constexpr double kMaxDamping = 100.0;       // N m s/rad
+constexpr double kMaxLimitTolerance = 0.2;  // rad past the URDF limit before the fault
+// The paper's fastest joint peaks at 9.45 rad/s; 20 rad/s is beyond any arm motion.
+constexpr double kMaxVelocity = 20.0;
+constexpr double kMaxTorqueLimit = 200.0;    // N m: beyond the largest drive's 30 N m
+constexpr double kMinTorqueRate = 1.0;       // N m/s: below it no joint follows a person
+constexpr double kMaxTorqueRate = 10'000.0;  // N m/s: 30 N m in 3 ms, a step
+constexpr int kMaxMissedCycles = 20;         // 0.25 s of a held value at 80 Hz
+constexpr int kMaxCycles = 1'000'000;        // any other count of cycles
+constexpr double kMaxForceRange = 2000.0;    // N: the largest six-axis cuff sensors
+constexpr double kMaxTorqueRange = 200.0;    // N m
+
+/// The checks, with the file's reader for the line (null: a configuration built in code).
+class SafetyChecker {
+ public:
+  explicit SafetyChecker(const support::YamlReader* file) : file_(file) {}
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& value,
+                         std::string_view what) const {
+    if (file_ != nullptr)
+      file_->Fail(file_->Find(key), key, value + ": expected " + std::string(what));
+    exo::controller::Fail(key, value, what);
+  }
+  void Number(const std::string& key, double v, double lo, double hi, bool open_lo,
+              std::string_view unit) const {
+    const bool ok = std::isfinite(v) && (open_lo ? v > lo : v >= lo) && v <= hi;
     if (!ok) {
-      Fail(key + "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]",
-           FormatNumber(v(j)), what);
+      Fail(key, FormatNumber(v),
+           std::string("a value in ") + (open_lo ? "(" : "[") + FormatNumber(lo) + ", " +
+               FormatNumber(hi) + "] " + std::string(unit));
     }
   }
-}
+  void Joints(const std::string& key, const JointVector& v, double hi,
+              std::string_view unit) const {
+    for (int j = 0; j < kJoints; ++j) {
+      Number(key + "[" + std::to_string(j) + " " + std::string(kJointNames[j]) + "]", v(j), 0.0, hi,
+             false, unit);
+    }
+  }
+  void Count(const std::string& key, int v, int min, int max, std::string_view what) const {
+    if (v < min || v > max) {
+      Fail(key, std::to_string(v),
+           std::string(what) + " in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+    }
+  }
 
-void CheckCount(const std::string& key, int v, int min, std::string_view what) {
-  if (v < min || v > 1000000) Fail(key, std::to_string(v), what);
+ private:
+  const support::YamlReader* file_;
+};
+
+void Validate(const SafetyConfig& c, const support::YamlReader* file) {
+  const SafetyChecker k(file);
+  const std::string p = "safety.";
+  k.Number(p + "wall_margin_rad", c.wall_margin_rad, kMinWallMargin, kMaxWallMargin, false, "rad");
+  k.Joints(p + "wall_stiffness_nm_per_rad", c.wall_stiffness_nm_per_rad, kMaxStiffness, "N m/rad");
+  k.Joints(p + "wall_damping_nm_s_per_rad", c.wall_damping_nm_s_per_rad, kMaxDamping, "N m s/rad");
+  k.Joints(p + "hold_damping_nm_s_per_rad", c.hold_damping_nm_s_per_rad, kMaxDamping, "N m s/rad");
+  k.Number(p + "position_limit_tolerance_rad", c.position_limit_tolerance_rad, 0.0,
+           kMaxLimitTolerance, false, "rad");
+  k.Number(p + "velocity_limit_rad_s", c.velocity_limit_rad_s, 0.0, kMaxVelocity, true, "rad/s");
+  k.Joints(p + "torque_limit_nm", c.torque_limit_nm, kMaxTorqueLimit,
+           "N m (0 = the drive's and URDF's)");
+  k.Number(p + "torque_rate_limit_nm_per_s", c.torque_rate_limit_nm_per_s, kMinTorqueRate,
+           kMaxTorqueRate, false, "N m/s");
+  k.Count(p + "max_missed_cycles", c.max_missed_cycles, 0, kMaxMissedCycles, "a number of cycles");
+  k.Count(p + "stuck_cycles", c.stuck_cycles, 0, kMaxCycles, "a number of cycles (0 = off)");
+  k.Number(p + "force_range_n", c.force_range_n, 0.0, kMaxForceRange, true, "N");
+  k.Number(p + "torque_range_nm", c.torque_range_nm, 0.0, kMaxTorqueRange, true, "N m");
+  k.Count(p + "hold_velocity_cycles", c.hold_velocity_cycles, 1, kMaxCycles, "a number of cycles");
+  k.Count(p + "quick_stop_cycles", c.quick_stop_cycles, 1, kMaxCycles, "a number of cycles");
 }
 
 }  // namespace
 
-void ValidateSafetyConfig(const SafetyConfig& c) {
-  const std::string p = "safety.";
-  CheckPositive(p + "wall_margin_rad", c.wall_margin_rad, "a margin > 0 rad");
-  CheckJoints(p + "wall_stiffness_nm_per_rad", c.wall_stiffness_nm_per_rad, true,
-              "a stiffness >= 0 N m/rad");
-  CheckJoints(p + "wall_damping_nm_s_per_rad", c.wall_damping_nm_s_per_rad, true,
-              "a damping >= 0 N m s/rad");
-  CheckJoints(p + "hold_damping_nm_s_per_rad", c.hold_damping_nm_s_per_rad, true,
-              "a damping >= 0 N m s/rad");
-  if (!std::isfinite(c.position_limit_tolerance_rad) || c.position_limit_tolerance_rad < 0.0) {
-    Fail(p + "position_limit_tolerance_rad", FormatNumber(c.position_limit_tolerance_rad),
-         "a tolerance >= 0 rad");
-  }
-  CheckPositive(p + "velocity_limit_rad_s", c.velocity_limit_rad_s, "a velocity > 0 rad/s");
-  CheckJoints(p + "torque_limit_nm", c.torque_limit_nm, true,
-              "a torque limit >= 0 N m (0 = the drive's and URDF's)");
-  CheckPositive(p + "torque_rate_limit_nm_per_s", c.torque_rate_limit_nm_per_s, "a rate > 0 N m/s");
-  CheckCount(p + "max_missed_cycles", c.max_missed_cycles, 0, "a number of cycles >= 0");
-  CheckCount(p + "stuck_cycles", c.stuck_cycles, 0, "a number of cycles >= 0 (0 = off)");
-  CheckPositive(p + "force_range_n", c.force_range_n, "a sensor force range > 0 N");
-  CheckPositive(p + "torque_range_nm", c.torque_range_nm, "a sensor torque range > 0 N m");
-  CheckCount(p + "hold_velocity_cycles", c.hold_velocity_cycles, 1, "a number of cycles >= 1");
-  CheckCount(p + "quick_stop_cycles", c.quick_stop_cycles, 1, "a number of cycles >= 1");
-}
+void ValidateSafetyConfig(const SafetyConfig& c) { Validate(c, nullptr); }
 
 void ValidateSafetyLimits(const SafetyLimits& l, const SafetyConfig& c) {
   for (int j = 0; j < kJoints; ++j) {
@@ -158,11 +200,7 @@ SafetyConfig LoadSafetyConfig(const std::filesystem::path& file, std::string_vie
              {"torque_range_nm", number(c.torque_range_nm)},
              {"hold_velocity_cycles", count(c.hold_velocity_cycles)},
              {"quick_stop_cycles", count(c.quick_stop_cycles)}});
-  try {
-    ValidateSafetyConfig(c);
-  } catch (const SafetyConfigError& e) {
-    throw SafetyConfigError(r.source() + ": " + e.what());
-  }
+  Validate(c, &r);
   return c;
 }
 

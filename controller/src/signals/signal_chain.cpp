@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -13,25 +14,70 @@ namespace {
 
 using support::FormatNumber;
 
-[[noreturn]] void Fail(std::string_view key, const std::string& value, std::string_view what) {
-  throw SignalConfigError("signals." + std::string(key) + ": " + value + ": expected " +
-                          std::string(what));
-}
+// The physical ranges of the keys (docs/safety.md 2.5, column "range"), and why. The cutoffs are
+// also below the Nyquist frequency of the cycle (checked against the period).
+constexpr double kMaxCutoffHz = 500.0;         // Nyquist of the fastest cycle, 1 kHz
+constexpr int kMaxTareSamples = 10'000;        // 125 s at 80 Hz: the person waits still for it
+constexpr double kMaxTareForceSpread = 100.0;  // N: more is a push, not a still cuff
+constexpr double kMaxTareTorqueSpread = 10.0;  // N m
+constexpr double kMaxTareMotion = 1.0;         // rad: more is a motion, not a still arm
+constexpr double kMaxForceRange = 2000.0;      // N: the largest six-axis cuff sensors
+constexpr double kMaxTorqueRange = 200.0;      // N m
 
-void CheckPositive(std::string_view key, double v, std::string_view unit) {
-  if (!std::isfinite(v) || !(v > 0.0)) {
-    Fail(key, FormatNumber(v), std::string("a finite number > 0 ") + std::string(unit));
-  }
-}
+/// The checks, with the file's reader for the line (null: a configuration built in code).
+class SignalChecker {
+ public:
+  explicit SignalChecker(const support::YamlReader* file) : file_(file) {}
 
-void CheckCutoff(std::string_view key, double hz, double period_s) {
-  const double nyquist = 0.5 / period_s;
-  if (!std::isfinite(hz) || hz < 0.0 || !(hz < nyquist)) {
-    Fail(key, FormatNumber(hz),
-         "a cutoff in [0, " + FormatNumber(nyquist) +
-             ") Hz (0 = off; below the Nyquist frequency of " + "the " + FormatNumber(period_s) +
-             " s cycle)");
+  [[noreturn]] void Fail(std::string_view key, const std::string& value,
+                         std::string_view what) const {
+    const std::string full = "signals." + std::string(key);
+    const std::string text = value + ": expected " + std::string(what);
+    if (file_ != nullptr) file_->Fail(file_->Find(full), full, text);
+    throw SignalConfigError(full + ": " + text);
   }
+  void Positive(std::string_view key, double v, double hi, std::string_view unit) const {
+    if (!std::isfinite(v) || !(v > 0.0) || v > hi) {
+      Fail(key, FormatNumber(v), "a value in (0, " + FormatNumber(hi) + "] " + std::string(unit));
+    }
+  }
+  void Cutoff(std::string_view key, double hz, double period_s) const {
+    const double nyquist = std::min(0.5 / period_s, kMaxCutoffHz);
+    if (!std::isfinite(hz) || hz < 0.0 || !(hz < nyquist)) {
+      Fail(key, FormatNumber(hz),
+           "a cutoff in [0, " + FormatNumber(nyquist) +
+               ") Hz (0 = off; below the Nyquist frequency of the " +
+               FormatNumber(std::round(period_s * 1e7) * 1e-4) + " ms cycle)");
+    }
+  }
+
+ private:
+  const support::YamlReader* file_;
+};
+
+void Validate(const SignalConfig& c, double period_s, const support::YamlReader* file) {
+  if (!std::isfinite(period_s) || !(period_s > 0.0)) {
+    throw SignalConfigError("cycle period: " + FormatNumber(period_s) +
+                            ": expected a period > 0 s");
+  }
+  const SignalChecker k(file);
+  k.Cutoff("ft_cutoff_hz", c.ft_cutoff_hz, period_s);
+  if (c.velocity_source != VelocitySource::kDifferentiated &&
+      c.velocity_source != VelocitySource::kDrive) {
+    k.Fail("velocity_source", std::to_string(static_cast<int>(c.velocity_source)),
+           "differentiated or drive");
+  }
+  k.Cutoff("velocity_cutoff_hz", c.velocity_cutoff_hz, period_s);
+  k.Cutoff("acceleration_cutoff_hz", c.acceleration_cutoff_hz, period_s);
+  if (c.tare_samples < 1 || c.tare_samples > kMaxTareSamples) {
+    k.Fail("tare_samples", std::to_string(c.tare_samples),
+           "a number of readings in [1, " + std::to_string(kMaxTareSamples) + "]");
+  }
+  k.Positive("tare_max_force_spread_n", c.tare_max_force_spread_n, kMaxTareForceSpread, "N");
+  k.Positive("tare_max_torque_spread_nm", c.tare_max_torque_spread_nm, kMaxTareTorqueSpread, "N m");
+  k.Positive("tare_max_joint_motion_rad", c.tare_max_joint_motion_rad, kMaxTareMotion, "rad");
+  k.Positive("force_range_n", c.force_range_n, kMaxForceRange, "N");
+  k.Positive("torque_range_nm", c.torque_range_nm, kMaxTorqueRange, "N m");
 }
 
 bool IsFinite(const Wrench& w) noexcept { return w.allFinite(); }
@@ -74,29 +120,11 @@ std::string_view ToString(SignalStatus s) noexcept {
 }
 
 void ValidateSignalConfig(const SignalConfig& c, double period_s) {
-  if (!std::isfinite(period_s) || !(period_s > 0.0)) {
-    throw SignalConfigError("cycle period: " + FormatNumber(period_s) +
-                            ": expected a period > 0 s");
-  }
-  CheckCutoff("ft_cutoff_hz", c.ft_cutoff_hz, period_s);
-  if (c.velocity_source != VelocitySource::kDifferentiated &&
-      c.velocity_source != VelocitySource::kDrive) {
-    Fail("velocity_source", std::to_string(static_cast<int>(c.velocity_source)),
-         "differentiated or drive");
-  }
-  CheckCutoff("velocity_cutoff_hz", c.velocity_cutoff_hz, period_s);
-  CheckCutoff("acceleration_cutoff_hz", c.acceleration_cutoff_hz, period_s);
-  if (c.tare_samples < 1 || c.tare_samples > 1000000) {
-    Fail("tare_samples", std::to_string(c.tare_samples), "a number of readings in [1, 1000000]");
-  }
-  CheckPositive("tare_max_force_spread_n", c.tare_max_force_spread_n, "[N]");
-  CheckPositive("tare_max_torque_spread_nm", c.tare_max_torque_spread_nm, "[N m]");
-  CheckPositive("tare_max_joint_motion_rad", c.tare_max_joint_motion_rad, "[rad]");
-  CheckPositive("force_range_n", c.force_range_n, "[N]");
-  CheckPositive("torque_range_nm", c.torque_range_nm, "[N m]");
+  Validate(c, period_s, nullptr);
 }
 
-SignalConfig LoadSignalConfig(const std::filesystem::path& file, std::string_view section) {
+SignalConfig LoadSignalConfig(const std::filesystem::path& file, std::string_view section,
+                              double period_s) {
   const support::YamlReader r = support::YamlReader::FromFile(file);
   SignalConfig c;
   const std::string sec(section);
@@ -126,6 +154,7 @@ SignalConfig LoadSignalConfig(const std::filesystem::path& file, std::string_vie
                   r.Fail(n, k, "expected differentiated or drive, got '" + t + "'");
                 }
               }}});
+  if (period_s > 0.0) Validate(c, period_s, &r);
   return c;
 }
 

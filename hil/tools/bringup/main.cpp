@@ -18,6 +18,7 @@
 #include "exo/hil/hex_text.hpp"
 #include "exo/hil/socketcan_channel.hpp"
 #include "exo/hil/tool_support.hpp"
+#include "exo/hil/virtual_bus.hpp"
 
 namespace {
 
@@ -28,7 +29,7 @@ constexpr cli::ToolText kText{
     .name = "exo-bringup",
     .synopsis = R"(exo-bringup --can IFACE [--bus-map FILE] [--nodes LIST] [--cycle-us N]
                    [--hold S] [--heartbeat-timeout-ms N] [--rpdo-timeout-ms N]
-                   [--allow-fault-reset] [--no-reset] [--lock-step])",
+                   [--allow-fault-reset] [--no-reset] [--lock-step] [--check])",
     .description =
         R"(Brings up the CiA 402 drives of the bus map on bus IFACE as the controller does: NMT reset
 communication, wait for every boot-up, read and check each drive's device type and identity
@@ -36,9 +37,12 @@ against its EDS, configure 0x6060 = 10 (cyclic synchronous torque), 0x60C2, 0x60
 and the PDO mapping by SDO, NMT start, and walk each drive to Operation enabled with target
 torque 0. If any check fails on any drive, no drive is enabled and the node and the reason are
 printed. After success the drives are held enabled at zero torque for --hold seconds, then
-disabled (controlword 0x0000) and put back to pre-operational.)",
+disabled (controlword 0x0000) and put back to pre-operational.
+Before the interface is opened, the bus map and every EDS are loaded and checked; --check does
+only that and exits.)",
     .footer =
-        R"(exit status: 0 every drive reached Operation enabled and was disabled again; 1 bring-up refused
+        R"(exit status: 0 every drive reached Operation enabled and was disabled again (--check: all
+checked); 1 bring-up refused
 (reason on stderr); 2 bad usage or configuration.)",
     .column = 23,
 };
@@ -51,6 +55,7 @@ struct Options {
   double hold_s = 0.5;
   bool lock_step = false;
   int rpdo_timeout_ms = -1;
+  bool check = false;
 };
 
 /// The options of `o` on `app`; o's members hold the defaults.
@@ -84,6 +89,23 @@ void AddOptions(CLI::App& app, Options& o) {
       "do not send NMT reset communication first");
   app.add_flag("--lock-step", o.lock_step,
                "send the next cycle as soon as every TPDO1 of the last one arrived");
+  app.add_flag("--check", o.check, "load and check the bus map and every EDS, open nothing, exit");
+}
+
+/// The master and the bring-up of `map`'s drives over `sink`. @throws a bad EDS
+struct Bringup {
+  std::unique_ptr<canopen::Master> master;
+  std::unique_ptr<DriveBringup> bringup;
+};
+Bringup MakeBringup(const BusMap& map, const Options& opt, canopen::FrameSink& sink) {
+  canopen::MasterOptions mo;
+  mo.node_id = opt.bringup.master_node_id;
+  mo.heartbeat_period_ns = std::int64_t{opt.bringup.master_heartbeat_ms} * 1'000'000;
+  Bringup b;
+  b.master = std::make_unique<canopen::Master>(sink, mo);
+  b.bringup = std::make_unique<DriveBringup>(*b.master, map, opt.iface, opt.bus_map.parent_path(),
+                                             opt.bringup);
+  return b;
 }
 
 // Runs the bus for `duration_ns`: frames to the master, its timers, and a cycle every period
@@ -128,6 +150,17 @@ int main(int argc, char** argv) {
     }
     map = LoadBusMap(opt.bus_map);
     map.drives = tool::SelectDrives(map, opt.iface, opt.nodes, opt.bus_map.string());
+    // Everything checked on an in-process bus first (docs/architecture.md "Bad input").
+    VirtualBus offline(opt.iface);
+    const std::unique_ptr<VirtualBus::Channel> channel = offline.Open();
+    canopen::ChannelSink sink(*channel);
+    const Bringup checked = MakeBringup(map, opt, sink);
+    if (opt.check) {
+      std::cout << "exo-bringup: check passed: " << opt.bus_map.string() << ", "
+                << checked.bringup->Drives().size() << " drive(s) on " << opt.iface
+                << "; nothing was opened\n";
+      return 0;
+    }
   } catch (const std::exception& e) {
     std::cerr << "exo-bringup: " << e.what() << '\n';
     return 2;
@@ -140,12 +173,9 @@ int main(int argc, char** argv) {
   try {
     channel = std::make_unique<SocketCanChannel>(opt.iface);
     sink = std::make_unique<canopen::ChannelSink>(*channel);
-    canopen::MasterOptions mo;
-    mo.node_id = opt.bringup.master_node_id;
-    mo.heartbeat_period_ns = std::int64_t{opt.bringup.master_heartbeat_ms} * 1'000'000;
-    master = std::make_unique<canopen::Master>(*sink, mo);
-    bringup = std::make_unique<DriveBringup>(*master, map, opt.iface, opt.bus_map.parent_path(),
-                                             opt.bringup);
+    Bringup b = MakeBringup(map, opt, *sink);
+    master = std::move(b.master);
+    bringup = std::move(b.bringup);
   } catch (const std::exception& e) {
     std::cerr << "exo-bringup: " << e.what() << '\n';
     return 2;

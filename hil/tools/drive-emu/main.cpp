@@ -15,6 +15,7 @@
 #include "exo/hil/cia402/bus_map_drive.hpp"
 #include "exo/hil/socketcan_channel.hpp"
 #include "exo/hil/tool_support.hpp"
+#include "exo/hil/virtual_bus.hpp"
 
 namespace {
 
@@ -24,16 +25,18 @@ namespace cli = exo::cli;
 constexpr cli::ToolText kText{
     .name = "exo-drive-emu",
     .synopsis = R"(exo-drive-emu --can IFACE [--bus-map FILE] [--nodes LIST] [--duration S]
-                     [--sdo-timeout-ms N] [--fault NODE:CODE@S])",
+                     [--sdo-timeout-ms N] [--fault NODE:CODE@S] [--check])",
     .description =
         R"(Emulates the CiA 402 drives of the bus map that sit on bus IFACE (all of them, or those in
 LIST, e.g. 1,2,5-9) on the SocketCAN interface IFACE. Each drive boots up (0x700+id#00), serves
 its object dictionary by SDO, follows NMT, heartbeats, SYNC and PDOs as its EDS describes, and
 runs the CiA 402 state machine. There is no plant: position and velocity hold, torque actual
-follows the torque demand.)",
+follows the torque demand.
+Before the interface is opened, the bus map, every EDS and the faults' nodes are loaded and
+checked; --check does only that and exits.)",
     .footer =
-        "exit status: 0 stopped by signal or --duration; 2 bad usage or configuration; 1 "
-        "runtime error.",
+        "exit status: 0 stopped by signal or --duration (--check: all checked); 2 bad usage or "
+        "configuration; 1 runtime error.",
     .column = 21,
 };
 
@@ -78,6 +81,7 @@ struct Options {
   double duration_s = -1;
   std::int64_t sdo_timeout_ms = 1000;
   std::vector<std::string> faults;
+  bool check = false;
 };
 
 /// The options of `o` on `app`; o's members hold the defaults.
@@ -102,6 +106,37 @@ void AddOptions(CLI::App& app, Options& o) {
                      "inject fault CODE (hex, e.g. 2310) into node N at S seconds (repeatable)"))
       ->type_name("N:CODE@S")
       ->check(cli::Checked([](const std::string& text) { (void)ParseFault(text); }));
+  app.add_flag("--check", o.check,
+               "load and check the bus map, every EDS and the faults, open nothing, exit");
+}
+
+/// The drives of `opt` on `sink`, each from its EDS. @throws a bad EDS, a node not on the bus
+std::vector<std::unique_ptr<cia402::Cia402Drive>> MakeDrives(const BusMap& map, const Options& opt,
+                                                             canopen::FrameSink& sink) {
+  cia402::DriveParams params;
+  params.slave.sdo_timeout_ns = opt.sdo_timeout_ms * 1'000'000;
+  std::vector<std::unique_ptr<cia402::Cia402Drive>> drives;
+  for (const DriveEntry& d : tool::SelectDrives(map, opt.iface, opt.nodes, opt.bus_map.string())) {
+    drives.push_back(cia402::MakeBusMapDrive(d, opt.bus_map.parent_path(), sink, params));
+  }
+  return drives;
+}
+
+/// Everything the run reads, checked on an in-process bus (docs/architecture.md "Bad input"):
+/// the drives from their EDS, and every fault's node among them.
+void CheckSetup(const BusMap& map, const Options& opt, const std::vector<Fault>& faults) {
+  VirtualBus bus(opt.iface);
+  const std::unique_ptr<VirtualBus::Channel> channel = bus.Open();
+  canopen::ChannelSink sink(*channel);
+  const auto drives = MakeDrives(map, opt, sink);
+  for (const Fault& f : faults) {
+    bool found = false;
+    for (const auto& d : drives) found = found || d->node().NodeId() == f.node;
+    if (!found) {
+      throw std::invalid_argument("--fault: node " + std::to_string(f.node) +
+                                  " is not one of the drives emulated on " + opt.iface);
+    }
+  }
 }
 
 }  // namespace
@@ -117,6 +152,12 @@ int main(int argc, char** argv) {
     if (const std::optional<int> status = cli::Parse(*app, argc, argv)) return *status;
     for (const std::string& f : opt.faults) faults.push_back(ParseFault(f));
     map = LoadBusMap(opt.bus_map);
+    CheckSetup(map, opt, faults);
+    if (opt.check) {
+      std::cerr << "exo-drive-emu: check passed: " << opt.bus_map.string() << ", bus " << opt.iface
+                << ", " << faults.size() << " fault(s); nothing was opened\n";
+      return 0;
+    }
   } catch (const std::exception& e) {
     std::cerr << "exo-drive-emu: " << e.what() << '\n';
     return 2;
@@ -128,12 +169,7 @@ int main(int argc, char** argv) {
   try {
     channel = std::make_unique<SocketCanChannel>(opt.iface);
     sink = std::make_unique<canopen::ChannelSink>(*channel);
-    cia402::DriveParams params;
-    params.slave.sdo_timeout_ns = opt.sdo_timeout_ms * 1'000'000;
-    for (const DriveEntry& d :
-         tool::SelectDrives(map, opt.iface, opt.nodes, opt.bus_map.string())) {
-      drives.push_back(cia402::MakeBusMapDrive(d, opt.bus_map.parent_path(), *sink, params));
-    }
+    drives = MakeDrives(map, opt, *sink);
   } catch (const std::exception& e) {
     std::cerr << "exo-drive-emu: " << e.what() << '\n';
     return 2;

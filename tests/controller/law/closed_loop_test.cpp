@@ -23,6 +23,7 @@
 #include "exo/controller/law/feed_forward.hpp"
 #include "exo/controller/law/methods.hpp"
 #include "exo/model/dynamics.hpp"
+#include "exo/support/config_error.hpp"
 #include "law_test_util.hpp"
 
 namespace exo::controller {
@@ -234,12 +235,22 @@ INSTANTIATE_TEST_SUITE_P(AllMethods, ClosedLoopTest,
                          MethodName);
 
 TEST(ClosedLoopHarnessTest, DetectsTheDelayInstabilityOfAHighForceGain) {
-  // The same loop with the FF baseline's gain at 3 N m per N m must fail the settle criterion:
-  // proof that the harness can see the instability the default gains avoid.
+  // BAS + FCM with both gains at the largest value the loader accepts for each (bas.gain 0.6,
+  // fcm.gain 0.3) must fail the settle criterion: proof that the harness sees the instability
+  // the default gains avoid, and that the per-key ranges do not bound a combination.
   ControlLawConfig config = test::DefaultConfig();
-  config.ff.gain.setConstant(3.0);
-  const LoopResult r = RunLoop(Method::kFeedForward, config, 3.0, 0.01);
+  config.bas.gain.setConstant(0.6);
+  config.fcm.gain.setConstant(0.3);
+  const LoopResult r = RunLoop(Method::kBasFcm, config, 3.0, 0.01);
   EXPECT_FALSE(Settled(r));
+}
+
+TEST(ClosedLoopHarnessTest, GainsAboveTheirRangeAreRefused) {
+  // ff 1.0 diverged in the gain sweep (docs/control-law.md): the factory refuses it.
+  ControlLawConfig config = test::DefaultConfig();
+  config.ff.gain.setConstant(1.0);
+  EXPECT_THROW((void)MakeControlLaw(Method::kFeedForward, config, test::Exoskeleton()),
+               support::ConfigError);
 }
 
 }  // namespace

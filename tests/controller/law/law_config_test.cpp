@@ -103,13 +103,13 @@ TEST(LawConfigTest, MissingGainNamesTheKey) {
 TEST(LawConfigTest, NegativeFmaxNamesTheKey) {
   std::string path;
   const std::string e = LoadError("    ua: [30.0, 30.0]", "    ua: [30.0, -5.0]", &path);
-  EXPECT_THAT(
-      e, AllOf(HasSubstr(path + ": bas.f_max.ua[1]: expected a value > 0 N"), HasSubstr("got -5")));
+  EXPECT_THAT(e, AllOf(HasSubstr(path + ":26: bas.f_max.ua[1]: expected a value in (0, 200] N"),
+                       HasSubstr("got -5")));
 }
 
 TEST(LawConfigTest, ZeroFmaxNamesTheKey) {
   const std::string e = LoadError("    ha: [15.0, 15.0]", "    ha: [0, 15.0]");
-  EXPECT_THAT(e, HasSubstr("bas.f_max.ha[0]: expected a value > 0 N, got 0"));
+  EXPECT_THAT(e, HasSubstr(":28: bas.f_max.ha[0]: expected a value in (0, 200] N, got 0"));
 }
 
 TEST(LawConfigTest, WrongListLengthNamesTheKey) {
@@ -136,12 +136,13 @@ TEST(LawConfigTest, NonNumberNamesTheKey) {
 TEST(LawConfigTest, OutOfRangeValuesNameTheKey) {
   EXPECT_THAT(LoadError("inertia_scale: 0.0", "inertia_scale: 1.5"),
               HasSubstr("feedforward.inertia_scale: expected a value in [0, 1], got 1.5"));
-  EXPECT_THAT(LoadError("stiction: [1.8,", "stiction: [1.0,"),
-              HasSubstr("friction.stiction[0]: expected a value >= friction.coulomb[0]"));
+  EXPECT_THAT(
+      LoadError("stiction: [1.8,", "stiction: [1.0,"),
+      HasSubstr("friction.stiction[0]: expected a value in [friction.coulomb[0] (1.2 N m), 20]"));
   EXPECT_THAT(LoadError("lambda_wrist: 1.0", "lambda_wrist: -1.0"),
-              HasSubstr("fcm.lambda_wrist: expected a value > 0, got -1"));
+              HasSubstr("fcm.lambda_wrist: expected a value in (0, 10], got -1"));
   EXPECT_THAT(LoadError("virtual_inertia: [0.5,", "virtual_inertia: [0.0,"),
-              HasSubstr("vmc.virtual_inertia[0]: expected a value > 0 kg m^2, got 0"));
+              HasSubstr("vmc.virtual_inertia[0]: expected a value in (0, 10] kg m^2, got 0"));
 }
 
 TEST(LawConfigTest, MissingFileAndBrokenYamlNameTheFile) {
@@ -149,7 +150,7 @@ TEST(LawConfigTest, MissingFileAndBrokenYamlNameTheFile) {
     LoadControlLawConfig("/nonexistent/controller_law.yaml");
     FAIL() << "no exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/controller_law.yaml: (file): cannot be read");
+    EXPECT_STREQ(e.what(), "/nonexistent/controller_law.yaml: (file): does not exist");
   }
   EXPECT_THAT(LoadError("vmc:", "vmc: [:"), HasSubstr("not valid YAML"));
 }
@@ -162,8 +163,20 @@ TEST(LawConfigTest, FactoryValidatesConfigurationsBuiltInCode) {
     MakeControlLaw(Method::kBas, c, test::Exoskeleton());
     FAIL() << "no exception";
   } catch (const std::runtime_error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("in-code: bas.f_max.fa[0]: expected a value > 0 N"));
+    EXPECT_THAT(e.what(), HasSubstr("in-code: bas.f_max.fa[0]: expected a value in (0, 200] N"));
   }
+}
+
+TEST(LawConfigTest, GainsBeyondTheirPhysicalRangeAreRefusedWithTheLine) {
+  // Before 2026-12-24 any gain >= 0 passed: ff.gain 1e300 reached the drives' torque limits.
+  std::string path;
+  const std::string e = LoadError("  gain: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
+                                  "  gain: [0.3, 0.3, 0.3, 0.3, 1e300, 0.3, 0.3, 0.3, 0.3]", &path);
+  EXPECT_THAT(e, HasSubstr(path + ":22: ff.gain[4]: expected a value in [0, 0.6] N m per N m"));
+  EXPECT_THAT(LoadError("  lambda_elbow: 1.0", "  lambda_elbow: 50"),
+              HasSubstr("fcm.lambda_elbow: expected a value in (0, 10], got 50"));
+  EXPECT_THAT(LoadError("max_velocity: [3.0,", "max_velocity: [30.0,"),
+              HasSubstr("vmc.max_velocity[0]: expected a value in (0, 12] rad/s, got 30"));
 }
 
 }  // namespace

@@ -147,10 +147,12 @@ TEST(ControlLawTest, FeedForwardMethodIsTheDecoupledJacobianTranspose) {
 TEST(ControlLawTest, VirtualMassIntegratesTheStrapTorqueAndIsTracked) {
   ControlLawConfig config = test::DefaultConfig();
   const model::Model<kJoints>& model = test::Exoskeleton();
-  config.vmc.max_velocity.setConstant(1e3);  // no clamp in this test
+  config.vmc.max_velocity.setConstant(12.0);  // the largest allowed: no clamp in this test
   auto law = MakeControlLaw(Method::kVirtualMass, config, model);
   ControlInput in = SampleInput();
   in.qd.setZero();
+  // A tenth of the sample's wrenches, so the steady virtual velocity stays below the clamp.
+  for (Wrench& w : in.wrench) w *= 0.1;
   law->Reset(in);
   // tau_h = sum_i J_i^T F_i with the base-to-cuff Jacobians.
   JointVector tau_h = JointVector::Zero();
@@ -173,6 +175,7 @@ TEST(ControlLawTest, VirtualMassIntegratesTheStrapTorqueAndIsTracked) {
   // I_v / (I_v + dt D_v) per cycle; 4000 cycles leave < 1e-6 of the start for every joint).
   for (int k = 0; k < 4000; ++k) law->Compute(in, t);
   const JointVector steady = tau_h.cwiseQuotient(v.virtual_damping);
+  ASSERT_LT(steady.cwiseAbs().maxCoeff(), config.vmc.max_velocity.minCoeff());
   EXPECT_LT(
       ((t.qd_virtual - steady).cwiseAbs().array() / (steady.cwiseAbs().array() + 1e-9)).maxCoeff(),
       1e-6);

@@ -292,7 +292,8 @@ TEST(SafetySupervisorTest, VelocityLimitHoldsThenEscalates) {
 
 TEST(SafetySupervisorTest, HoldIsGravityPlusDampingWithForceFeedbackOff) {
   SafetyConfig c;
-  c.torque_rate_limit_nm_per_s = 1e6;  // rate limit out of the way here
+  c.torque_rate_limit_nm_per_s =
+      1e4;  // the largest allowed: 125 N m per 80 Hz cycle  // rate limit out of the way here
   Bench b(c);
   b.in.tau_cmd.setConstant(7.0);  // force feedback the hold must drop
   b.in.tau_gravity = JointVector::LinSpaced(-2.0, 2.0);
@@ -310,7 +311,7 @@ TEST(SafetySupervisorTest, HoldIsGravityPlusDampingWithForceFeedbackOff) {
 
 TEST(SafetySupervisorTest, WallsPushBackBeforeTheLimit) {
   SafetyConfig c;
-  c.torque_rate_limit_nm_per_s = 1e6;
+  c.torque_rate_limit_nm_per_s = 1e4;  // the largest allowed: 125 N m per 80 Hz cycle
   Bench b(c);
   // Walls at +-(1 - 0.1) = +-0.9 rad. SC1 0.05 rad into the upper wall, moving in at 0.2 rad/s;
   // SH1 0.05 into the lower wall moving out at 0.3 rad/s (damped too); EL1 inside: no wall.
@@ -638,6 +639,14 @@ TEST(SafetyConfigTest, LoadsSectionAndNamesFileAndKey) {
   expect_error("safety:\n  stuck_cycles: often\n", "safety.stuck_cycles");
   expect_error("safety:\n  velocity_limit_rad_s: -3\n", "safety.velocity_limit_rad_s");
   expect_error("safety: [1\n", "not valid YAML");
+  // Physical ranges, with the value's line (before 2026-12-24: no range, and no line for a
+  // value checked after loading; wall_margin_rad 100 was only refused after the bus opened).
+  expect_error("safety:\n  velocity_limit_rad_s: 5\n  wall_margin_rad: 100\n",
+               ":3: safety.wall_margin_rad: 100: expected a value in [0.005, 0.5] rad");
+  expect_error("safety:\n  torque_limit_nm: [1, 2, 3, 4, 500, 6, 7, 8, 9]\n",
+               ":2: safety.torque_limit_nm[4 EL1]: 500: expected a value in [0, 200] N m");
+  expect_error("safety:\n\n  max_missed_cycles: 1000\n",
+               ":3: safety.max_missed_cycles: 1000: expected a number of cycles in [0, 20]");
   EXPECT_THROW((void)LoadSafetyConfig(dir / "missing.yaml"), SafetyConfigError);
   std::filesystem::remove_all(dir);
 }

@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # exo-sim refuses a bad scenario, a bad scenario file and a bad configuration with exit status 2
 # and a message naming the file and the key, and a bad --fault / faults entry. Needs no CAN: the configuration
-# and the scenario are read before any interface is opened.
+# and the scenario are read before any interface is opened. Issue 15's findings (docs/architecture.md
+# "Bad input"), each failing before its fix: a folder or an empty file as sim.yaml (read as all
+# defaults), and a bad fault target, a wrong --can count, unwritable --log-truth / --log-bus /
+# --save-state paths and a bad --load-state file, all noticed only after the interface was opened;
+# --check of the shipped configuration passes without CAN.
 # Usage: cli_errors.sh EXO_SIM SOURCE_DIR
 set -uo pipefail
 sim=${1:?usage}; src=${2:?usage}
@@ -49,4 +53,26 @@ expect 2 "fault 'melt:EL2@1': unknown kind 'melt' \(expected one of: emcy," \
 printf 'faults:\n  - emcy=0x2310:EL2\n' > "$work/bad3.yaml"
 expect 2 "bad3.yaml:2: faults\[0\]: fault 'emcy=0x2310:EL2': expected KIND:TARGET@START" \
   --config "$work/bad3.yaml" --scenario elbow_flexion@1.5
+# --- issue 15: everything checked before any interface is opened ---
+expect 0 "check passed: .*scenario elbow_flexion@1.5, subject 1, 9 drive\(s\), 3 sensor\(s\) on 1 bus\(es\) \(vcan0\).*nothing was opened" \
+  --scenario elbow_flexion@1.5 --check
+mkdir -p "$work/folder"
+expect 2 "folder: \(file\): is a folder, expected a file" --config "$work/folder" --scenario elbow_flexion@1.5
+: > "$work/empty.yaml"
+expect 2 "empty.yaml: \(file\): is empty, expected a YAML mapping" --config "$work/empty.yaml" \
+  --scenario elbow_flexion@1.5
+printf '# only a comment\n' > "$work/comment.yaml"
+expect 2 "comment.yaml: \(file\): holds no YAML content" --config "$work/comment.yaml" \
+  --scenario elbow_flexion@1.5
+# The rest run without --check: each must fail on its input, not on the missing interface.
+expect 2 "fault 'emcy:XX@1': target 'XX': no drive with that joint name or node id" \
+  --scenario elbow_flexion@1.5 --fault emcy:XX@1
+expect 2 "--can: 2 interfaces for the bus map's 1 buses" --scenario elbow_flexion@1.5 --can vcan0,vcan1
+expect 2 "--log-truth: /nonexistent/t.csv: the folder /nonexistent does not exist" \
+  --scenario elbow_flexion@1.5 --log-truth /nonexistent/t.csv
+expect 2 "--log-bus: $work/folder: is a folder, expected a file path" \
+  --scenario elbow_flexion@1.5 --log-bus "$work/folder"
+expect 2 "--save-state: /nonexistent/s.yaml: the folder /nonexistent does not exist" \
+  --scenario elbow_flexion@1.5 --save-state /nonexistent/s.yaml
+expect 2 "empty.yaml: \(file\): is empty" --scenario elbow_flexion@1.5 --load-state "$work/empty.yaml"
 exit $fail

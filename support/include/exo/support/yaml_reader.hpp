@@ -33,8 +33,11 @@ namespace exo::support {
 /// Reads one YAML document; see the file comment. Copyable (YAML::Node is a handle).
 class YamlReader {
  public:
-  /// Reads and parses the file at `path`; relative paths in it resolve against its folder.
-  /// @throws ConfigError "FILE: (file): cannot be read" or "FILE:LINE: (file): not valid YAML: ..."
+  /// Reads and parses the file at `path`; relative paths in it resolve against its folder. A
+  /// missing, unreadable or empty file, a folder, or a file of comments only is an error
+  /// (ReadInputFile(); docs/architecture.md "Bad input": no file stands for the defaults).
+  /// @throws ConfigError "FILE: (file): does not exist", "... is a folder, expected a file",
+  ///         "... is empty, expected a YAML mapping", "FILE:LINE: (file): not valid YAML: ..."
   static YamlReader FromFile(const std::filesystem::path& path);
   /// Parses `text`, named `source` in messages; relative paths resolve against `base_dir`.
   /// @throws ConfigError "SOURCE:LINE: (file): not valid YAML: ..."
@@ -71,6 +74,12 @@ class YamlReader {
   /// Calls the handler of every entry of mapping `node` (at `key`), in file order; a key without
   /// a handler is an error as in CheckKeys().
   void Section(const YAML::Node& node, std::string_view key, const KeyHandlers& handlers) const;
+
+  /// The node at the dotted `key` of the document ("safety.torque_limit_nm[4 EL1]",
+  /// "fcm.f_mc_c.ua[1]"; what follows a space inside brackets is ignored), or the deepest node
+  /// on the way that exists (a scalar given for a whole list is its every entry). For the line of
+  /// a value that a validator checks after loading: Fail(Find(key), key, what).
+  [[nodiscard]] YAML::Node Find(std::string_view key) const;
 
   /// The top-level entry `name` of the document, which must be a mapping ("(file): expected a
   /// mapping"); a null node when the entry is absent or empty.

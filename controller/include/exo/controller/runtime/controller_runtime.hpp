@@ -50,6 +50,24 @@ struct RuntimeOptions {
   std::filesystem::path bus_log;
 };
 
+/// What CheckControllerSetup() found: the figures exo-controller --check prints.
+struct SetupCheck {
+  std::size_t buses = 0;
+  std::size_t drives = 0;
+  std::size_t sensors = 0;
+  std::vector<std::string> interfaces;  ///< the interface each bus would open, in map order
+};
+
+/// Loads and checks everything a ControllerRuntime of `config` and `options` would use, as its
+/// constructor does (the model, the law and its ranges, the signal chain, the supervisor's
+/// ranges, limits and stability check, the bus map and every EDS, one interface per bus) and
+/// checks that every output file (config.log_path, options.bus_log) can be written, without
+/// opening a CAN interface or creating a file: in-process buses stand in for the interfaces.
+/// exo-controller runs it before it opens anything, and alone for --check (docs/architecture.md
+/// "Bad input").
+/// @throws what the constructor throws; support::ConfigError for an output path
+SetupCheck CheckControllerSetup(const ControllerConfig& config, const RuntimeOptions& options);
+
 /// Interaction figures of one cuff over the cycles after the tare.
 struct CuffFigures {
   std::uint64_t samples = 0;

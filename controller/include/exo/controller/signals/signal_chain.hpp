@@ -71,12 +71,13 @@ struct SignalConfig {
 void ValidateSignalConfig(const SignalConfig& config, double period_s);
 
 /// Reads the top-level mapping `section` of a YAML file (keys as in the file comment; absent
-/// keys keep their defaults; an absent section gives all defaults). Does not check ranges
-/// that depend on the period: call ValidateSignalConfig() (SignalChain's constructor does).
-/// @throws SignalConfigError naming the file and key: unreadable file, not YAML, a value of
-///         the wrong type, an unknown key, an unknown velocity_source
+/// keys keep their defaults; an absent section gives all defaults). With a cycle period
+/// `period_s` > 0 it also checks every range as ValidateSignalConfig(), naming the value's line;
+/// without, call ValidateSignalConfig() (SignalChain's constructor does).
+/// @throws SignalConfigError naming the file, line and key: unreadable file, not YAML, a value
+///         of the wrong type, an unknown key, an unknown velocity_source, a value out of range
 SignalConfig LoadSignalConfig(const std::filesystem::path& file,
-                              std::string_view section = "signals");
+                              std::string_view section = "signals", double period_s = 0.0);
 
 /// One F/T sensor's reading as the runtime received it this cycle.
 struct SensorSample {
