@@ -35,3 +35,24 @@ add_test(NAME ValidateUnknownOnlyId
                  --requirements ${PROJECT_SOURCE_DIR}/config/validation/default.yaml)
 set_tests_properties(ValidateUnknownOnlyId PROPERTIES LABELS "unit"
                      PASS_REGULAR_EXPRESSION "--only: 'SR-99' is not a requirement of")
+
+# Bad input refused before exo-sim or the controller starts (docs/architecture.md "Bad input"):
+# the output paths, the controller's program, an exo-controller command's own --check, every
+# case through `exo-sim --check`. Before 2026-12-24 each of these showed only after a case ran.
+add_test(NAME ValidateChecksOutputPathsFirst
+         COMMAND exo_validate_bin --controller true --junit /nonexistent/j.xml)
+set_tests_properties(ValidateChecksOutputPathsFirst PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "--junit: /nonexistent/j.xml: the folder /nonexistent does not exist")
+add_test(NAME ValidateChecksTheControllerProgram
+         COMMAND exo_validate_bin --controller "no-such-controller --x")
+set_tests_properties(ValidateChecksTheControllerProgram PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "--controller: 'no-such-controller --x': its program cannot be found or run")
+add_test(NAME ValidateRunsTheControllersOwnCheck
+         COMMAND exo_validate_bin --controller "$<TARGET_FILE:exo_controller_bin> --config /nonexistent.yaml")
+set_tests_properties(ValidateRunsTheControllersOwnCheck PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "exo-controller: /nonexistent.yaml: \\(file\\): does not exist")
+add_test(NAME ValidateChecksEveryCaseWithExoSim
+         COMMAND exo_validate_bin --controller true --sim $<TARGET_FILE:exo_sim_bin>
+                 --sim-config ${PROJECT_SOURCE_DIR}/config)
+set_tests_properties(ValidateChecksEveryCaseWithExoSim PROPERTIES LABELS "unit"
+                     PASS_REGULAR_EXPRESSION "SR-1: exo-sim refuses the case: exo-sim: [^ ]*config: \\(file\\): is a folder")

@@ -30,6 +30,8 @@
 #include "exo/hil/canopen/sdo.hpp"
 #include "exo/hil/socketcan_channel.hpp"
 #include "exo/hil/tool_support.hpp"
+#include "exo/support/config_error.hpp"
+#include "exo/support/input_files.hpp"
 #include "exo/validate/judge.hpp"
 #include "exo/validate/report.hpp"
 #include "exo/validate/requirements.hpp"
@@ -131,6 +133,56 @@ std::string Reap(pid_t pid, double timeout_s) {
   if (WIFEXITED(status)) return "exit " + std::to_string(WEXITSTATUS(status));
   if (WIFSIGNALED(status)) return "signal " + std::to_string(WTERMSIG(status));
   return "?";
+}
+
+/// The program `command` starts ("exec CMD" through /bin/sh): its first word, looked up in PATH
+/// when it has no slash. Empty when it cannot be found or run.
+fs::path ProgramOf(const std::string& command) {
+  std::istringstream words(command);
+  std::string first;
+  words >> first;
+  if (first.empty()) return {};
+  if (first.find('/') != std::string::npos) {
+    return ::access(first.c_str(), X_OK) == 0 ? fs::path(first) : fs::path();
+  }
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path != nullptr ? path : "/usr/bin:/bin");
+  std::string dir;
+  while (std::getline(dirs, dir, ':')) {
+    const fs::path candidate = fs::path(dir.empty() ? "." : dir) / first;
+    if (::access(candidate.c_str(), X_OK) == 0 && !fs::is_directory(candidate)) return candidate;
+  }
+  return {};
+}
+
+/// Runs a --check command to its end (a dry run: it opens nothing). @returns "" when it exited
+/// 0, else its standard error's last line (or how it ended).
+std::string RunCheck(const std::vector<std::string>& argv) {
+  const fs::path err =
+      fs::temp_directory_path() / ("exo-validate-check-" + std::to_string(::getpid()) + ".err");
+  const pid_t pid = Spawn(argv, "/dev/null", err);
+  const std::string status = Reap(pid, 120.0);
+  std::ifstream in(err);
+  std::string line;
+  std::string last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  std::error_code ignored;
+  fs::remove(err, ignored);
+  if (status == "exit 0") return {};
+  return last.empty() ? status : last;
+}
+
+/// A folder that can be made (or is there) and written: the nearest existing one on the way up
+/// is a folder this process may write to. @throws support::ConfigError naming `option`
+void CheckOutputFolder(const fs::path& dir, std::string_view option) {
+  fs::path p = fs::absolute(dir);
+  while (!fs::exists(p) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
+  if (!fs::is_directory(p) || ::access(p.c_str(), W_OK | X_OK) != 0) {
+    throw exo::support::ConfigError(std::string(option) + ": " + dir.string() + ": " + p.string() +
+                                    " is not a folder that can be written");
+  }
 }
 
 /// One run of exo-sim (+ the controller) shared by the requirements with the same scenario,
@@ -449,7 +501,49 @@ int Main(int argc, char** argv) {
       return 2;
     }
   }
+  // Everything checked before exo-sim or the controller starts (docs/architecture.md "Bad
+  // input"): the output paths, both programs, every selected case through `exo-sim --check`
+  // (scenario, fault and its target, configuration), and an exo-controller command through its
+  // own --check.
   std::signal(SIGPIPE, SIG_IGN);
+  try {
+    CheckOutputFolder(o.out, "--out");
+    if (fs::exists(o.report.parent_path())) exo::support::CheckOutputFile(o.report, "--report");
+    if (!o.junit.empty()) exo::support::CheckOutputFile(o.junit, "--junit");
+    if (::access(o.sim.c_str(), X_OK) != 0 || fs::is_directory(o.sim)) {
+      throw std::runtime_error("--sim: " + o.sim.string() + ": not an executable program");
+    }
+    if (!o.external) {
+      const fs::path program = ProgramOf(o.controller);
+      if (program.empty()) {
+        throw std::runtime_error("--controller: '" + o.controller +
+                                 "': its program cannot be found or run");
+      }
+      if (program.filename() == "exo-controller") {
+        const std::string why = RunCheck({"/bin/sh", "-c", "exec " + o.controller + " --check"});
+        if (!why.empty()) throw std::runtime_error("--controller: '" + o.controller + "': " + why);
+      }
+    }
+    std::set<std::vector<std::string>> checked;
+    for (const val::Requirement& req : set.requirements) {
+      if (!wanted.empty() && !wanted.contains(req.id)) continue;
+      std::vector<std::string> args{o.sim.string(), "--check",
+                                    "--config",     o.sim_config.string(),
+                                    "--scenario",   req.scenario,
+                                    "--can",        o.iface,
+                                    "--seed",       std::to_string(req.seed)};
+      if (req.fault) {
+        args.emplace_back("--fault");
+        args.push_back(req.fault->spec);
+      }
+      if (!checked.insert(args).second) continue;
+      const std::string why = RunCheck(args);
+      if (!why.empty()) throw std::runtime_error(req.id + ": exo-sim refuses the case: " + why);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "exo-validate: " << e.what() << '\n';
+    return 2;
+  }
   fs::create_directories(o.out);
   Runner runner(o, map, set.cycle_period_us);
   std::map<std::string, Run> runs;  // by scenario, seed and fault: shared runs
