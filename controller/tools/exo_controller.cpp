@@ -104,18 +104,18 @@ void AddOptions(CLI::App& app, Options& o) {
   app.add_option("--heartbeat-timeout-ms", o.heartbeat_timeout_ms,
                  "heartbeat loss time, both ways [ms] (config bringup.heartbeat_timeout_ms)")
       ->type_name("N")
-      ->transform(cli::IntegerIn(0, 0xFFFF));
+      ->transform(cli::IntegerIn(0, 10'000));
   app.add_option("--rpdo-timeout-ms", o.rpdo_timeout_ms,
                  "the drives' RPDO deadline 0x1400:5 [ms], 0 = off (config\n"
                  "bringup.rpdo_timeout_ms; default: the bus map's event_timer_ms,\n"
                  "in lock-step the heartbeat timeout)")
       ->type_name("N")
-      ->transform(cli::IntegerIn(0, 0xFFFF));
+      ->transform(cli::IntegerIn(0, 10'000));
   app.add_option("--frame-timeout-ms", o.frame_timeout_ms,
                  "lock-step: longest wait for a cycle's frames [ms] (config\n"
                  "cycle.frame_timeout_ms)")
       ->type_name("N")
-      ->transform(cli::IntegerIn(1, 60'000));
+      ->transform(cli::IntegerIn(1, 10'000));
   app.add_option("--sdo-timeout-ms", o.sdo_timeout_ms,
                  "SDO response timeout of the bring-up [ms] (config bringup.sdo_timeout_ms)")
       ->type_name("N")

@@ -42,6 +42,7 @@ ExoskeletonConfig LoadExoskeletonConfig(const std::string& path) {
   r.CheckKeys(root, "", {"urdf", "segment_lengths"});
   const YAML::Node urdf = r.Required(root, "", "urdf", "the URDF path, relative to this file");
   config.urdf_path = r.Path(urdf, "urdf").lexically_normal().string();
+  config.urdf_line = urdf.Mark().line + 1;
   if (const YAML::Node segments = root["segment_lengths"]) {
     if (!segments.IsMap()) {
       r.Fail(segments, "segment_lengths", "expected a mapping of segment names");
@@ -52,8 +53,9 @@ ExoskeletonConfig LoadExoskeletonConfig(const std::string& path) {
       const std::string key = YamlReader::Child("segment_lengths", s.name);
       const YAML::Node& node = entry.second;
       r.CheckKeys(node, key, {"joint", "length", "min", "max"});
-      s.joint = r.NonEmptyString(r.Required(node, key, "joint", "a URDF joint name"),
-                                 YamlReader::Child(key, "joint"));
+      const YAML::Node joint = r.Required(node, key, "joint", "a URDF joint name");
+      s.joint = r.NonEmptyString(joint, YamlReader::Child(key, "joint"));
+      s.joint_line = joint.Mark().line + 1;
       const auto length = [&](const char* field) {
         return r.Positive(r.Required(node, key, field, "a length in metres"),
                           YamlReader::Child(key, field));
@@ -80,16 +82,18 @@ void ApplySegmentLengths(const ExoskeletonConfig& config, urdf::ModelInterface& 
                          std::string_view urdf_source) {
   for (const SegmentLength& s : config.segments) {
     const std::string key = "segment_lengths." + s.name + ".joint";
+    const std::string source =
+        s.joint_line > 0 ? config.source + ":" + std::to_string(s.joint_line) : config.source;
     const auto it = model.joints_.find(s.joint);
     if (it == model.joints_.end()) {
-      Fail(config.source, key + ": joint '" + s.joint + "' is not in " + std::string(urdf_source) +
-                              " (joints: " + JointList(model.joints_) + ")");
+      Fail(source, key + ": joint '" + s.joint + "' is not in " + std::string(urdf_source) +
+                       " (joints: " + JointList(model.joints_) + ")");
     }
     urdf::Vector3& p = it->second->parent_to_joint_origin_transform.position;
     const double nominal = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
     if (!(nominal > 1e-9)) {
-      Fail(config.source, key + ": joint '" + s.joint + "' has a zero origin translation in " +
-                              std::string(urdf_source) + ", so there is no segment to adjust");
+      Fail(source, key + ": joint '" + s.joint + "' has a zero origin translation in " +
+                       std::string(urdf_source) + ", so there is no segment to adjust");
     }
     const double scale = s.length / nominal;
     p.x *= scale;
@@ -100,7 +104,13 @@ void ApplySegmentLengths(const ExoskeletonConfig& config, urdf::ModelInterface& 
 
 std::shared_ptr<urdf::ModelInterface> LoadConfiguredExoskeleton(const std::string& config_path) {
   const ExoskeletonConfig config = LoadExoskeletonConfig(config_path);
-  std::shared_ptr<urdf::ModelInterface> model = LoadUrdfFile(config.urdf_path);
+  std::shared_ptr<urdf::ModelInterface> model;
+  try {
+    model = LoadUrdfFile(config.urdf_path);
+  } catch (const std::runtime_error& e) {
+    // Which file named the URDF, then what is wrong with it.
+    Fail(config.source + ":" + std::to_string(config.urdf_line), "urdf: " + std::string(e.what()));
+  }
   ApplySegmentLengths(config, *model, config.urdf_path);
   return model;
 }

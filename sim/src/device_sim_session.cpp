@@ -92,7 +92,16 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
   std::shared_ptr<const human::Model9> arm_model;
   if (config.human) {
     const model::SubjectsFile subjects = model::LoadSubjects(config.subjects.string());
-    const model::Subject& subject = model::FindSubject(subjects, subject_);
+    const model::Subject* found = nullptr;
+    try {
+      found = &model::FindSubject(subjects, subject_);
+    } catch (const std::runtime_error& e) {
+      // Who asked for it: the command line or the scenario's file.
+      throw std::runtime_error(std::string(e.what()) + ", asked for by " +
+                               (options.subject != 0 ? std::string("--subject")
+                                                     : scenario_.source + ": subject"));
+    }
+    const model::Subject& subject = *found;
     arm_urdf_ = model::LoadUrdfString(model::GenerateArmUrdf(subject, subjects.settings),
                                       "arm of subject " + std::to_string(subject_));
     arm_model = std::make_shared<const human::Model9>(

@@ -3,7 +3,6 @@
 #include <yaml-cpp/yaml.h>
 
 #include <functional>
-#include <limits>
 #include <map>
 #include <string_view>
 
@@ -44,7 +43,10 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
   c.bus_map = dir / "can/bus_map.yaml";
   c.exoskeleton = dir / "exoskeleton.yaml";
   c.law_config = dir / "controller_law.yaml";
-  constexpr auto kU16 = std::numeric_limits<std::uint16_t>::max();
+  // The times that detect a fault (a lost heartbeat, a missing RPDO, SYNC or frame): at most
+  // 10 s, so that a dead master or drive is noticed within that (docs/controller.md
+  // "Configuration"; under User-Mode Linux the tests use 5 s, processes stall there).
+  constexpr int kMaxDetectionMs = 10'000;
 
   const Handlers cycle = {
       {"period_us",
@@ -64,7 +66,7 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
        }},
       {"frame_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.frame_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, 60'000);
+         c.frame_timeout_ms = Integer<std::uint32_t>(r, n, k, 1, kMaxDetectionMs);
        }},
   };
   const Handlers master = {
@@ -74,7 +76,7 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
        }},
       {"heartbeat_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.master_heartbeat_ms = Integer<std::uint16_t>(r, n, k, 0, kU16);
+         c.master_heartbeat_ms = Integer<std::uint16_t>(r, n, k, 0, kMaxDetectionMs);
        }},
   };
   const Handlers bringup = {
@@ -98,19 +100,19 @@ ControllerConfig LoadControllerConfig(const std::filesystem::path& path) {
        }},
       {"drive_heartbeat_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.drive_heartbeat_ms = Integer<std::uint16_t>(r, n, k, 1, kU16);
+         c.drive_heartbeat_ms = Integer<std::uint16_t>(r, n, k, 1, kMaxDetectionMs);
        }},
       {"heartbeat_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.heartbeat_timeout_ms = Integer<std::uint16_t>(r, n, k, 0, kU16);
+         c.heartbeat_timeout_ms = Integer<std::uint16_t>(r, n, k, 0, kMaxDetectionMs);
        }},
       {"rpdo_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.rpdo_timeout_ms = Integer<int>(r, n, k, 0, kU16);
+         c.rpdo_timeout_ms = Integer<int>(r, n, k, 0, kMaxDetectionMs);
        }},
       {"sync_timeout_ms",
        [&](const YAML::Node& n, const std::string& k) {
-         c.sync_timeout_ms = Integer<int>(r, n, k, 0, kU16);
+         c.sync_timeout_ms = Integer<int>(r, n, k, 0, kMaxDetectionMs);
        }},
       {"quick_stop_option",
        [&](const YAML::Node& n, const std::string& k) {

@@ -28,6 +28,7 @@ struct SegmentLength {
   double length = 0.0;  ///< set length [m]
   double min = 0.0;     ///< shortest setting the hardware allows [m]
   double max = 0.0;     ///< longest setting the hardware allows [m]
+  int joint_line = 0;   ///< 1-based line of `joint` in the file (messages; 0 = unknown)
 };
 
 /// Contents of config/exoskeleton.yaml.
@@ -35,6 +36,7 @@ struct ExoskeletonConfig {
   std::string source;                   ///< the YAML file it came from
   std::string urdf_path;                ///< URDF file, resolved against the YAML's folder
   std::vector<SegmentLength> segments;  ///< in file order
+  int urdf_line = 0;                    ///< 1-based line of `urdf` in the file (0 = unknown)
 };
 
 /// Reads config/exoskeleton.yaml.
