@@ -32,3 +32,19 @@ exo_add_vcan_test(NAME exo_replay_controller_vcan
                           $<TARGET_FILE:exo_candecode> $<TARGET_FILE:exo_candiff>
                           ${PROJECT_SOURCE_DIR}
                   COUNT 1 TIMEOUT 600)
+
+# The soak (scripts/soak, docs/soak.md). Its judge on hand-made run folders (label unit): a clean
+# run passes, and a leak, fd growth, a missed frame, a supervisor event, a master loss, a dead
+# process or a short run each fail it. The CI soak over vcan (labels vcan, soak): 1200 s simulated
+# at 80 Hz (96 000 lock-step cycles, about 1.5 min of wall time on the idle 2-core machine),
+# sampled every second; exit 0 only if the run passed. Its files stay in the build tree
+# (tests/loop/soak/: samples.csv, summary.txt, soak.png).
+add_test(NAME exo_soak_analyse
+         COMMAND ${EXO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/soak_analyse_test.py)
+set_tests_properties(exo_soak_analyse PROPERTIES LABELS "unit;soak" TIMEOUT 120)
+exo_add_vcan_test(NAME exo_soak_short_vcan
+                  COMMAND env EXO_SIM=$<TARGET_FILE:exo_sim_bin>
+                          EXO_CONTROLLER=$<TARGET_FILE:exo_controller_bin>
+                          bash ${PROJECT_SOURCE_DIR}/scripts/soak --short --no-build
+                          --out ${CMAKE_CURRENT_BINARY_DIR}/soak
+                  COUNT 1 TIMEOUT 400 LABELS soak)
