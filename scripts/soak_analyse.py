@@ -169,21 +169,23 @@ def plot(path, samples, ev, warmup_s, bound_kib, title):
     import matplotlib.pyplot as plt
     fig, (ax1, ax2, ax3) = plt.subplots(3, 1, figsize=(10, 8), sharex=True,
                                         gridspec_kw={"height_ratios": [3, 2, 2]})
-    colours = {"sim": "tab:blue", "ctl": "tab:orange"}
+    # Distinct markers and dashes: equal values (the fd counts often are) stay visible.
+    styles = {"sim": ("tab:blue", "o", "-"), "ctl": ("tab:orange", "s", "--")}
     for proc in PROCS:
         pts = [(r["sim_s"] / 60, r[f"{proc}_rss"], r[f"{proc}_fds"]) for r in samples
                if not math.isnan(r["sim_s"]) and not math.isnan(r[f"{proc}_rss"])]
         if not pts:
             continue
         x = [p[0] for p in pts]
-        kw = {"ms": 3, "lw": 1, "color": colours[proc]}
-        ax1.plot(x, [p[1] / 1024 for p in pts], ".-", label=f"{NAMES[proc]}", **kw)
+        colour, marker, dash = styles[proc]
+        kw = {"ms": 3, "lw": 1, "color": colour, "marker": marker, "ls": dash, "mfc": "none"}
+        ax1.plot(x, [p[1] / 1024 for p in pts], label=f"{NAMES[proc]}", **kw)
         base = next((p[1] for p in pts if p[0] * 60 >= warmup_s), None)
         if base is not None:
             after = [p for p in pts if p[0] * 60 >= warmup_s]
-            ax2.plot([p[0] for p in after], [p[1] - base for p in after], ".-",
+            ax2.plot([p[0] for p in after], [p[1] - base for p in after],
                      label=f"{NAMES[proc]}", **kw)
-        ax3.plot(x, [p[2] for p in pts], ".-", label=f"{NAMES[proc]}", **kw)
+        ax3.plot(x, [p[2] for p in pts], label=f"{NAMES[proc]}", **kw)
     ax2.axhline(bound_kib, color="red", lw=1, ls="--", label=f"bound (+{bound_kib:.0f} KiB)")
     ax2.set_ylim(-0.25 * bound_kib, 1.25 * bound_kib)
     for ax in (ax1, ax2, ax3):
