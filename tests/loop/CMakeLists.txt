@@ -35,8 +35,8 @@ exo_add_vcan_test(NAME exo_replay_controller_vcan
 
 # The soak (scripts/soak, docs/soak.md). Its judge on hand-made run folders (label unit): a clean
 # run passes, and a leak, fd growth, a missed frame, a supervisor event, a master loss, a dead
-# process or a short run each fail it. The CI soak over vcan (labels vcan, soak): 1200 s simulated
-# at 80 Hz (96 000 lock-step cycles, about 1.5 min of wall time on the idle 2-core machine),
+# process or a short run each fail it. The CI soak over vcan (labels vcan, soak): 600 s simulated
+# at 80 Hz (48 000 lock-step cycles, about 1 min of wall time on the 2-core machine),
 # sampled every second; exit 0 only if the run passed. Its files stay in the build tree
 # (tests/loop/soak/: samples.csv, summary.txt, soak.png).
 add_test(NAME exo_soak_analyse
@@ -47,4 +47,4 @@ exo_add_vcan_test(NAME exo_soak_short_vcan
                           EXO_CONTROLLER=$<TARGET_FILE:exo_controller_bin>
                           bash ${PROJECT_SOURCE_DIR}/scripts/soak --short --no-build
                           --out ${CMAKE_CURRENT_BINARY_DIR}/soak
-                  COUNT 1 TIMEOUT 400 LABELS soak)
+                  COUNT 1 TIMEOUT 300 LABELS soak)
