@@ -301,7 +301,9 @@ std::string CheckSetup(const dev::SimConfig& config, const Options& opt) {
   if (!opt.bus_log.empty()) exo::support::CheckOutputFile(opt.bus_log, "--log-bus");
   if (!opt.save_state.empty()) exo::support::CheckOutputFile(opt.save_state, "--save-state");
   dev::SessionOptions dry = opt.session;
-  dry.truth_path.clear();                                    // nothing is written
+  dry.truth_path.clear();  // nothing is written
+  // Bus faults need somewhere to put their error frames; the check sends none.
+  dry.error_frames = [](std::size_t, const exo::hil::CanFrame&) { return true; };
   std::vector<std::unique_ptr<exo::hil::VirtualBus>> buses;  // outlive the session's channels
   const dev::ChannelOpener offline = [&](const exo::hil::BusEntry& b) {
     buses.push_back(std::make_unique<exo::hil::VirtualBus>(b.name));

@@ -56,6 +56,9 @@ expect 2 "bad3.yaml:2: faults\[0\]: fault 'emcy=0x2310:EL2': expected KIND:TARGE
 # --- issue 15: everything checked before any interface is opened ---
 expect 0 "check passed: .*scenario elbow_flexion@1.5, subject 1, 9 drive\(s\), 3 sensor\(s\) on 1 bus\(es\) \(vcan0\).*nothing was opened" \
   --scenario elbow_flexion@1.5 --check
+# A bus fault's error frames go nowhere in the check (it once refused every bus fault).
+expect 0 "check passed: .*1 fault\(s\) scheduled" --scenario elbow_flexion@1.5 --check \
+  --fault bus_passive:vcan0@0.1+0.025
 mkdir -p "$work/folder"
 expect 2 "folder: \(file\): is a folder, expected a file" --config "$work/folder" --scenario elbow_flexion@1.5
 : > "$work/empty.yaml"
