@@ -6,6 +6,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -112,6 +113,24 @@ TEST(HumanArmTest, CommandLineToolWritesTheSameUrdf) {
   text << in.rdbuf();
   EXPECT_EQ(text.str(), test::ArmUrdfText(2));
   std::filesystem::remove(out);
+}
+
+TEST(HumanArmTest, MakeArmRefusesASubjectThatIsNoIdAndAnOutputItCannotWrite) {
+  // Issue 15: "--subject 1.5" once wrote subject 1's arm with exit 0; an --output in a missing
+  // folder was noticed only after the URDF was generated. Both are usage / input errors now.
+  const std::filesystem::path out = ::exo::test::ScratchDir() / "arm.urdf";
+  const std::string base = std::string(EXO_MAKE_ARM) + " --subjects " +
+                           test::SourcePath("config/subjects.yaml") + " 2>/dev/null";
+  // The test runs single-threaded, so std::system's environment access is safe here.
+  const int fraction =
+      std::system((base + " --subject 1.5 --output " + out.string()).c_str());  // NOLINT
+  EXPECT_TRUE(WIFEXITED(fraction) && WEXITSTATUS(fraction) == 2) << fraction;
+  const int zero = std::system((base + " --subject 0 --output " + out.string()).c_str());  // NOLINT
+  EXPECT_TRUE(WIFEXITED(zero) && WEXITSTATUS(zero) == 2) << zero;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  const int folder =
+      std::system((base + " --subject 1 --output /nonexistent/arm.urdf").c_str());  // NOLINT
+  EXPECT_TRUE(WIFEXITED(folder) && WEXITSTATUS(folder) == 1) << folder;
 }
 
 /// Writes `yaml` to a temporary file and returns its path.
