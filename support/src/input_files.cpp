@@ -18,8 +18,7 @@ std::string Reason(int err) { return std::generic_category().message(err); }
 
 }  // namespace
 
-std::string ReadInputFile(const std::filesystem::path& path, std::string_view what,
-                          EmptyFile empty) {
+void CheckInputFile(const std::filesystem::path& path) {
   const std::string name = path.string();
   if (name.empty()) throw ConfigError("(no file name): (file): expected a path to a file");
   std::error_code ec;
@@ -31,6 +30,16 @@ std::string ReadInputFile(const std::filesystem::path& path, std::string_view wh
   if (st.type() == std::filesystem::file_type::directory) {
     throw ConfigError(name + ": (file): is a folder, expected a file");
   }
+  if (::access(path.c_str(), R_OK) != 0) {
+    const int err = errno;
+    throw ConfigError(name + ": (file): cannot be read (" + Reason(err) + ")");
+  }
+}
+
+std::string ReadInputFile(const std::filesystem::path& path, std::string_view what,
+                          EmptyFile empty) {
+  CheckInputFile(path);
+  const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     const int err = errno;

@@ -10,5 +10,6 @@ gtest_discover_tests(exo_hil_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "unit"
 # (docs/architecture.md "Bad input"). Needs no CAN.
 add_test(NAME exo_hil_tools_check
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_check.sh $<TARGET_FILE:exo_drive_emu>
-                 $<TARGET_FILE:exo_bringup> ${PROJECT_SOURCE_DIR})
+                 $<TARGET_FILE:exo_bringup> ${PROJECT_SOURCE_DIR} $<TARGET_FILE:exo_candecode>
+                 $<TARGET_FILE:exo_candiff>)
 set_tests_properties(exo_hil_tools_check PROPERTIES LABELS "unit" TIMEOUT 60)

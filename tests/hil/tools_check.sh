@@ -4,10 +4,11 @@
 # CAN, and a missing EDS, a folder or an empty file as the bus map, and a fault on a node that is
 # not emulated are refused with exit status 2 and a message naming the file, whether or not
 # --check is given (the interface named here does not exist, so a message about it means the
-# input was not checked first).
-# Usage: tools_check.sh EXO_DRIVE_EMU EXO_BRINGUP SOURCE_DIR
+# input was not checked first). exo-candecode and exo-candiff refuse a folder as their log
+# (they read it as an empty log, exit 0 and 1, before 2026-12-24).
+# Usage: tools_check.sh EXO_DRIVE_EMU EXO_BRINGUP SOURCE_DIR EXO_CANDECODE EXO_CANDIFF
 set -uo pipefail
-emu=${1:?usage}; bringup=${2:?usage}; src=${3:?usage}
+emu=${1:?usage}; bringup=${2:?usage}; src=${3:?usage}; decode=${4:?usage}; diff=${5:?usage}
 work=$(mktemp -d /tmp/exo-tools-check.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 fail=0
@@ -35,4 +36,6 @@ for tool in "$emu" "$bringup"; do
   expect 2 "empty.yaml: \(file\): is empty" "$tool" --can vcan0 --bus-map "$work/empty.yaml" --check
 done
 expect 2 "--fault: node 44 is not one of the drives emulated on vcan0" "$emu" --can vcan0 --fault 44:2310@1
+expect 2 "folder: \(file\): is a folder, expected a file" "$decode" "$work/folder"
+expect 2 "folder: \(file\): is a folder, expected a file" "$diff" "$work/folder" "$work/folder"
 exit $fail

@@ -77,7 +77,7 @@ TEST(ExoskeletonConfigTest, RepositoryConfigFitsVolunteerOne) {
 TEST(ExoskeletonConfigTest, UnknownJointNamesTheFileKeyAndJoint) {
   const std::string message =
       ConfigError("  upper_arm: {joint: EL3, length: 0.3, min: 0.27, max: 0.36}\n");
-  EXPECT_THAT(message, HasSubstr("exo_config_bad.yaml: segment_lengths.upper_arm.joint: joint "
+  EXPECT_THAT(message, HasSubstr("exo_config_bad.yaml:3: segment_lengths.upper_arm.joint: joint "
                                  "'EL3' is not in"));
   EXPECT_THAT(message, HasSubstr("(joints: "));
 }

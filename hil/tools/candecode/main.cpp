@@ -10,6 +10,7 @@
 #include "exo/hil/bus_map.hpp"
 #include "exo/hil/candump_log.hpp"
 #include "exo/hil/cia402/frame_decoder.hpp"
+#include "exo/support/input_files.hpp"
 
 namespace {
 
@@ -59,6 +60,12 @@ int main(int argc, char** argv) {
   std::istream* in = &std::cin;
   std::string source = "<stdin>";
   if (!log_path.empty() && log_path != "-") {
+    try {
+      exo::support::CheckInputFile(log_path);  // a folder reads as an empty log otherwise
+    } catch (const std::exception& e) {
+      std::cerr << "exo-candecode: " << e.what() << " (the log)\n";
+      return 2;
+    }
     file.open(log_path);
     if (!file) {
       std::cerr << "exo-candecode: " << log_path << ": cannot open the log\n";

@@ -36,7 +36,7 @@ if(EXO_BUILD_TESTS)
     --bus-map ${data}/two_drives.yaml ${data}/run_a.log ${data}/run_b_gain.log)
   exo_candiff_cli_test(corrupt 2 "exo-candiff: .*run_corrupt.log:7: "
     --bus-map ${data}/two_drives.yaml ${data}/run_a.log ${data}/run_corrupt.log)
-  exo_candiff_cli_test(missing 2 "exo-candiff: .*no_such.log: cannot open the log"
+  exo_candiff_cli_test(missing 2 "exo-candiff: .*no_such.log: \\(file\\): does not exist \\(a candump log\\)"
     --bus-map ${data}/two_drives.yaml ${data}/run_a.log ${data}/no_such.log)
   exo_candiff_cli_test(usage 2 "exo-candiff: B is required|B.* required" ${data}/run_a.log)
   exo_candiff_cli_test(help 0 "usage: exo-candiff \\[--bus-map FILE\\] A.log B.log.*0x701\\.\\.0x77F"

@@ -11,6 +11,8 @@
 #include <stdexcept>
 
 #include "exo/hil/cia402/pdo_codec.hpp"
+#include "exo/support/config_error.hpp"
+#include "exo/support/input_files.hpp"
 
 namespace exo::hil::candiff {
 namespace {
@@ -167,6 +169,11 @@ Log ReadLog(std::istream& in, const std::string& source) {
 }
 
 Log ReadLog(const std::string& path) {
+  try {
+    support::CheckInputFile(path);  // a folder reads as an empty log otherwise
+  } catch (const support::ConfigError& e) {
+    throw std::runtime_error(std::string(e.what()) + " (a candump log)");
+  }
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open the log");
   return ReadLog(in, path);

@@ -27,6 +27,11 @@ enum class EmptyFile {
 std::string ReadInputFile(const std::filesystem::path& path, std::string_view what = "content",
                           EmptyFile empty = EmptyFile::kRefuse);
 
+/// Checks that `path` is a regular file this process can read, without reading it (for inputs
+/// read as a stream, such as a long candump log).
+/// @throws ConfigError as ReadInputFile(), without the empty-file case
+void CheckInputFile(const std::filesystem::path& path);
+
 /// Checks that a file can be created or overwritten at `path` without creating it: the path is
 /// not empty and not a folder, its folder exists and is a folder this process may write to, and
 /// an existing file there is writable. `option` names where the path came from ("--log-truth",
