@@ -26,7 +26,7 @@ std::string MessageOf(F&& f) {
 }
 
 std::filesystem::path Write(const std::string& name, const std::string& text) {
-  const std::filesystem::path p = test::ScratchDir() / name;
+  std::filesystem::path p = test::ScratchDir() / name;
   std::ofstream(p, std::ios::binary) << text;
   return p;
 }

@@ -145,11 +145,11 @@ fs::path ProgramOf(const std::string& command) {
   if (first.find('/') != std::string::npos) {
     return ::access(first.c_str(), X_OK) == 0 ? fs::path(first) : fs::path();
   }
-  const char* path = std::getenv("PATH");
+  const char* path = std::getenv("PATH");  // NOLINT(concurrency-mt-unsafe): one thread here
   std::stringstream dirs(path != nullptr ? path : "/usr/bin:/bin");
   std::string dir;
   while (std::getline(dirs, dir, ':')) {
-    const fs::path candidate = fs::path(dir.empty() ? "." : dir) / first;
+    fs::path candidate = fs::path(dir.empty() ? "." : dir) / first;
     if (::access(candidate.c_str(), X_OK) == 0 && !fs::is_directory(candidate)) return candidate;
   }
   return {};
