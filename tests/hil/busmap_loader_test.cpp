@@ -79,7 +79,8 @@ TEST(BusMapTest, DefaultMapIsTheBriefsLayout) {
 }
 
 TEST(BusMapTest, ScalingFollowsCountsGearAndRatedTorque) {
-  const DriveEntry& d = DefaultBusMap().drives[0];  // 16384 counts, 1:100, 300 mN m
+  const BusMap map = DefaultBusMap();   // kept: a reference into the temporary would dangle
+  const DriveEntry& d = map.drives[0];  // 16384 counts, 1:100, 300 mN m
   EXPECT_NEAR(d.CountsToRad(16384 * 100), 2 * std::numbers::pi, 1e-12);
   EXPECT_NEAR(d.PerMilleToJointNm(1000), 30.0, 1e-12);  // 0.3 N m x 100
   EXPECT_NEAR(d.PerMilleToJointNm(-500), -15.0, 1e-12);
