@@ -70,7 +70,8 @@ TEST(RequirementsTest, DrivesReactionsReadTheirKeys) {
   EXPECT_EQ(r.max_excursion_rad, 1.0);
   EXPECT_DOUBLE_EQ(DriveWatchMs(r), 6500.0);
   // A sigkill is always the drives' to meet, with the heartbeat consumer's EMCY.
-  const Requirement& k = ParseRequirements(kGood, "req.yaml").requirements.at(1);
+  const RequirementSet good = ParseRequirements(kGood, "req.yaml");  // k refers into it
+  const Requirement& k = good.requirements.at(1);
   EXPECT_EQ(k.reaction.by, ReactionBy::kDrives);
   EXPECT_EQ(k.reaction.emcy, 0x8130);
   // The drives' keys without by: drives, and a standstill without its threshold, are refused.
