@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <new>
 #include <vector>
 
 #include "allocation_counter.hpp"
@@ -26,6 +27,21 @@ TEST(AllocationTest, CounterSeesAnAllocation) {
     EXPECT_EQ(v.size(), 3U);
     EXPECT_EQ(after - before, 1);
   }
+}
+
+TEST(AllocationTest, CounterSeesANothrowAllocationAndFreesItsMemory) {
+  // The nothrow forms are replaced too (std::stable_partition's temporary buffer uses them):
+  // under AddressSanitizer a form left out is ASan's, and our delete of it is a mismatch.
+  const long before = exo::test::AllocationCount();
+  int* p = new (std::nothrow) int(7);
+  const long after = exo::test::AllocationCount();
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(*p, 7);
+  EXPECT_EQ(after - before, 1);
+  delete p;
+  int* a = new (std::nothrow) int[3]{};
+  EXPECT_EQ(exo::test::AllocationCount() - after, 1);
+  delete[] a;
 }
 
 TEST(AllocationTest, RealTimeModelCallsDoNotAllocate) {

@@ -1,6 +1,9 @@
 // Replaces the global operator new/delete to count allocations, so tests can check that the
-// real-time calls allocate nothing. In a translation unit of its own, and noinline: GCC's
-// -Wmismatched-new-delete misfires when it inlines a replaced operator into its callers.
+// real-time calls allocate nothing. Every replaceable form, the nothrow ones included: a form
+// left out would come from the library (or from AddressSanitizer, which replaces them all) and
+// its memory would reach our delete, which frees with free(). In a translation unit of its own, and
+// noinline: GCC's -Wmismatched-new-delete misfires when it inlines a replaced operator into its
+// callers.
 #include "allocation_counter.hpp"
 
 #include <atomic>
@@ -11,12 +14,16 @@
 namespace {
 std::atomic<long> g_allocations{0};
 
-void* Allocate(std::size_t size, std::size_t align) {
+void* TryAllocate(std::size_t size, std::size_t align) noexcept {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (size == 0) size = 1;
-  void* p = align <= alignof(std::max_align_t)
-                ? std::malloc(size)
-                : std::aligned_alloc(align, (size + align - 1) / align * align);
+  return align <= alignof(std::max_align_t)
+             ? std::malloc(size)
+             : std::aligned_alloc(align, (size + align - 1) / align * align);
+}
+
+void* Allocate(std::size_t size, std::size_t align) {
+  void* p = TryAllocate(size, align);
   if (p == nullptr) throw std::bad_alloc();
   return p;
 }
@@ -34,6 +41,20 @@ long AllocationCount() noexcept { return g_allocations.load(std::memory_order_re
 [[gnu::noinline]] void* operator new[](std::size_t size, std::align_val_t align) {
   return Allocate(size, static_cast<std::size_t>(align));
 }
+[[gnu::noinline]] void* operator new(std::size_t size, const std::nothrow_t& /*tag*/) noexcept {
+  return TryAllocate(size, 0);
+}
+[[gnu::noinline]] void* operator new[](std::size_t size, const std::nothrow_t& /*tag*/) noexcept {
+  return TryAllocate(size, 0);
+}
+[[gnu::noinline]] void* operator new(std::size_t size, std::align_val_t align,
+                                     const std::nothrow_t& /*tag*/) noexcept {
+  return TryAllocate(size, static_cast<std::size_t>(align));
+}
+[[gnu::noinline]] void* operator new[](std::size_t size, std::align_val_t align,
+                                       const std::nothrow_t& /*tag*/) noexcept {
+  return TryAllocate(size, static_cast<std::size_t>(align));
+}
 [[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
 [[gnu::noinline]] void operator delete[](void* p) noexcept { std::free(p); }
 [[gnu::noinline]] void operator delete(void* p, std::size_t /*size*/) noexcept { std::free(p); }
@@ -50,5 +71,19 @@ long AllocationCount() noexcept { return g_allocations.load(std::memory_order_re
 }
 [[gnu::noinline]] void operator delete[](void* p, std::size_t /*size*/,
                                          std::align_val_t /*align*/) noexcept {
+  std::free(p);
+}
+[[gnu::noinline]] void operator delete(void* p, const std::nothrow_t& /*tag*/) noexcept {
+  std::free(p);
+}
+[[gnu::noinline]] void operator delete[](void* p, const std::nothrow_t& /*tag*/) noexcept {
+  std::free(p);
+}
+[[gnu::noinline]] void operator delete(void* p, std::align_val_t /*align*/,
+                                       const std::nothrow_t& /*tag*/) noexcept {
+  std::free(p);
+}
+[[gnu::noinline]] void operator delete[](void* p, std::align_val_t /*align*/,
+                                         const std::nothrow_t& /*tag*/) noexcept {
   std::free(p);
 }

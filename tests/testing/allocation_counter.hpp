@@ -6,7 +6,7 @@
 /// before and after the calls under test and expects no difference.
 
 namespace exo::test {
-/// Number of ordinary and aligned operator new / new[] calls since the program started (every
-/// thread; relaxed, so read it from the thread that made the calls).
+/// Number of operator new / new[] calls (ordinary, aligned, nothrow) since the program started
+/// (every thread; relaxed, so read it from the thread that made the calls).
 long AllocationCount() noexcept;
 }  // namespace exo::test
