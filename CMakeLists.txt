@@ -16,6 +16,23 @@ if(DEFINED ENV{CI})
   set(EXO_WERROR ON CACHE BOOL "" FORCE)
 endif()
 
+# Sanitizers (docs/sanitizers.md): a comma list for -fsanitize= (address,undefined or thread),
+# applied to every target of the project, compile and link; empty by default. Findings stop the
+# program (-fno-sanitize-recover=all), so a test that trips one fails. scripts/test --sanitize
+# builds such a tree in a folder of its own. Third-party libraries stay uninstrumented.
+set(EXO_SANITIZE "" CACHE STRING "Sanitizers for -fsanitize= (e.g. address,undefined or thread)")
+if(EXO_SANITIZE)
+  string(REPLACE "," ";" _exo_sanitizers "${EXO_SANITIZE}")
+  if("thread" IN_LIST _exo_sanitizers AND
+     ("address" IN_LIST _exo_sanitizers OR "leak" IN_LIST _exo_sanitizers))
+    message(FATAL_ERROR "EXO_SANITIZE=${EXO_SANITIZE}: thread cannot be combined with address "
+                        "or leak (gcc refuses it); build them in separate trees")
+  endif()
+  set(EXO_SANITIZE_FLAGS -fsanitize=${EXO_SANITIZE})
+  add_compile_options(${EXO_SANITIZE_FLAGS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(${EXO_SANITIZE_FLAGS})
+endif()
+
 # Warnings for every exohil target; applied PRIVATE through exo_target_warnings().
 function(exo_target_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
@@ -23,6 +40,12 @@ function(exo_target_warnings target)
                                            -Woverloaded-virtual)
   if(EXO_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(EXO_SANITIZE)
+    # The instrumentation makes gcc's flow analysis report uninitialised reads that cannot
+    # happen (libstdc++'s <regex> std::function moves, inlined into our code); gcc's manual warns
+    # against -Werror with sanitizers for this warning above all. The regular build keeps it.
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
   endif()
 endfunction()
 
@@ -60,6 +83,10 @@ set(EXOHIL_INSTALL_CONFIG_DIR ${CMAKE_INSTALL_DATADIR}/exohil/config)
 set(EXOHIL_INSTALL_URDF_DIR ${CMAKE_INSTALL_DATADIR}/exohil/urdf)
 foreach(lib support hil model controller sim validate)
   set_target_properties(exo_${lib} PROPERTIES EXPORT_NAME ${lib})
+  if(EXO_SANITIZE)
+    # Instrumented archives need the sanitizer runtime: a consumer of the package links it too.
+    target_link_options(exo_${lib} INTERFACE ${EXO_SANITIZE_FLAGS})
+  endif()
   install(TARGETS exo_${lib} EXPORT exohilTargets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
