@@ -5,3 +5,6 @@ target_compile_definitions(exo_hil_tests PRIVATE
   EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}" EXO_GOLDEN_DIR="${PROJECT_SOURCE_DIR}/tests/golden")
 exo_target_warnings(exo_hil_tests)
 gtest_discover_tests(exo_hil_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "unit")
+# The tests that run the code on more than one thread (the blocking SDO helpers against a slave
+# on its own thread, VirtualBus between two threads) carry the label `threads` as well.
+exo_label_threaded_tests(exo_hil_tests "^(SdoClientTest\\.BlockingHelpersWorkOverAVirtualBus|VirtualBusTest\\..*Thread.*)$")

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cstdint>
+#include <thread>
+
 namespace exo::hil {
 namespace {
 
@@ -92,6 +96,40 @@ TEST(VirtualBusTest, WaitReturnsFalseOnTimeoutAndTrueWhenAFrameArrives) {
   EXPECT_FALSE(b->Wait(std::chrono::milliseconds(1)));
   a->Send(CanFrame::Classic(0x1, {}));
   EXPECT_TRUE(b->Wait(std::chrono::milliseconds(1)));
+}
+
+// The bus is used from two threads, as a slave emulated on a thread of its own uses it: the
+// sender's frames reach the receiver blocked in Wait(), all of them, in order.
+TEST(VirtualBusTest, ChannelsOnTwoThreadsPassEveryFrameInOrder) {
+  VirtualBus bus("vbus0");
+  auto tx = bus.Open();
+  auto rx = bus.Open();
+  constexpr std::uint32_t kFrames = 2'000;  // below the receive queue's 4096
+  std::thread sender([&] {
+    for (std::uint32_t i = 0; i < kFrames; ++i) {
+      CanFrame f = CanFrame::Classic(0x100, {});
+      f.len = 4;
+      PutLe<std::uint32_t>(f.data, 0, i);
+      EXPECT_EQ(tx->Send(f), SendStatus::kOk);
+    }
+  });
+  std::uint32_t next = 0;
+  bool in_order = true;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (in_order && next < kFrames && std::chrono::steady_clock::now() < deadline) {
+    rx->Wait(std::chrono::milliseconds(10));
+    ReceivedFrame rf;
+    while (in_order && rx->Receive(rf)) {
+      in_order = GetLe<std::uint32_t>(rf.frame.data) == next;
+      if (in_order) ++next;
+    }
+  }
+  sender.join();
+  EXPECT_TRUE(in_order) << "frame " << next << " out of order";
+  EXPECT_EQ(next, kFrames);
+  EXPECT_EQ(rx->Stats().rx_frames, kFrames);
+  EXPECT_EQ(rx->Stats().rx_dropped, 0U);
+  EXPECT_EQ(tx->Stats().tx_frames, kFrames);
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 # Controller runtime suite: docs/controller.md, "Verification".
 #  - exo_controller_runtime_tests (label unit): ExoskeletonHardware against emulated drives and
 #    sensors on a VirtualBus (bring-up, refusals, scaling, missing frames, safe state), the
-#    controller configuration loader, the signal log.
+#    controller configuration loader, the signal log (its writer thread: label `threads` too).
 #  - exo_controller_cli_errors (label unit): exo-controller's own messages for bad
 #    configurations (unknown method, missing gain, negative F_max, a node listed twice, ...).
 #  - exo_controller_link (label unit): the binary links neither Bullet nor anything of exo::sim.
@@ -18,6 +18,8 @@ target_compile_definitions(exo_controller_runtime_tests PRIVATE
                            EXO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 exo_target_warnings(exo_controller_runtime_tests)
 gtest_discover_tests(exo_controller_runtime_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+# SignalLog's tests push from the test's thread while the writer thread drains: label `threads`.
+exo_label_threaded_tests(exo_controller_runtime_tests "^SignalLogTest\\.")
 
 add_test(NAME exo_controller_cli_errors
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_errors.sh
