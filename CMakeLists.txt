@@ -47,6 +47,12 @@ function(exo_target_warnings target)
     # against -Werror with sanitizers for this warning above all. The regular build keeps it.
     target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
   endif()
+  if(EXO_SANITIZE MATCHES "thread")
+    # -Wtsan: ThreadSanitizer does not model atomic_thread_fence, which Boost.Asio's scheduler
+    # uses (executor_op, inlined into SocketCanChannel). Asio is used from one thread only here,
+    # so the fence orders nothing TSan must see; the warning is about the library, not our code.
+    target_compile_options(${target} PRIVATE -Wno-tsan)
+  endif()
 endfunction()
 
 find_package(Boost 1.74 REQUIRED)
