@@ -97,9 +97,9 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
       found = &model::FindSubject(subjects, subject_);
     } catch (const std::runtime_error& e) {
       // Who asked for it: the command line or the scenario's file.
-      throw std::runtime_error(std::string(e.what()) + ", asked for by " +
-                               (options.subject != 0 ? std::string("--subject")
-                                                     : scenario_.source + ": subject"));
+      throw std::runtime_error(
+          std::string(e.what()) + ", asked for by " +
+          (options.subject != 0 ? std::string("--subject") : scenario_.source + ": subject"));
     }
     const model::Subject& subject = *found;
     arm_urdf_ = model::LoadUrdfString(model::GenerateArmUrdf(subject, subjects.settings),

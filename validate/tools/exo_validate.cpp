@@ -300,10 +300,17 @@ class Runner {
         }
       }
       if (req.master && !run.facts.master_event_stamp_us && syncs >= event_sync && ctl > 0) {
-        run.facts.master_event_stamp_us = WallUs();
-        kill(ctl, *req.master == val::MasterEvent::kSigint ? SIGINT : SIGKILL);
-        if (*req.master == val::MasterEvent::kSigkill) {
-          Reap(ctl, 10);
+        if (*req.master == val::MasterEvent::kSigint) {
+          run.facts.master_event_stamp_us = WallUs();
+          kill(ctl, SIGINT);
+        } else {
+          // The death is when the process is gone, not when the signal was sent: a cycle it
+          // was in the middle of may still put its RPDOs on the bus in between (the judge saw
+          // those as RPDOs "after the master died", now and then under User-Mode Linux).
+          kill(ctl, SIGKILL);
+          int status = 0;
+          waitpid(ctl, &status, 0);  // SIGKILL cannot be caught: returns as it is gone
+          run.facts.master_event_stamp_us = WallUs();
           controller_done = true;
           run.controller_status = "killed (SIGKILL) at SYNC " + std::to_string(syncs);
           WatchDrives(ch, watch_ms);
