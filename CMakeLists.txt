@@ -12,8 +12,25 @@ endif()
 option(EXO_BUILD_TESTS "Build the GoogleTest suites and register them with CTest" ON)
 option(EXO_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(EXO_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
-if(DEFINED ENV{CI})
+option(EXO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; docs/fuzzing.md)" OFF)
+# The warning gate is the gcc build's: clang's warnings differ (e.g. -Wshorten-64-to-32 on
+# Bullet's int-indexed arrays), so CI's -Werror is not forced on the clang fuzz build.
+if(DEFINED ENV{CI} AND NOT EXO_FUZZ)
   set(EXO_WERROR ON CACHE BOOL "" FORCE)
+endif()
+
+# Fuzzing (scripts/fuzz, build-fuzz/): every exohil target is compiled with the fuzzer's coverage
+# instrumentation and AddressSanitizer + UndefinedBehaviorSanitizer, so that the coverage the
+# fuzzer steers by reaches into the parsers and any memory error or UB aborts; the targets in
+# tests/fuzz add libFuzzer's main at link (-fsanitize=fuzzer).
+if(EXO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "EXO_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
+                        "configure with CXX=clang++ (scripts/fuzz does)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 # Warnings for every exohil target; applied PRIVATE through exo_target_warnings().
@@ -83,4 +100,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/exohilConfig.cmake
 
 if(EXO_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(EXO_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
