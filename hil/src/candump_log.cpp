@@ -9,6 +9,7 @@
 #include <cctype>
 #include <charconv>
 #include <istream>
+#include <limits>
 #include <system_error>
 
 namespace exo::hil {
@@ -229,6 +230,11 @@ std::string ParseCandumpLine(std::string_view line, CandumpRecord& out) {
   if (r1.ec != std::errc{} || r1.ptr != stamp.data() + dot || r2.ec != std::errc{} ||
       r2.ptr != stamp.data() + stamp.size() || sec < 0) {
     return "timestamp is not a number";
+  }
+  // The time is kept in microseconds: a time beyond what an int64 of them holds is refused
+  // before the arithmetic could overflow.
+  if (sec > (std::numeric_limits<std::int64_t>::max() - usec) / 1000000) {
+    return "timestamp above 9223372036854.775807 s (microseconds in 64 bits)";
   }
   out.stamp_us = sec * 1000000 + usec;
   std::string_view rest = line.substr(close + 1);

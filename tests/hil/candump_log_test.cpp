@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <sstream>
 
 #include "scratch_dir.hpp"
@@ -122,6 +123,26 @@ TEST(CandumpFormatTest, CorruptLinesGiveAReasonAndNeverACrash) {
     const std::string got = ParseCandumpLine(line, rec);
     EXPECT_NE(got.find(reason), std::string::npos) << "line '" << line << "' gave '" << got << "'";
   }
+}
+
+// Found by the candump fuzz target (tests/fuzz): seconds whose microseconds overflow an int64
+// were multiplied anyway (signed overflow, undefined behaviour).
+TEST(CandumpLogTest, RejectsTimestampBeyondInt64Microseconds) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"(170000000000000.000000) vcan0 123#11", "timestamp above 9223372036854.775807 s"},
+      {"(9223372036854.775808) vcan0 123#11", "timestamp above 9223372036854.775807 s"},
+  };
+  for (const auto& [line, reason] : cases) {
+    CandumpRecord rec;
+    const std::string got = ParseCandumpLine(line, rec);
+    EXPECT_NE(got.find(reason), std::string::npos) << "line '" << line << "' gave '" << got << "'";
+  }
+}
+
+TEST(CandumpLogTest, AcceptsTheLargestTimestampInInt64Microseconds) {
+  CandumpRecord rec;
+  EXPECT_EQ(ParseCandumpLine("(9223372036854.775807) vcan0 123#11", rec), "");
+  EXPECT_EQ(rec.stamp_us, std::numeric_limits<std::int64_t>::max());
 }
 
 TEST(CandumpLogTest, StrictReadNamesSourceAndLine) {
