@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -120,10 +121,47 @@ void ValidateJoint(const urdf::ModelInterface& model, const urdf::Joint& joint,
   }
 }
 
+/// The joints must form a tree: urdfdom (ros/urdfdom#154) accepts a link that is the child of
+/// two joints (the last one wins as its parent, both list it as a child) and with it loops, which
+/// every recursive walk over child_links (CarriesMass(), BuildKinematicTree()) would follow
+/// forever.
+void ValidateTree(const urdf::ModelInterface& model, std::string_view source) {
+  std::map<std::string, std::string> parent_joint;  // child link -> the joint whose child it is
+  for (const auto& [name, joint] : model.joints_) {
+    const auto [it, first] = parent_joint.emplace(joint->child_link_name, name);
+    if (!first) {
+      Fail(source, "link '" + joint->child_link_name + "' is the child of joints '" + it->second +
+                       "' and '" + name + "' (expected the joints to form a tree)");
+    }
+  }
+  // With one parent per link, a walk up from any link reaches the root within as many steps as
+  // there are links, unless it is in a loop.
+  for (const auto& [child, joint_name] : parent_joint) {
+    std::string link = child;
+    for (std::size_t steps = 0; parent_joint.count(link) != 0; ++steps) {
+      if (steps > model.links_.size()) {
+        Fail(source, "joint '" + joint_name + "': link '" + child +
+                         "' is its own ancestor (expected the joints to form a tree)");
+      }
+      link = model.joints_.at(parent_joint.at(link))->parent_link_name;
+    }
+  }
+}
+
+/// Drops the links' references to their children: a model with a loop holds itself through
+/// them and would never be freed.
+void BreakLoops(urdf::ModelInterface& model) {
+  for (auto& [name, link] : model.links_) {
+    link->child_links.clear();
+    link->child_joints.clear();
+  }
+}
+
 }  // namespace
 
 void ValidateUrdf(const urdf::ModelInterface& model, std::string_view source) {
   if (!model.getRoot()) Fail(source, "the URDF has no root link");
+  ValidateTree(model, source);
   for (const auto& [name, link] : model.links_) {
     if (link->inertial) ValidateInertial(*link, source);
   }
@@ -150,7 +188,12 @@ std::shared_ptr<urdf::ModelInterface> LoadUrdfString(const std::string& xml,
          "urdfdom rejected the URDF: " +
              (handler.messages().empty() ? std::string("(no message)") : handler.messages()));
   }
-  ValidateUrdf(*model, source);
+  try {
+    ValidateUrdf(*model, source);
+  } catch (const std::runtime_error&) {
+    BreakLoops(*model);
+    throw;
+  }
   return model;
 }
 

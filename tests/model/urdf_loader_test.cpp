@@ -106,6 +106,28 @@ TEST(UrdfLoaderTest, MovingLinkWithoutMassNamesTheJoint) {
   EXPECT_THAT(message, HasSubstr("child link 'b'"));
 }
 
+// Found by the urdf fuzz target (tests/fuzz): urdfdom accepts joints that form a loop, and the
+// recursive walks over the links then overflowed the stack.
+TEST(UrdfLoaderTest, JointLoopIsRejectedNamingTheLink) {
+  const std::string link_a = "<link name=\"a\">" + Inertial("1.0", kGoodInertia) + "</link>";
+  const std::string link_b = "<link name=\"b\">" + Inertial("1.0", kGoodInertia) + "</link>";
+  const std::string loop =
+      "<robot name=\"loop\"><link name=\"base\"/>" + link_a + link_b +
+      "<joint name=\"j1\" type=\"fixed\"><parent link=\"base\"/><child link=\"a\"/></joint>"
+      "<joint name=\"j2\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>"
+      "<joint name=\"j3\" type=\"fixed\"><parent link=\"b\"/><child link=\"a\"/></joint>"
+      "</robot>";
+  const std::string message = LoadError(loop);
+  EXPECT_THAT(message, HasSubstr("test.urdf: link 'a' is the child of joints 'j1' and 'j3'"));
+  // A loop that is not attached to the root: every link has one parent, yet no tree.
+  const std::string detached =
+      "<robot name=\"loop\"><link name=\"base\"/>" + link_a + link_b +
+      "<joint name=\"j2\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>"
+      "<joint name=\"j3\" type=\"fixed\"><parent link=\"b\"/><child link=\"a\"/></joint>"
+      "</robot>";
+  EXPECT_THAT(LoadError(detached), HasSubstr("is its own ancestor"));
+}
+
 TEST(UrdfLoaderTest, MalformedXmlIsReported) {
   const std::string message = LoadError("<robot name=\"t\"><link name=\"a\"></robot>");
   EXPECT_THAT(message, HasSubstr("test.urdf: urdfdom rejected the URDF"));

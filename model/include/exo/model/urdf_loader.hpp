@@ -31,6 +31,8 @@ std::shared_ptr<urdf::ModelInterface> LoadUrdfString(const std::string& xml,
 std::shared_ptr<urdf::ModelInterface> LoadUrdfFile(const std::string& path);
 
 /// Checks what urdfdom does not and dynamics needs:
+/// - the joints form a tree: every link is the child of at most one joint and none is its own
+///   ancestor (urdfdom accepts loops);
 /// - joint types are revolute, continuous or fixed (the model has no prismatic, floating or
 ///   planar joints);
 /// - movable joint axes are non-zero (they are normalised by the model builders);
