@@ -95,7 +95,7 @@ std::vector<Scenario> LoadScenarioFile(const std::string& path) {
   }
   allowed.insert(allowed.end(), specific->begin(), specific->end());
   for (const auto& item : root) {
-    const std::string key = item.first.as<std::string>();
+    const std::string key = item.first.Scalar();  // empty for a key that is not a scalar
     if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
     const bool other_task = std::find(pendulum.begin(), pendulum.end(), key) != pendulum.end() ||
                             std::find(closed.begin(), closed.end(), key) != closed.end() ||

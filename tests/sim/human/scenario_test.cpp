@@ -70,6 +70,13 @@ TEST(ScenarioTest, BadFilesNameFileLineAndKey) {
               HasSubstr("either duration_s or cycles"));
 }
 
+// Found by the scenarios fuzz target (tests/fuzz): a key that is not a scalar (YAML's "? [x, y]")
+// escaped as yaml-cpp's bad conversion, naming neither the file nor the key.
+TEST(ScenarioTest, NonScalarKeyIsAnUnknownKeyNamingFileAndLine) {
+  EXPECT_THAT(ErrorOf("name: a\ntask: punch\nduration_s: 3\n? [x, y]\n: 1\n"),
+              AllOf(HasSubstr("bad_scenario.yaml:4"), HasSubstr("unknown key")));
+}
+
 TEST(ScenarioTest, StrapOverridesPassThrough) {
   const std::string path = Write(
       "straps.yaml",
