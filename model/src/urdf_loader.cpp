@@ -121,6 +121,11 @@ void ValidateJoint(const urdf::ModelInterface& model, const urdf::Joint& joint,
   }
 }
 
+[[noreturn]] void FailNotATree(std::string_view source, const std::string& what,
+                               const std::string& rest) {
+  Fail(source, what + rest + " (expected the joints to form a tree)");
+}
+
 /// The joints must form a tree: urdfdom (ros/urdfdom#154) accepts a link that is the child of
 /// two joints (the last one wins as its parent, both list it as a child) and with it loops, which
 /// every recursive walk over child_links (CarriesMass(), BuildKinematicTree()) would follow
@@ -130,8 +135,8 @@ void ValidateTree(const urdf::ModelInterface& model, std::string_view source) {
   for (const auto& [name, joint] : model.joints_) {
     const auto [it, first] = parent_joint.emplace(joint->child_link_name, name);
     if (!first) {
-      Fail(source, "link '" + joint->child_link_name + "' is the child of joints '" + it->second +
-                       "' and '" + name + "' (expected the joints to form a tree)");
+      FailNotATree(source, "link '" + joint->child_link_name + "' is the child of joints '",
+                   it->second + "' and '" + name + "'");
     }
   }
   // With one parent per link, a walk up from any link reaches the root within as many steps as
@@ -140,8 +145,7 @@ void ValidateTree(const urdf::ModelInterface& model, std::string_view source) {
     std::string link = child;
     for (std::size_t steps = 0; parent_joint.count(link) != 0; ++steps) {
       if (steps > model.links_.size()) {
-        Fail(source, "joint '" + joint_name + "': link '" + child +
-                         "' is its own ancestor (expected the joints to form a tree)");
+        FailNotATree(source, "joint '" + joint_name + "': link '", child + "' is its own ancestor");
       }
       link = model.joints_.at(parent_joint.at(link))->parent_link_name;
     }
