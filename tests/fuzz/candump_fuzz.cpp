@@ -27,8 +27,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::string line = FormatCandumpLine(record);
     CandumpRecord back;
     const std::string reason = ParseCandumpLine(line, back);
-    if (!reason.empty()) exo::fuzz::Fail(kTarget, "own line '" + line + "' rejected: " + reason);
-    if (!(back == record)) exo::fuzz::Fail(kTarget, "line '" + line + "' reads back differently");
+    if (!reason.empty()) {
+      std::string what = "own line rejected: ";
+      what += reason;
+      what += ": ";
+      what += line;
+      exo::fuzz::Fail(kTarget, what);
+    }
+    if (!(back == record)) exo::fuzz::Fail(kTarget, "line reads back differently: " + line);
   }
   std::istringstream strict_in(text);
   try {
