@@ -199,6 +199,8 @@ void CheckNumericAttributes(const std::string& xml, std::string_view source) {
          std::string("not valid XML: ") + doc.ErrorDesc());
   }
   CheckNumbers(doc.RootElement(), source);
+}
+
 [[noreturn]] void FailNotATree(std::string_view source, const std::string& what,
                                const std::string& rest) {
   Fail(source, what + rest + " (expected the joints to form a tree)");
