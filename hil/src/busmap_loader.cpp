@@ -13,6 +13,7 @@
 #include "exo/hil/canopen/pdo.hpp"
 #include "exo/hil/cia402/objects.hpp"
 #include "exo/hil/hex_text.hpp"
+#include "exo/support/format.hpp"
 #include "exo/support/input_files.hpp"
 #include "exo/support/yaml_reader.hpp"
 
@@ -372,9 +373,16 @@ BusMap ParseBusMap(std::string_view yaml_text, const std::string& source) {
         e.eds = p.String(p.Required(d, key, "eds"), key + ".eds");
         e.counts_per_rev = static_cast<std::int32_t>(p.Unsigned(
             p.Required(d, key, "counts_per_rev"), key + ".counts_per_rev", 1, 0x7FFFFFFFU));
+        // Physical ranges (docs/protocol.md "Bus map"): the torque scaling of every drive rests
+        // on these two. No arm-exoskeleton joint has a gear above 1000:1 or a motor rated above
+        // 20 N m (the largest here: 0.3 N m); 0x6076's UNSIGNED32 would accept 4 MN m.
         e.gear_ratio = p.Positive(p.Required(d, key, "gear_ratio"), key + ".gear_ratio");
+        if (e.gear_ratio > 1000.0) {
+          p.Fail(d["gear_ratio"], key + ".gear_ratio",
+                 "expected a gear ratio in (0, 1000], got " + support::FormatNumber(e.gear_ratio));
+        }
         e.rated_torque_mnm = static_cast<std::uint32_t>(p.Unsigned(
-            p.Required(d, key, "rated_torque_mnm"), key + ".rated_torque_mnm", 1, 0xFFFFFFFFU));
+            p.Required(d, key, "rated_torque_mnm"), key + ".rated_torque_mnm", 1, 20'000));
         e.pdos = d["pdos"] ? p.Pdos(d["pdos"], key + ".pdos") : common;
         lines.drives.push_back(At(d, key).line);
         m.drives.push_back(e);

@@ -119,6 +119,9 @@ expect "safety value with its line" \
   "re:controller.yaml:[0-9]+: safety.torque_rate_limit_nm_per_s: 1e\+09: expected a value in"
 expect "negative rated torque" "$(variant r4 bus_map '/joint: SC1/s/rated_torque_mnm: 300/rated_torque_mnm: -300/')" \
   "re:bus_map.yaml:[0-9]+: drives\[0\].rated_torque_mnm: value -300 out of range"
+expect "a rated torque beyond its physical range" \
+  "$(variant r6 bus_map '/joint: SC1/s/rated_torque_mnm: 300/rated_torque_mnm: 3000000/')" \
+  "re:bus_map.yaml:[0-9]+: drives\[0\].rated_torque_mnm: value 3000000 out of range \[1, 20000\]"
 expect "a missing EDS before the interface" \
   "$(variant r5 bus_map '/joint: SC1/s#eds: [^,]*,#eds: no_such.eds,#')" "no_such.eds: does not exist"
 expect "an unwritable --log before the interface" "$work/good.yaml" \
