@@ -8,6 +8,7 @@
 #include <fstream>
 #include <string>
 
+#include "config_error_message.hpp"
 #include "exo/support/config_error.hpp"
 #include "exo/support/yaml_reader.hpp"
 #include "scratch_dir.hpp"
@@ -15,15 +16,7 @@
 namespace exo::support {
 namespace {
 
-template <typename F>
-std::string MessageOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::MessageOf;
 
 std::filesystem::path Write(const std::string& name, const std::string& text) {
   std::filesystem::path p = test::ScratchDir() / name;

@@ -10,21 +10,13 @@
 #include <limits>
 #include <string>
 
+#include "config_error_message.hpp"
 #include "exo/support/format.hpp"
 
 namespace exo::support {
 namespace {
 
-/// The message of the ConfigError that `f` throws ("" when it throws none).
-template <typename F>
-std::string MessageOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::MessageOf;
 
 YamlReader Read(const std::string& text) { return YamlReader::FromText(text, "test.yaml", "/cfg"); }
 
