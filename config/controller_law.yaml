@@ -41,6 +41,10 @@ fcm:                         # full-arm coordination with intention distinction 
   lambda_wrist: 1.0          # lambda_c^w [-]
   gain: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]   # on tau_FCM [N m per N m]
 
+bas_fcm:                     # bas+fcm: both strategies, with gains of their own (tuned together)
+  bas_gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]   # on J^T F_a [N m per N m]
+  fcm_gain: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]   # on tau_FCM [N m per N m]
+
 vmc:                         # virtual-mass admittance
   virtual_inertia: [0.5, 0.5, 0.5, 0.5, 0.1, 0.1, 0.01, 0.01, 0.01]   # I_v [kg m^2]
   virtual_damping: [2.0, 2.0, 2.0, 2.0, 0.5, 0.5, 0.05, 0.05, 0.05]   # D_v [N m s/rad]

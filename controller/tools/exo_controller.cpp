@@ -26,7 +26,7 @@ namespace cli = exo::cli;
 constexpr cli::ToolText kText{
     .name = "exo-controller",
     .synopsis = R"(exo-controller [--config FILE] [--can IFACE[,IFACE...]] [--method M]
-                      [--duration S | --cycles N] [--log FILE] [--log-bus FILE]
+                      [--law FILE] [--duration S | --cycles N] [--log FILE] [--log-bus FILE]
                       [--lock-step | --real-time]
                       [--heartbeat-timeout-ms N] [--rpdo-timeout-ms N] [--frame-timeout-ms N]
                       [--sdo-timeout-ms N] [--allow-fault-reset] [--passive] [--check])",
@@ -58,6 +58,7 @@ struct Options {
   std::uint64_t cycles = 0;
   std::filesystem::path log;
   std::filesystem::path bus_log;
+  std::filesystem::path law;
   int pacing = -1;  // -1 config, 0 lock-step, 1 real-time
   int heartbeat_timeout_ms = -1;
   int rpdo_timeout_ms = -1;
@@ -78,6 +79,10 @@ void AddOptions(CLI::App& app, Options& o) {
   app.add_option("--method", o.method,
                  "ff | vmc | bas | fcm | bas+fcm; default: the configuration's method")
       ->type_name("M");
+  app.add_option("--law", o.law,
+                 "the control law's gains (docs/control-law.md); default: the configuration's\n"
+                 "law_config (scripts/tune-gains runs the law with its trial gains this way)")
+      ->type_name("FILE");
   CLI::Option* duration =
       app.add_option("--duration", o.duration_s,
                      "stop after S seconds of cycles (cycles x period); default: until a signal")
@@ -141,6 +146,7 @@ int main(int argc, char** argv) {
     AddOptions(*app, opt);
     if (const std::optional<int> status = cli::Parse(*app, argc, argv)) return *status;
     config = ctl::LoadControllerConfig(opt.config);
+    if (!opt.law.empty()) config.law_config = opt.law;
     if (!opt.method.empty()) config.method = ctl::ParseMethod(opt.method, "--method");
     if (opt.pacing == 0) config.pacing = ctl::Pacing::kLockStep;
     if (opt.pacing == 1) config.pacing = ctl::Pacing::kRealTime;

@@ -3,6 +3,10 @@
 add_test(NAME BenchMetricsTest
          COMMAND ${EXO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/metrics_test.py $<TARGET_FILE:exo-kinematics>)
 set_tests_properties(BenchMetricsTest PROPERTIES LABELS "unit" TIMEOUT 60)
+# scripts/tune-gains' procedure on known answers (label unit) and the committed gains against it
+# on the real binaries (label vcan: exo_tuning_check_vcan).
+add_test(NAME TuningProcedureTest COMMAND ${EXO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tuning_test.py)
+set_tests_properties(TuningProcedureTest PROPERTIES LABELS "unit" TIMEOUT 60)
 
 include(${PROJECT_SOURCE_DIR}/tests/vcan/VcanTest.cmake)
 exo_add_vcan_test(NAME exo_bench_quick_vcan

@@ -3,7 +3,7 @@
 # --inside: elbow_flexion@1.5, --seed 7, 400 cycles, the default bas+fcm law), run twice with the
 # same seed, give candump logs that exo-candiff finds byte-identical from the first cycle in
 # which every drive is Operation enabled (exit 0), whatever the wall-clock timing of the
-# bring-up; a third run with one control-law gain changed (bas.gain of EL2, 0.2 -> 0.4, in a
+# bring-up; a third run with one control-law gain changed (bas_fcm.bas_gain of EL2 doubled, in a
 # copy of config/controller_law.yaml) is found divergent (exit 1) with a first divergent cycle.
 # The second run has another wall-clock timing on purpose: exo-controller starts 1 s later
 # (a wrapper sleeps before it) and a busy loop competes for the CPU throughout.
@@ -20,12 +20,13 @@ trap '[ -n "$hog" ] && kill "$hog" 2>/dev/null; rm -rf "$work"' EXIT
 fail=0
 t0=$(date +%s)
 
-# The altered law: the bas section's gain line with EL2's entry (the sixth) doubled.
+# The altered law: bas+fcm's BAS gain line (bas_fcm.bas_gain) with EL2's entry (the sixth)
+# doubled, whatever the tuned values are.
 mkdir -p "$work/gain"
 sed -e "s|^bus_map: can/bus_map.yaml|bus_map: $src/config/can/bus_map.yaml|" \
     -e "s|^exoskeleton: exoskeleton.yaml|exoskeleton: $src/config/exoskeleton.yaml|" \
     "$src/config/controller.yaml" > "$work/gain/controller.yaml"
-sed -e '/^bas:/,/^fcm:/ s|^  gain: \[0.2, 0.2, 0.2, 0.2, 0.2, 0.2, |  gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.4, |' \
+perl -pe 'if (/^bas_fcm:/ .. /^vmc:/) { s/^(  bas_gain: \[(?:[^,]+, ){5})([^,]+)/$1 . ($2 * 2)/e }' \
     "$src/config/controller_law.yaml" > "$work/gain/controller_law.yaml"
 changed=$(diff "$src/config/controller_law.yaml" "$work/gain/controller_law.yaml" | grep -c '^>')
 if [ "$changed" != 1 ]; then

@@ -10,8 +10,8 @@
 # the recording, finds as many cycles from the first enabled one in both and no differing frame
 # of the controller's (SYNC, RPDOs, SDO requests, sensor commands) in any: the same inputs give
 # the same RPDOs, and the whole log identical (exit 0). Then the same replay to a controller
-# whose law has one gain changed (bas.gain of
-# EL2 0.2 -> 0.4): the replay reports master frames that differ from the recording (exit 1) and
+# whose law has one gain changed (bas_fcm.bas_gain of
+# EL2 doubled): the replay reports master frames that differ from the recording (exit 1) and
 # exo-candiff a first divergent cycle (exit 1), so the comparison above can fail.
 # Runs inside scripts/vcan-run (label vcan).
 # Usage: replay_controller_vcan.sh EXO_SIM EXO_CONTROLLER EXO_CANDECODE EXO_CANDIFF SOURCE_DIR
@@ -98,7 +98,7 @@ mkdir -p "$work/gain"
 sed -e "s|^bus_map: can/bus_map.yaml|bus_map: $src/config/can/bus_map.yaml|" \
     -e "s|^exoskeleton: exoskeleton.yaml|exoskeleton: $src/config/exoskeleton.yaml|" \
     config/controller.yaml > "$work/gain/controller.yaml"
-sed -e '/^bas:/,/^fcm:/ s|^  gain: \[0.2, 0.2, 0.2, 0.2, 0.2, 0.2, |  gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.4, |' \
+perl -pe 'if (/^bas_fcm:/ .. /^vmc:/) { s/^(  bas_gain: \[(?:[^,]+, ){5})([^,]+)/$1 . ($2 * 2)/e }' \
     config/controller_law.yaml > "$work/gain/controller_law.yaml"
 [ "$(diff config/controller_law.yaml "$work/gain/controller_law.yaml" | grep -c '^>')" = 1 ] ||
   { echo "FAIL: the altered law is not one line changed"; exit 1; }

@@ -228,6 +228,8 @@ void Validate(const ControlLawConfig& config, const YamlReader* file) {
   c.Positive(config.fcm.lambda_elbow, kMaxLambda, "fcm.lambda_elbow", "");
   c.Positive(config.fcm.lambda_wrist, kMaxLambda, "fcm.lambda_wrist", "");
   c.Joints(config.fcm.gain, kMaxFcmGain, "fcm.gain", " N m per N m", false);
+  c.Joints(config.bas_fcm.bas_gain, kMaxBasGain, "bas_fcm.bas_gain", " N m per N m", false);
+  c.Joints(config.bas_fcm.fcm_gain, kMaxFcmGain, "bas_fcm.fcm_gain", " N m per N m", false);
   c.Joints(config.vmc.virtual_inertia, kMaxVirtualInertia, "vmc.virtual_inertia", " kg m^2", true);
   c.Joints(config.vmc.virtual_damping, kMaxVirtualDamping, "vmc.virtual_damping", " N m s/rad",
            false);
@@ -244,8 +246,9 @@ ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
   const LawReader r(yaml);
   const YAML::Node& root = yaml.root();
   if (!root.IsMap()) r.Fail(root, "(file)", "expected a mapping");
-  yaml.CheckKeys(root, "",
-                 {"classification", "feedforward", "friction", "ff", "bas", "fcm", "vmc"});
+  yaml.CheckKeys(
+      root, "",
+      {"classification", "feedforward", "friction", "ff", "bas", "fcm", "bas_fcm", "vmc"});
   const std::string source = path.string();
   ControlLawConfig config;
   config.source = source;
@@ -295,6 +298,10 @@ ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
   config.fcm.lambda_elbow = r.Number(fcm, "lambda_elbow", "fcm.lambda_elbow", "lambda_c^e > 0");
   config.fcm.lambda_wrist = r.Number(fcm, "lambda_wrist", "fcm.lambda_wrist", "lambda_c^w > 0");
   config.fcm.gain = r.Joints(fcm, "gain", "fcm.gain", "N m per N m");
+
+  const YAML::Node both = r.Map(root, "bas_fcm", "bas_fcm", {"bas_gain", "fcm_gain"});
+  config.bas_fcm.bas_gain = r.Joints(both, "bas_gain", "bas_fcm.bas_gain", "N m per N m");
+  config.bas_fcm.fcm_gain = r.Joints(both, "fcm_gain", "bas_fcm.fcm_gain", "N m per N m");
 
   const YAML::Node vmc = r.Map(
       root, "vmc", "vmc", {"virtual_inertia", "virtual_damping", "tracking_gain", "max_velocity"});

@@ -139,14 +139,28 @@ class VirtualMassLaw final : public LawBase {
   JointVector qd_virtual_ = JointVector::Zero();
 };
 
+/// BAS's configuration for `method`: bas+fcm runs it with its own gain (bas_fcm.bas_gain).
+BasConfig BasFor(Method method, const ControlLawConfig& config) {
+  BasConfig bas = config.bas;
+  if (method == Method::kBasFcm) bas.gain = config.bas_fcm.bas_gain;
+  return bas;
+}
+
+/// FCM's configuration for `method`: bas+fcm runs it with its own gain (bas_fcm.fcm_gain).
+FcmConfig FcmFor(Method method, const ControlLawConfig& config) {
+  FcmConfig fcm = config.fcm;
+  if (method == Method::kBasFcm) fcm.gain = config.bas_fcm.fcm_gain;
+  return fcm;
+}
+
 /// "bas", "fcm", "bas+fcm": classification, then Strategy 1 and/or Strategy 2.
 class InteractionLaw final : public LawBase {
  public:
   InteractionLaw(Method method, const ControlLawConfig& config, const model::Model<kJoints>& model)
       : LawBase(method, config, model),
         classifier_(config.classifier.redundant_gain),
-        bas_(model, config.bas),
-        fcm_(model, config.fcm),
+        bas_(model, BasFor(method, config)),
+        fcm_(model, FcmFor(method, config)),
         use_bas_(method == Method::kBas || method == Method::kBasFcm),
         use_fcm_(method == Method::kFcm || method == Method::kBasFcm) {}
   void Reset(const ControlInput& /*input*/) noexcept override {}

@@ -209,6 +209,8 @@ ControlLawConfig ScaledGains(ControlLawConfig config, double factor) {
   config.ff.gain *= factor;
   config.bas.gain *= factor;
   config.fcm.gain *= factor;
+  config.bas_fcm.bas_gain *= factor;
+  config.bas_fcm.fcm_gain *= factor;
   config.vmc.tracking_gain *= factor;
   return config;
 }
@@ -235,12 +237,13 @@ INSTANTIATE_TEST_SUITE_P(AllMethods, ClosedLoopTest,
                          MethodName);
 
 TEST(ClosedLoopHarnessTest, DetectsTheDelayInstabilityOfAHighForceGain) {
-  // BAS + FCM with both gains at the largest value the loader accepts for each (bas.gain 0.6,
-  // fcm.gain 0.3) must fail the settle criterion: proof that the harness sees the instability
-  // the default gains avoid, and that the per-key ranges do not bound a combination.
+  // BAS + FCM with both gains at the largest value the loader accepts for each
+  // (bas_fcm.bas_gain 0.6, bas_fcm.fcm_gain 0.3) must fail the settle criterion: proof that the
+  // harness sees the instability the default gains avoid, and that the per-key ranges do not
+  // bound a combination.
   ControlLawConfig config = test::DefaultConfig();
-  config.bas.gain.setConstant(0.6);
-  config.fcm.gain.setConstant(0.3);
+  config.bas_fcm.bas_gain.setConstant(0.6);
+  config.bas_fcm.fcm_gain.setConstant(0.3);
   const LoopResult r = RunLoop(Method::kBasFcm, config, 3.0, 0.01);
   EXPECT_FALSE(Settled(r));
 }

@@ -94,8 +94,12 @@ TEST(ControlLawTest, EveryMethodWritesEveryFieldAndSendsFeedForwardPlusFeedback)
   }
 }
 
-TEST(ControlLawTest, BasFcmIsTheSumOfTheStrategiesComputedSeparately) {
-  const ControlLawConfig& config = test::DefaultConfig();
+TEST(ControlLawTest, BasFcmIsTheSumOfTheStrategiesComputedSeparatelyWithItsOwnGains) {
+  // bas+fcm's own gains (bas_fcm.*), made unlike bas.gain and fcm.gain so that a law that took
+  // the single strategies' gains would differ.
+  ControlLawConfig config = test::DefaultConfig();
+  config.bas_fcm.bas_gain = 0.5 * config.bas.gain;
+  config.bas_fcm.fcm_gain = 1.5 * config.fcm.gain;
   const model::Model<kJoints>& model = test::Exoskeleton();
   const ControlInput in = SampleInput();
   auto law = MakeControlLaw(Method::kBasFcm, config, model);
@@ -105,10 +109,14 @@ TEST(ControlLawTest, BasFcmIsTheSumOfTheStrategiesComputedSeparately) {
   ForwardKinematics(model, data, in.q);
   ClassifiedForces classified;
   ForceClassifier(config.classifier.redundant_gain).Classify(in.wrench, classified);
+  BasConfig bas_config = config.bas;
+  bas_config.gain = config.bas_fcm.bas_gain;
+  FcmConfig fcm_config = config.fcm;
+  fcm_config.gain = config.bas_fcm.fcm_gain;
   BasResult bas;
-  BindingAlignment(model, config.bas).Compute(data, classified, bas);
+  BindingAlignment(model, bas_config).Compute(data, classified, bas);
   FcmResult fcm;
-  CoordinationMechanism(model, config.fcm).Compute(data, classified, fcm);
+  CoordinationMechanism(model, fcm_config).Compute(data, classified, fcm);
   // Same arithmetic on the same kinematics (ComputeDynamics' FK equals ForwardKinematics').
   EXPECT_LT((t.tau_bas - bas.tau).cwiseAbs().maxCoeff(), 1e-14);
   EXPECT_LT((t.tau_fcm - fcm.tau).cwiseAbs().maxCoeff(), 1e-14);

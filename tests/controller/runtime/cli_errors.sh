@@ -96,6 +96,13 @@ expect "bad signals value" "$(variant s1 good 's/^  ft_cutoff_hz: 10.0/  ft_cuto
 expect "bad safety value" "$(variant s2 good 's/^  max_missed_cycles: 2/  max_missed_cycles: -1/')" \
   "safety.max_missed_cycles"
 expect "missing configuration file" "$work/none.yaml" "none.yaml: (file): does not exist"
+# --law FILE replaces the configuration's law_config (scripts/tune-gains): the file given is the
+# one loaded and checked, not the configuration's.
+expect "--law names a missing file" "$work/good.yaml" "no-such-law.yaml: (file): does not exist" \
+  -- --law "$work/no-such-law.yaml"
+lawbad=$(variant l1 law 's/^  gain: \[0.3, 0.3,/  gain: [0.9, 0.3,/')
+expect "--law's file is the one checked" "$work/good.yaml" "re:l1/law.yaml:[0-9]+: ff.gain" \
+  -- --law "$(dirname "$lawbad")/law.yaml"
 
 # --- issue 15: bad input refused before anything starts ---
 rc=0

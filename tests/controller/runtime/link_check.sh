@@ -26,11 +26,16 @@ found=$(sim_symbols "$bin")
 if [ -n "$found" ]; then echo "FAIL: exo-controller contains exo::sim or Bullet symbols:"; echo "$found"; fail=1; fi
 
 # Compilation units: every object linked in names its source file in DW_AT_name (depth 1 = the
-# compile-unit DIEs only).
+# compile-unit DIEs only), relative to DW_AT_comp_dir where the compiler was given a relative
+# path (ccache with base_dir set does that): resolved against it.
 readelf --debug-dump=info --dwarf-depth=1 "$bin" > "$work/cus.txt" 2>/dev/null || true
 if grep -q DW_TAG_compile_unit "$work/cus.txt"; then
-  awk '/DW_TAG_compile_unit/ {cu = 1; next} cu && /DW_AT_name/ {print $NF; cu = 0}' "$work/cus.txt" \
-    > "$work/cu_names.txt"
+  awk '/DW_TAG_compile_unit/ {if (cu && name != "") print dir "\t" name; cu = 1; name = ""; dir = ""; next}
+       cu && /DW_AT_name/ {name = $NF} cu && /DW_AT_comp_dir/ {dir = $NF}
+       END {if (cu && name != "") print dir "\t" name}' "$work/cus.txt" |
+    while IFS=$'\t' read -r dir name; do
+      case $name in /*) echo "$name" ;; *) realpath -m "$dir/$name" ;; esac
+    done > "$work/cu_names.txt"
   cus=$(grep -E "^$src/sim/|/sim/(src|tools|include)/" "$work/cu_names.txt" || true)
   if [ -n "$cus" ]; then echo "FAIL: objects from sim/ are linked in:"; echo "$cus"; fail=1; fi
   ncu=$(grep -c "^$src/" "$work/cu_names.txt" || true)

@@ -63,6 +63,14 @@ struct FcmConfig {
   JointVector gain = JointVector::Zero();  ///< on tau_FCM per joint [N m per N m], >= 0
 };
 
+/// "bas+fcm": both strategies at once, each with a gain of its own for this method (so that bas,
+/// fcm and bas+fcm are each tuned on their own by the one procedure of scripts/tune-gains,
+/// docs/control-law.md "Tuning"); F_max, thresholds and F_mc_c are the strategies' own.
+struct CombinedGainsConfig {
+  JointVector bas_gain = JointVector::Zero();  ///< BAS's gain on J^T F_a [N m per N m], >= 0
+  JointVector fcm_gain = JointVector::Zero();  ///< FCM's gain on tau_FCM [N m per N m], >= 0
+};
+
 /// The paper's FF baseline: decoupled J^T F at each cuff (UA -> SC1..SH2, FA -> EL1..EL2,
 /// HA -> WR1..WR3), full wrench.
 struct DecoupledConfig {
@@ -86,6 +94,7 @@ struct ControlLawConfig {
   DecoupledConfig ff;
   BasConfig bas;
   FcmConfig fcm;
+  CombinedGainsConfig bas_fcm;
   VmcConfig vmc;
 };
 

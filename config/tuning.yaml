@@ -1,0 +1,55 @@
+# One procedure for every method's force-feedback gains (issue 17 item 1; scripts/tune-gains,
+# docs/control-law.md "Tuning: one procedure for every method"). For each method and each joint
+# group (`groups:`) one scalar k multiplies the method's feedback gains (`methods:`) on the
+# group's joints, the other groups' feedback off; on the strapped simulated person (the real
+# exo-sim and exo-controller in lock-step over vcan: the 10 Hz filter, the one-cycle delay, the
+# soft shoulder, the trial's donning) k is raised until the loop is unstable on any of `tasks:`,
+# the boundary found by bisection, and the tuned gain is k_c / margin for every group of every
+# method alike; the groups' tuned gains together must be stable.
+
+margin: 2.0          # gain margin [-]: tuned k = critical k / margin (6 dB, for every method)
+resolution: 0.05     # bisection stops when (unstable k - stable k) <= resolution x unstable k [-]
+start: 0.1           # first k tried; doubled until a run is unstable [-]
+max_k: 12.8          # largest k tried; a method still stable there is reported as such [-]
+
+# A run is unstable when the supervisor trips (exit 3), or when the strap force oscillates: the
+# RMS of any cuff's true strap force (exo-sim's strap_<S>_fx..fz, the norm) above the band of the
+# person's own motion (the residual of a centred moving average over `smoothing_s`: a 0.2 s
+# window passes little below 2.5 Hz, the tasks and the motor noise are below 1.5 Hz and 5 Hz)
+# is above max(oscillation_ratio x the same run's at k = 0, oscillation_floor_n).
+instability:
+  smoothing_s: 0.2
+  oscillation_ratio: 3.0
+  oscillation_floor_n: 1.0
+
+# The tasks of the experiments the gains serve: target-oriented (the slider lap, flexibility and
+# fatigue) and joint-oriented (a pendulum motion of adaptability) at their speeds, each with the
+# subject and trial of its row. Seconds: the task's first seconds run (after hold and lead-in).
+tasks:
+  - {scenario: slider_track, subject: 1, trial: 1, seconds: 8}
+  - {scenario: elbow_flexion@1.5, subject: 1, trial: 1, seconds: 5}
+
+# The joints that share one k. A uniform k on all nine joints is limited by the light wrist (its
+# velocity limit tripped first in every unstable run of a uniform search, 2026-12-24), which
+# would hold the shoulder and elbow, where the paper's major forces are, far below their own
+# limits.
+groups:
+  shoulder: [SC1, SC2, SH1, SH2]
+  elbow: [EL1, EL2]
+  wrist: [WR1, WR2, WR3]
+
+# k multiplies `reference` (per joint, chain order) into each listed key of
+# config/controller_law.yaml; the tuned value is written back there by `scripts/tune-gains
+# --write`. bas+fcm has gains of its own (bas_fcm:), both scaled by the one k.
+methods:
+  ff:
+    ff.gain: [1, 1, 1, 1, 1, 1, 1, 1, 1]
+  bas:
+    bas.gain: [1, 1, 1, 1, 1, 1, 1, 1, 1]
+  fcm:
+    fcm.gain: [1, 1, 1, 1, 1, 1, 1, 1, 1]
+  bas+fcm:
+    bas_fcm.bas_gain: [1, 1, 1, 1, 1, 1, 1, 1, 1]
+    bas_fcm.fcm_gain: [1, 1, 1, 1, 1, 1, 1, 1, 1]
+  vmc:
+    vmc.tracking_gain: [3.0, 3.0, 3.0, 3.0, 0.6, 0.6, 0.06, 0.03, 0.03]

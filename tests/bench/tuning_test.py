@@ -1,0 +1,155 @@
+"""scripts/tune-gains' procedure (scripts/exobench/tuning.py) on inputs whose answers are known:
+the law file edited as text (only the tuned lines change, comments stay), the committed k read
+back, the search's bracket around a known boundary, the oscillation measure against the
+analytic response of a centred moving average, and the verdicts."""
+
+import math
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
+
+from exobench import tuning  # noqa: E402
+
+LAW = ROOT / "config/controller_law.yaml"
+SETTINGS = ROOT / "config/tuning.yaml"
+PERIOD = 0.0125
+
+
+def write_truth(path, strap):
+    """A ground truth with task time 0, T, 2T, ... and strap forces strap(cuff, i) on fx."""
+    cols = [f"strap_{c}_{a}" for c in tuning.CUFFS for a in ("fx", "fy", "fz")]
+    lines = ["# exo-sim ground truth (test)", ",".join(["sync", "task_t_s", *cols])]
+    for i in range(400):
+        vals = []
+        for c in tuning.CUFFS:
+            vals += [strap(c, i), 0.0, 0.0]
+        lines.append(",".join([str(i + 1), repr(i * PERIOD), *map(repr, vals)]))
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+class TuningLawFileTest(unittest.TestCase):
+    def test_only_the_tuned_lines_change_and_read_back(self):
+        text = LAW.read_text()
+        new = tuning.set_law_lists(text, {"ff.gain": [0.45] * 9,
+                                          "bas_fcm.fcm_gain": [0.125] * 9}, str(LAW))
+        old_lines, new_lines = text.splitlines(), new.splitlines()
+        self.assertEqual(len(old_lines), len(new_lines))
+        changed = [i for i, (a, b) in enumerate(zip(old_lines, new_lines)) if a != b]
+        self.assertEqual(len(changed), 2)
+        for i in changed:  # the comment stays on the line
+            self.assertEqual(old_lines[i].split("#", 1)[1], new_lines[i].split("#", 1)[1])
+        self.assertEqual(tuning.read_law_list(new, "ff.gain", "x"), [0.45] * 9)
+        self.assertEqual(tuning.read_law_list(new, "bas_fcm.fcm_gain", "x"), [0.125] * 9)
+        # fcm.gain (another section's key of the same name) is untouched
+        self.assertEqual(tuning.read_law_list(new, "fcm.gain", "x"),
+                         tuning.read_law_list(text, "fcm.gain", "x"))
+
+    def test_unknown_key_names_the_file_and_key(self):
+        with self.assertRaisesRegex(tuning.TuningError, r"law\.yaml: ff\.gian: no such list"):
+            tuning.set_law_lists(LAW.read_text(), {"ff.gian": [1] * 9}, "law.yaml")
+
+    def test_committed_k_is_the_common_ratio_or_refused(self):
+        s = tuning.load_settings(SETTINGS)
+        ks = {"shoulder": 0.37, "elbow": 0.5, "wrist": 0.125}
+        values = tuning.law_values(s, "bas+fcm", ks)
+        self.assertEqual(values["bas_fcm.bas_gain"], [0.37] * 4 + [0.5] * 2 + [0.125] * 3)
+        text = tuning.set_law_lists(LAW.read_text(), values, str(LAW))
+        got = tuning.committed_k(s, "bas+fcm", text, "x")
+        for g, k in ks.items():
+            self.assertAlmostEqual(got[g], k, places=9)
+        # one elbow joint off the group's k
+        bad = tuning.set_law_lists(text, {"bas_fcm.fcm_gain": [0.37] * 4 + [0.5, 0.4] +
+                                          [0.125] * 3}, str(LAW))
+        with self.assertRaisesRegex(tuning.TuningError, "elbow gains are not one k"):
+            tuning.committed_k(s, "bas+fcm", bad, "x")
+
+
+class TuningSettingsTest(unittest.TestCase):
+    def test_repository_file_loads(self):
+        s = tuning.load_settings(SETTINGS)
+        self.assertEqual(set(s.methods), {"ff", "vmc", "bas", "fcm", "bas+fcm"})
+        self.assertGreaterEqual(s.margin, 1.0)
+        # every key the procedure writes is a list of the repository's law file
+        for m in s.methods:
+            tuning.set_law_lists(LAW.read_text(),
+                                 tuning.law_values(s, m, {g: 1.0 for g in s.groups}), str(LAW))
+
+    def test_bad_values_name_the_key(self):
+        with tempfile.TemporaryDirectory() as d:
+            p = Path(d) / "t.yaml"
+            p.write_text(SETTINGS.read_text().replace("margin: 2.0", "margin: 0.5"))
+            with self.assertRaisesRegex(tuning.TuningError, r"t\.yaml: margin: expected a value"):
+                tuning.load_settings(p)
+            p.write_text(SETTINGS.read_text().replace("resolution:", "resolutoin:"))
+            with self.assertRaisesRegex(tuning.TuningError, "resolutoin: unknown key"):
+                tuning.load_settings(p)
+            p.write_text(SETTINGS.read_text().replace("wrist: [WR1, WR2, WR3]", "wrist: [WR1, WR2]"))
+            with self.assertRaisesRegex(tuning.TuningError, "every joint in exactly one group"):
+                tuning.load_settings(p)
+
+
+class TuningSearchTest(unittest.TestCase):
+    def test_bracket_holds_the_boundary_within_the_resolution(self):
+        s = tuning.load_settings(SETTINGS)
+        for boundary in (0.07, 0.37, 1.37, 5.0):
+            lo, hi, tried = tuning.bisect(s, lambda k, b=boundary: k < b)
+            self.assertLess(lo, boundary)
+            self.assertGreaterEqual(hi, boundary)
+            self.assertLessEqual(hi - lo, s.resolution * hi + 1e-12)
+            kc = tuning.critical(lo, hi)
+            self.assertLess(abs(kc - boundary) / boundary, s.resolution)
+            self.assertLess(len(tried), 20)
+
+    def test_stable_everywhere_reports_no_boundary(self):
+        s = tuning.load_settings(SETTINGS)
+        lo, hi, _ = tuning.bisect(s, lambda k: True)
+        self.assertIsNone(hi)
+        self.assertLessEqual(lo, s.max_k)
+
+
+class TuningOscillationTest(unittest.TestCase):
+    def test_slow_motion_passes_and_an_oscillation_is_measured(self):
+        # A 0.5 Hz, 10 N swing: the centred moving average of 17 samples (0.2125 s) has the gain
+        # sin(pi f N T) / (N sin(pi f T)) = 0.9815 there, so the residual is 0.185 N in amplitude,
+        # 0.130 N RMS. A 1 N, 10 Hz oscillation on top: the window holds 2.1 of its periods,
+        # gain sin(pi 10 0.2125) / (17 sin(pi 10 0.0125)) = 0.0589: residual RMS
+        # 0.941 / sqrt(2) = 0.665 N, with the slow part's 0.130 N in quadrature 0.678 N.
+        # Tolerance 0.01 N: the 8 samples lost at each end of the 4.9 s window.
+        s = tuning.load_settings(SETTINGS)
+        with tempfile.TemporaryDirectory() as d:
+            p = Path(d) / "truth.csv"
+            write_truth(p, lambda c, i: 20 + 10 * math.sin(2 * math.pi * 0.5 * i * PERIOD))
+            slow = tuning.oscillation(p, 4.9, PERIOD, s.smoothing_s)
+            write_truth(p, lambda c, i: 20 + 10 * math.sin(2 * math.pi * 0.5 * i * PERIOD) +
+                        (math.sin(2 * math.pi * 10 * i * PERIOD) if c == "FA" else 0.0))
+            fast = tuning.oscillation(p, 4.9, PERIOD, s.smoothing_s)
+        for c in tuning.CUFFS:
+            self.assertAlmostEqual(slow[c], 0.130, delta=0.01)
+        self.assertAlmostEqual(fast["FA"], 0.678, delta=0.01)
+        self.assertAlmostEqual(fast["UA"], slow["UA"], places=12)
+        self.assertAlmostEqual(slow["max_n"], 30.0, delta=0.01)
+
+    def test_verdicts(self):
+        s = tuning.load_settings(SETTINGS)
+        base = {"UA": 0.2, "FA": 0.5, "HA": 0.1}
+        calm = {"UA": 0.3, "FA": 1.4, "HA": 0.2, "max_n": 10}
+        self.assertTrue(tuning.judge(s, True, "", calm, base).stable)
+        shaky = dict(calm, FA=1.6)  # above 3 x 0.5 N
+        v = tuning.judge(s, True, "", shaky, base)
+        self.assertFalse(v.stable)
+        self.assertIn("FA strap force oscillates", v.why)
+        floor = dict(calm, HA=0.9)  # 9 x its baseline but under the 1 N floor
+        self.assertTrue(tuning.judge(s, True, "", floor, base).stable)
+        tripped = tuning.judge(s, True, "velocity limit (joint 6)", calm, base)
+        self.assertFalse(tripped.stable)
+        self.assertIn("velocity limit", tripped.why)
+        with self.assertRaises(RuntimeError):  # a run that could not be made is no verdict
+            tuning.judge(s, False, "exo-controller exited 4", {}, base)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
