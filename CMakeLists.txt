@@ -95,6 +95,8 @@ foreach(part model controller sim validate)
     add_subdirectory(${part})
   endif()
 endforeach()
+# viewer/: exo-view, the browser replay of a run (npm + esbuild, no C++; docs/viewer.md).
+add_subdirectory(viewer)
 
 # Install rules and the exported package (find_package(exohil); tests/package builds a consumer
 # against an installed tree): libraries, headers, the tools in bin/, config/ and urdf/ in
