@@ -3,6 +3,8 @@
 - Faults: exo-sim writes one line per scheduled fault to its stderr at start (sim.err in a
   closed-loop run dir): `exo-sim: fault SPEC: SYNC K of BUS[ until SYNC E]`. SYNC K is the
   ground-truth row with `sync` = K (simulated time (K-1) T, docs/simulator.md "Fault injection").
+  The master's loss (`exo-sim: no SYNC for N cycle periods after SYNC K`, at the end of every
+  closed loop when exo-controller exits) is marked at the truth row of SYNC K.
 - Supervisor: every change of the signal log's `state` column (with its latched `cause`) and
   every change of `signals` (0 taring, 1 ready, 2 tare refused), at the truth time of that row.
 """
@@ -10,6 +12,8 @@
 import re
 
 FAULT_LINE = re.compile(r"^exo-sim: fault (\S+): SYNC (\d+) of (\S+)(?: until SYNC (\d+))?$")
+# exo-sim's master-loss notice (docs/simulator.md "Master loss"): no SYNC for N periods after K.
+MASTER_LOSS_LINE = re.compile(r"^exo-sim: no SYNC for (\d+) cycle periods after SYNC (\d+)")
 SIGNALS_NAMES = {0: "taring", 1: "signals ready", 2: "tare refused"}
 
 
@@ -28,6 +32,14 @@ def fault_events(sim_err_path, truth_sync, truth_t):
     except OSError:
         return events  # a run dir without exo-sim's stderr: no fault marks
     for line in lines:
+        loss = MASTER_LOSS_LINE.match(line.strip())
+        if loss:
+            t = sync_time(truth_sync, truth_t, int(loss.group(2)))
+            if t is not None:
+                events.append({"t_s": t, "kind": "master",
+                               "text": f"no SYNC for {loss.group(1)} periods after SYNC "
+                                       f"{loss.group(2)}: master lost, physics on exo-sim's clock"})
+            continue
         m = FAULT_LINE.match(line.strip())
         if not m:
             continue
