@@ -3,8 +3,8 @@
 // plots against the run's own CSV files, read independently here (truth_csv.mjs):
 //  - scrubbed to a row's time, the scene's joint angles (read back from the scene graph's
 //    quaternions) equal that row's exo_q_* / arm_q_*, the target pose its ref_q_*;
-//  - three strap arrows at the cuffs, force and torque lengths = |F| x 0.01 m/N and
-//    |T| x 0.2 m/(N m) of that row's strap_<S>_* columns, labels with the values;
+//  - three strap arrows at the cuffs, force and torque lengths = |F| x 0.02 m/N and
+//    |T| x 0.5 m/(N m) of that row's strap_<S>_* columns, labels with the values;
 //  - each chart holds min(rows, 2 x buckets) points and every series that many values; the
 //    decimated curve keeps the column's extremes;
 //  - the timeline has a mark per event, among them the supervisor's first state;
@@ -26,8 +26,8 @@ const args = Object.fromEntries(process.argv.slice(2).reduce((acc, a, i, all) =>
   if (a.startsWith('--')) acc.push([a.slice(2), all[i + 1]]);
   return acc;
 }, []));
-const FORCE_SCALE = 0.01;   // m/N, docs/viewer.md
-const TORQUE_SCALE = 0.2;   // m/(N m), docs/viewer.md
+const FORCE_SCALE = 0.02;   // m/N, docs/viewer.md
+const TORQUE_SCALE = 0.5;   // m/(N m), docs/viewer.md
 const DEG = 180 / Math.PI;
 const BUCKETS = Number(args.buckets || 120);
 
@@ -120,10 +120,12 @@ try {
 
   if (args.ghost) {
     const g = truth[1];
-    const opacities = await page.evaluate(() => window.exoView.ghostOpacities());
-    check(opacities.length > 0 && opacities.every((o) => o < 1), `ghost meshes translucent (${opacities.length}, max opacity ${Math.max(...opacities)})`);
-    const mainOpacities = await page.evaluate(() => window.exoView.opacities());
-    check(mainOpacities.every((o) => o === 1), 'main run opaque');
+    const ghostBodies = await page.evaluate(() => window.exoView.ghostOpacities());
+    const opacities = [...ghostBodies.exoskeleton, ...ghostBodies.arm];
+    check(ghostBodies.exoskeleton.length > 20 && ghostBodies.arm.length > 10 && opacities.every((o) => o < 1),
+      `ghost meshes translucent (${opacities.length}, max opacity ${Math.max(...opacities)})`);
+    const mainBodies = await page.evaluate(() => window.exoView.opacities());
+    check(mainBodies.exoskeleton.every((o) => o === 1), 'the main run\'s exoskeleton opaque');
     const ghostAngles = await page.evaluate(() => window.exoView.ghostJointAngles());
     const times = g.column('t_s');
     let gRow = 0;

@@ -13,15 +13,22 @@ function material(colour, opacity, extra = {}) {
   });
 }
 
+// Opacities: the main run's exoskeleton opaque, its arm a little translucent (the cuffs and
+// the exoskeleton's links run inside it); a ghost run's bodies GHOST_OPACITY and tinted blue.
+export const ARM_OPACITY = 0.75;
+export const GHOST_OPACITY = 0.3;
+
 export const BODY_STYLES = {
-  exoskeleton: (opacity) => ({
+  exoskeleton: (ghost) => ({
     rodRadius: 0.012, drumRadius: 0.035, drumLength: 0.045,
-    material: material(0x5b6b7f, opacity), jointMaterial: material(0x2f3b4a, opacity),
-    cuffMaterial: material(0xd08a2c, opacity),
+    material: material(ghost ? 0x7d97ff : 0x5b6b7f, ghost ? GHOST_OPACITY : 1),
+    jointMaterial: material(ghost ? 0x5a78f0 : 0x2f3b4a, ghost ? GHOST_OPACITY : 1),
+    cuffMaterial: material(ghost ? 0x9fb0ff : 0xd08a2c, ghost ? GHOST_OPACITY : 1),
   }),
-  arm: (opacity) => ({
+  arm: (ghost) => ({
     rodRadius: 0.028, drumRadius: 0, jointRadius: 0.034,
-    material: material(0xe0b49a, opacity), jointMaterial: material(0xc99a80, opacity),
+    material: material(ghost ? 0xa9c4ff : 0xe0b49a, ghost ? GHOST_OPACITY : ARM_OPACITY),
+    jointMaterial: material(ghost ? 0x8fb0f5 : 0xc99a80, ghost ? GHOST_OPACITY : ARM_OPACITY),
   }),
   target: () => ({
     rodRadius: 0.01, drumRadius: 0, jointRadius: 0.014,
@@ -47,11 +54,11 @@ export function sceneJointAngle(joint) {
 }
 
 export class RunBodies {
-  constructor(run, { opacity = 1, withTarget = true } = {}) {
+  constructor(run, { ghost = false, withTarget = true } = {}) {
     this.run = run;
     this.group = new THREE.Group();
-    this.exo = loadRobot(run.exoUrdf, BODY_STYLES.exoskeleton(opacity));
-    this.arm = loadRobot(run.armUrdf, BODY_STYLES.arm(opacity));
+    this.exo = loadRobot(run.exoUrdf, BODY_STYLES.exoskeleton(ghost));
+    this.arm = loadRobot(run.armUrdf, BODY_STYLES.arm(ghost));
     this.group.add(this.exo.robot, this.arm.robot);
     this.exoJoints = run.manifest.joints.exoskeleton;
     this.armJoints = run.manifest.joints.arm;
@@ -93,7 +100,9 @@ export class RunBodies {
     return this.exo.robot.links[name].getWorldPosition(new THREE.Vector3());
   }
 
+  // Material opacity of every mesh, per body (for the test API).
   opacities() {
-    return [...this.exo.meshes, ...this.arm.meshes].map((m) => m.material.opacity);
+    return { exoskeleton: this.exo.meshes.map((m) => m.material.opacity),
+      arm: this.arm.meshes.map((m) => m.material.opacity) };
   }
 }

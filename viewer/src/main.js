@@ -36,7 +36,7 @@ async function start() {
   view.add(bodies.group); view.add(arrows.group); view.add(reference.group);
   let ghostBodies = null; let ghostArrows = null;
   if (ghost) {
-    ghostBodies = new RunBodies(ghost, { opacity: 0.35, withTarget: false });
+    ghostBodies = new RunBodies(ghost, { ghost: true, withTarget: false });
     ghostArrows = new WrenchArrows(ghost, ghostBodies, { ghost: true });
     view.add(ghostBodies.group); view.add(ghostArrows.group);
   }

@@ -66,6 +66,18 @@ class Chart {
     };
     this.range = [0, main.rows];
     this.plot = new uPlot(opts, this.data(), box);
+    // The legend lists the main run's series only (a click there toggles a series); the ghost's
+    // follow their main series' visibility.
+    const rows = this.plot.root.querySelectorAll('.u-legend .u-series');
+    const first = rows.length - this.series.length;  // 1 when the legend lists t too
+    this.series.forEach((s, k) => { if (s.ghost && rows[k + first]) rows[k + first].style.display = 'none'; });
+    box.addEventListener('click', () => this.followVisibility(), true);
+    if (ghost) {
+      const note = document.createElement('div');
+      note.className = 'ghost-note';
+      note.textContent = `thin, pale: ghost run ${ghost.manifest.method}`;
+      box.appendChild(note);
+    }
     this.cursor = document.createElement('div');
     this.cursor.className = 'time-cursor';
     this.plot.over.appendChild(this.cursor);
@@ -73,6 +85,17 @@ class Chart {
       if (this.plot.select.width > 2) return;
       onSeek(this.plot.posToVal(e.offsetX, 'x'));
     });
+  }
+
+  followVisibility() {
+    setTimeout(() => {
+      this.series.forEach((s, k) => {
+        if (!s.ghost) return;
+        const main = this.series.findIndex((m) => !m.ghost && m.column === s.column);
+        const show = this.plot.series[main + 1].show;
+        if (this.plot.series[k + 1].show !== show) this.plot.setSeries(k + 1, { show });
+      });
+    }, 0);
   }
 
   data() {

@@ -12,7 +12,7 @@ export class SceneView {
     this.scene.background = new THREE.Color(0xf4f5f7);
     this.camera = new THREE.PerspectiveCamera(40, 1, 0.01, 20);
     this.camera.up.set(0, 0, 1);
-    this.camera.position.set(1.35, -1.25, 0.25);
+    this.camera.position.set(1.05, -1.0, 0.05);
     this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(window.devicePixelRatio || 1);
     container.appendChild(this.renderer.domElement);
@@ -20,7 +20,7 @@ export class SceneView {
     this.labels.domElement.className = 'label-layer';
     container.appendChild(this.labels.domElement);
     this.controls = new OrbitControls(this.camera, this.labels.domElement);
-    this.controls.target.set(0.1, -0.2, -0.3);
+    this.controls.target.set(0.05, -0.2, -0.33);
     this.controls.addEventListener('change', () => this.render());
     this.controls.update();
 

@@ -5,8 +5,8 @@
 import * as THREE from 'three';
 import { CSS2DObject } from 'three/examples/jsm/renderers/CSS2DRenderer.js';
 
-export const FORCE_SCALE_M_PER_N = 0.01;     // 10 N -> 10 cm
-export const TORQUE_SCALE_M_PER_NM = 0.2;    // 1 N m -> 20 cm
+export const FORCE_SCALE_M_PER_N = 0.02;     // 10 N -> 20 cm
+export const TORQUE_SCALE_M_PER_NM = 0.5;    // 1 N m -> 50 cm
 const MIN_SHOWN_M = 1e-4;                     // shorter arrows are hidden (zero wrench)
 
 function headFor(length) {
@@ -26,8 +26,11 @@ export class WrenchArrows {
       const torque = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 0.1,
         ghost ? 0x9fb8ff : 0x2a5ae0);
       for (const a of [force, torque]) {
-        a.line.material.transparent = ghost; a.cone.material.transparent = ghost;
-        a.line.material.opacity = ghost ? 0.5 : 1; a.cone.material.opacity = ghost ? 0.5 : 1;
+        // Drawn over the bodies (the cuffs sit inside the arm's segments).
+        for (const m of [a.line.material, a.cone.material]) {
+          m.depthTest = false; m.transparent = true; m.opacity = ghost ? 0.5 : 1;
+        }
+        a.renderOrder = 10;
       }
       this.group.add(force, torque);
       let label = null;
