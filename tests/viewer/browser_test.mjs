@@ -79,6 +79,20 @@ try {
     check(near(target[j], t.number(row, `ref_q_${j}`), 2e-5), `target pose ${j} = ref_q ${t.number(row, `ref_q_${j}`)}`);
   }
 
+  // The task's reference: the hand path of the task rows, the markers at this row.
+  const ref = await page.evaluate(() => window.exoView.reference());
+  const pathRows = t.rows.filter((_, i) => Number.isFinite(t.number(i, 'ref_p_x')) && t.number(i, 't_s') >= 0 &&
+    t.number(i, 'task_t_s') >= 0).length;
+  check(ref.pathPoints === pathRows, `reference path ${ref.pathPoints} points = ${pathRows} task rows with ref_p`);
+  if (Number.isFinite(t.number(row, 'ref_p_x'))) {
+    check(['x', 'y', 'z'].every((a, k) => near(ref.reference[k], t.number(row, `ref_p_${a}`), 1e-6)),
+      `reference marker at ref_p ${ref.reference}`);
+    check(['x', 'y', 'z'].every((a, k) => near(ref.hand[k], t.number(row, `hand_p_${a}`), 1e-6)),
+      `hand marker at hand_p ${ref.hand}`);
+  } else {
+    check(ref.reference === null, 'no reference marker where ref_p is nan');
+  }
+
   // The strap arrows.
   const arrows = await page.evaluate(() => window.exoView.arrows());
   check(arrows.length === 3, `3 strap arrows (${arrows.length})`);

@@ -28,6 +28,12 @@ export class TaskReference {
 
   get pathPoints() { return this.path ? this.path.geometry.attributes.position.count : 0; }
 
+  // For the test API: the path's point count and the markers' positions [m] (null: hidden).
+  state() {
+    const at = (m) => (m && m.visible ? m.position.toArray() : null);
+    return { pathPoints: this.pathPoints, reference: at(this.marker), hand: at(this.hand) };
+  }
+
   setRow(row) {
     if (!this.path) return;
     const v = (n) => this.run.value(n, row);

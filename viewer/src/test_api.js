@@ -14,7 +14,7 @@ export function installTestApi(p) {
     ghostOpacities() { return p.ghostBodies ? p.ghostBodies.opacities() : null; },
     opacities() { return p.bodies.opacities(); },
     arrows() { return p.arrows.state(); },
-    referencePathPoints() { return p.reference.pathPoints; },
+    reference() { return p.reference.state(); },
     targetAngles() { return p.bodies.targetAngles(); },
     plotPointCounts() { return p.plots.pointCounts(); },
     seriesData(chart, column, ghost) { return p.plots.seriesData(chart, column, ghost); },
