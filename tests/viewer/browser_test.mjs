@@ -57,8 +57,10 @@ try {
   const manifest = await page.evaluate(() => window.exoView.manifest);
   check(manifest.rows === rows, `manifest rows ${manifest.rows} = truth rows ${rows}`);
 
-  // Scrub to a row in the task (75 % through the run) by its time.
-  const row = Math.floor(rows * 0.75);
+  // Scrub by its time to a row in the task, 80 % through the rows the controller closed (after
+  // them exo-sim runs on without a master).
+  const controlled = t.rows.filter((_, i) => t.number(i, 'cycles_since_sync') === 0).length;
+  const row = Math.floor(controlled * 0.8);
   const tRow = t.number(row, 't_s');
   const at = await page.evaluate((x) => window.exoView.seek(x), tRow);
   check(at.row === row, `seek(${tRow}) shows row ${at.row}, expected ${row}`);

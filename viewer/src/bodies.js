@@ -32,8 +32,8 @@ export const BODY_STYLES = {
   }),
   target: () => ({
     rodRadius: 0.01, drumRadius: 0, jointRadius: 0.014,
-    material: material(0x3cb371, 0.5, { wireframe: true }),
-    jointMaterial: material(0x3cb371, 0.5),
+    material: material(0x3cb371, 0.3),
+    jointMaterial: material(0x3cb371, 0.45),
   }),
 };
 
