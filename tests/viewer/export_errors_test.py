@@ -105,8 +105,10 @@ def main():
         m = json.loads((work / "good" / "manifest.json").read_text())
         rows = len(lines) - header_at - 1
         check(m["rows"] == rows, f"manifest rows {m['rows']} = {rows}")
-        size = os.path.getsize(work / "good" / "series.f32")
-        check(size == rows * 4 * len(m["series"]["columns"]), f"series.f32 size {size}")
+        files = sorted(p.stem for p in (work / "good" / "columns").glob("*.f32"))
+        check(files == sorted(m["series"]["columns"]), f"one file per column ({len(files)})")
+        sizes = {os.path.getsize(work / "good" / "columns" / f"{n}.f32") for n in files}
+        check(sizes == {rows * 4}, f"every column file {rows} float32 ({sizes})")
         check(os.path.getsize(work / "good" / "time.f64") == rows * 8, "time.f64 size")
         check(m["alignment"]["q_rms_rad"] < 1e-4, f"alignment residual {m['alignment']['q_rms_rad']}")
         check(m["alignment"]["signal_rows_placed"] == m["alignment"]["signal_rows"],

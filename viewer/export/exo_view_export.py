@@ -10,10 +10,11 @@ the method). OUT_DIR gets (docs/viewer.md "Data path"):
 - manifest.json: the run (method, scenario, subject, cycle period, rows, times), the joints, the
   columns and where they are, the supervisor's state names, the timeline's events, the URDFs;
 - time.f64: the ground truth's t_s [s], little-endian float64, one per truth row;
-- series.f32: every exported column over the truth rows, little-endian float32, column after
-  column (column i at byte i * rows * 4): the truth's columns under their own names (SI units as
-  docs/simulator.md), the signal log's under `ctl_` + name, placed on the truth row the
-  controller's cycle read (NaN where it has none), magnitudes `*_f` / `*_t` [N, N m];
+- columns/NAME.f32: each exported column over the truth rows, little-endian float32 (one file
+  per column, so that the page fetches only the columns it shows): the truth's columns under
+  their own names (SI units as docs/simulator.md), the signal log's under `ctl_` + name, placed
+  on the truth row the controller's cycle read (NaN where it has none), magnitudes `*_f` / `*_t`
+  [N, N m];
 - exoskeleton.urdf, arm.urdf: the run's two bodies (run_models.py).
 
 Exit 0 on success, 2 with FILE:LINE: what was expected on bad input.
@@ -36,7 +37,7 @@ from signal_alignment import align_signals  # noqa: E402
 
 CUFFS = ("UA", "FA", "HA")
 AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
-FORMAT = "exo-view run 1"
+FORMAT = "exo-view run 2"
 
 
 def truth_columns(truth, exo_joints, arm_joints):
@@ -121,9 +122,13 @@ def export(run_dir, out_dir, repo):
     out_dir.mkdir(parents=True, exist_ok=True)
     t_s.astype("<f8").tofile(out_dir / "time.f64")
     names = list(columns)
-    with open(out_dir / "series.f32", "wb") as fh:
-        for n in names:
-            fh.write(columns[n].astype("<f4").tobytes())
+    column_dir = out_dir / "columns"
+    column_dir.mkdir(exist_ok=True)
+    for old in column_dir.glob("*.f32"):
+        if old.stem not in columns:
+            old.unlink()  # a column of an earlier export that this run does not have
+    for n in names:
+        columns[n].astype("<f4").tofile(column_dir / f"{n}.f32")
     (out_dir / "exoskeleton.urdf").write_text(exo_text)
     (out_dir / "arm.urdf").write_text(arm_text)
     scenario = (header_value(truth, "scenario") or "").split(" (")[0]
@@ -144,7 +149,7 @@ def export(run_dir, out_dir, repo):
         "joints": {"exoskeleton": exo_joints, "arm": arm_joints},
         "cuffs": {c: {"link": f"cuff_{c.lower()}"} for c in CUFFS},
         "time": {"file": "time.f64", "dtype": "float64"},
-        "series": {"file": "series.f32", "dtype": "float32", "columns": names},
+        "series": {"dir": "columns", "suffix": ".f32", "dtype": "float32", "columns": names},
         "states": state_names,
         "events": events,
         "has_hand_reference": bool(np.isfinite(columns.get("ref_p_x", np.array([np.nan]))).any()),

@@ -4,6 +4,7 @@
 // the chart's width in pixels), t=seconds to start at.
 import 'uplot/dist/uPlot.min.css';
 import { loadRun } from './run_data.js';
+import { columnsUsed } from './columns_used.js';
 import { RunBodies } from './bodies.js';
 import { WrenchArrows } from './wrench_arrows.js';
 import { TaskReference } from './task_reference.js';
@@ -22,8 +23,8 @@ async function start() {
   const params = new URLSearchParams(window.location.search);
   const t0 = performance.now();
   const [main, ghost] = await Promise.all([
-    loadRun(params.get('run') || 'runs/0/'),
-    params.get('ghost') ? loadRun(params.get('ghost')) : Promise.resolve(null),
+    loadRun(params.get('run') || 'runs/0/', columnsUsed),
+    params.get('ghost') ? loadRun(params.get('ghost'), columnsUsed) : Promise.resolve(null),
   ]);
   const tFetched = performance.now();
 
@@ -59,7 +60,8 @@ async function start() {
   timeline.set(params.has('t') ? Number(params.get('t')) : main.time[0]);
   const tReady = performance.now();
   installTestApi({ main, ghost, bodies, ghostBodies, arrows, ghostArrows, reference, plots, timeline, view, state, buckets,
-    loadTimes: { fetch_ms: tFetched - t0, build_ms: tReady - tFetched, total_ms: tReady - t0 } });
+    loadTimes: { fetch_ms: tFetched - t0, build_ms: tReady - tFetched, total_ms: tReady - t0,
+      bytes: main.bytes + (ghost ? ghost.bytes : 0), columns: main.columns.size } });
 }
 
 start().catch((e) => {

@@ -1,6 +1,7 @@
 // One exported run (viewer/export/exo_view_export.py): manifest, time axis and columns.
-// time.f64 holds the ground truth's t_s [s]; series.f32 every column, column after column, on
-// the same rows. Arrays are views on the fetched buffers: nothing is parsed or copied.
+// time.f64 holds the ground truth's t_s [s]; columns/NAME.f32 each column on the same rows.
+// Only the columns the page uses are fetched (`wanted(manifest)` names them). Arrays are views
+// on the fetched buffers: nothing is parsed or copied.
 
 async function fetchOk(url, kind) {
   const response = await fetch(url);
@@ -8,32 +9,40 @@ async function fetchOk(url, kind) {
   return response;
 }
 
-export async function loadRun(baseUrl) {
+const FORMAT = 'exo-view run 2';
+
+// wanted(manifest) -> the column names to fetch (main.js: the scene's and the charts').
+export async function loadRun(baseUrl, wanted) {
   const base = baseUrl.endsWith('/') ? baseUrl : `${baseUrl}/`;
   const manifest = await (await fetchOk(`${base}manifest.json`, 'manifest')).json();
-  if (manifest.format !== 'exo-view run 1') {
-    throw new Error(`${base}manifest.json: format '${manifest.format}', expected 'exo-view run 1'`);
+  if (manifest.format !== FORMAT) {
+    throw new Error(`${base}manifest.json: format '${manifest.format}', expected '${FORMAT}' (export again: scripts/view)`);
   }
-  const [timeBuf, seriesBuf, exoUrdf, armUrdf] = await Promise.all([
-    fetchOk(base + manifest.time.file, 'time').then((r) => r.arrayBuffer()),
-    fetchOk(base + manifest.series.file, 'series').then((r) => r.arrayBuffer()),
+  const rows = manifest.rows;
+  const names = manifest.series.columns.filter((n) => wanted(manifest).has(n));
+  const binary = (url) => fetchOk(url, 'column').then((r) => r.arrayBuffer()).then((b) => {
+    if (b.byteLength !== rows * (url.endsWith('.f64') ? 8 : 4)) {
+      throw new Error(`${url}: ${b.byteLength} bytes, expected the manifest's ${rows} rows`);
+    }
+    return b;
+  });
+  const s = manifest.series;
+  const [timeBuf, exoUrdf, armUrdf, ...buffers] = await Promise.all([
+    binary(base + manifest.time.file),
     fetchOk(base + manifest.urdf.exoskeleton, 'URDF').then((r) => r.text()),
     fetchOk(base + manifest.urdf.arm, 'URDF').then((r) => r.text()),
+    ...names.map((n) => binary(`${base}${s.dir}/${n}${s.suffix}`)),
   ]);
-  const rows = manifest.rows;
-  const names = manifest.series.columns;
-  if (timeBuf.byteLength !== rows * 8 || seriesBuf.byteLength !== rows * names.length * 4) {
-    throw new Error(`${base}: binary sizes do not match the manifest's ${rows} rows`);
-  }
-  const time = new Float64Array(timeBuf);
   const columns = new Map();
-  names.forEach((name, i) => columns.set(name, new Float32Array(seriesBuf, i * rows * 4, rows)));
-  return new Run(base, manifest, time, columns, exoUrdf, armUrdf);
+  names.forEach((name, i) => columns.set(name, new Float32Array(buffers[i])));
+  const bytes = timeBuf.byteLength + buffers.reduce((n, b) => n + b.byteLength, 0);
+  return new Run(base, manifest, new Float64Array(timeBuf), columns, exoUrdf, armUrdf, bytes);
 }
 
 export class Run {
-  constructor(base, manifest, time, columns, exoUrdf, armUrdf) {
+  constructor(base, manifest, time, columns, exoUrdf, armUrdf, bytes) {
     this.base = base;
+    this.bytes = bytes;  // fetched binary bytes
     this.manifest = manifest;
     this.time = time;  // [s]
     this.columns = columns;

@@ -4,8 +4,6 @@
 // per second while playing, and the mean time of a seek (pose + arrows + cursors + render).
 // A scripted measurement, not a test: the figures depend on the machine.
 // Usage: node measure-load.mjs DIST EXPORT_DIR [EXPORT_DIR2] [--loads N] [--play-ms MS] [--speed X]
-import { statSync } from 'node:fs';
-import { join } from 'node:path';
 import { openPage, serveRuns } from './headless.mjs';
 
 const argv = process.argv.slice(2);
@@ -15,15 +13,15 @@ const [dist, ...runs] = positional;
 const loads = opt('--loads', 3);
 const playMs = opt('--play-ms', 5000);
 const speed = opt('--speed', 20);
-const bytes = runs.reduce((n, r) => n + ['series.f32', 'time.f64'].reduce((m, f) => m + statSync(join(r, f)).size, 0), 0);
 const server = await serveRuns(dist, runs);
 try {
   for (let k = 0; k < loads; ++k) {
     const { page, close } = await openPage(server.url);
     try {
       const f = await page.evaluate(() => ({ ...window.exoView.loadTimes, rows: window.exoView.manifest.rows,
+        exported: window.exoView.manifest.series.columns.length,
         points: window.exoView.plotPointCounts().exo_q.points, buckets: window.exoView.buckets }));
-      console.log(`load ${k + 1}: ${f.rows} rows, ${(bytes / 1e6).toFixed(1)} MB binary: fetch ${f.fetch_ms.toFixed(0)} ms, ` +
+      console.log(`load ${k + 1}: ${f.rows} rows, ${f.columns} of ${f.exported} columns, ${(f.bytes / 1e6).toFixed(1)} MB fetched: fetch ${f.fetch_ms.toFixed(0)} ms, ` +
         `build ${f.build_ms.toFixed(0)} ms, total ${f.total_ms.toFixed(0)} ms; ${f.points} points per chart (${f.buckets} buckets)`);
       if (k === loads - 1) {
         const play = await page.evaluate((ms, x) => window.exoView.measurePlayback(ms, x), playMs, speed);
