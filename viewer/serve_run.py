@@ -17,6 +17,9 @@ import urllib.parse
 
 
 class Handler(http.server.SimpleHTTPRequestHandler):
+    # Keep-alive: the page fetches one file per column (~80), over the browser's six connections.
+    protocol_version = "HTTP/1.1"
+
     def __init__(self, *args, roots, **kwargs):
         self.roots = roots  # URL prefix -> folder, longest first
         super().__init__(*args, **kwargs)
@@ -29,6 +32,11 @@ class Handler(http.server.SimpleHTTPRequestHandler):
                 parts = [p for p in rest.split("/") if p not in ("", ".", "..")]
                 return str(folder.joinpath(*parts))
         return str(self.roots[-1][1] / "__none__")
+
+    def copyfile(self, source, outputfile):
+        # The kernel copies the file to the socket (sendfile), not Python in 64 KiB chunks.
+        outputfile.flush()
+        self.connection.sendfile(source)
 
     def end_headers(self):
         self.send_header("Cache-Control", "no-store")
