@@ -99,6 +99,21 @@ def main():
     check(code == 0 and rms is not None and rms > 0.1,
           f"a mismatched signal log shows in the alignment residual: {code} {err} rms {rms}")
 
+    # A fault schedule line as exo-sim prints it (sim/tools/exo_sim.cpp) becomes a timeline
+    # event at the truth rows of its SYNCs (the fixture has none: closed-loop injects no fault).
+    def with_fault(d):
+        with open(d / "sim.err", "a") as fh:
+            fh.write("exo-sim: fault emcy=0x2310:EL2@2.5+0.5: SYNC 201 of vcan0 until SYNC 241\n")
+    code, err = run(corrupt("fault", with_fault, fixture, work), work / "fault.out")
+    events = json.loads((work / "fault.out" / "manifest.json").read_text())["events"] if code == 0 else []
+    faults = [e for e in events if e["kind"] == "fault"]
+    sync_t = {int(l.split(",")[0]): float(l.split(",")[2]) for l in lines[header_at + 1:]
+              if l.split(",")[1] == "0"}
+    check(len(faults) == 1 and faults[0]["t_s"] == sync_t[201] and faults[0]["end_s"] == sync_t[241]
+          and "emcy=0x2310:EL2@2.5+0.5" in faults[0]["text"],
+          f"a fault line gives one event at SYNC 201's time {sync_t.get(201)}: {faults}")
+    check(any(e["kind"] == "master" for e in events), "the master's loss is an event")
+
     code, err = run(fixture, work / "good")
     check(code == 0, f"the fixture exports: {code} {err}")
     if code == 0:
