@@ -2,6 +2,7 @@
 """Serves exo-view on localhost: the built page at /, exported runs at /runs/0/, /runs/1/.
 
     serve_run.py --dist DIR --run EXPORT_DIR [--run EXPORT_DIR2] [--port N] [--host 127.0.0.1]
+                 [--ghost-offset M]
 
 Prints `exo-view: http://HOST:PORT/?run=runs/0/[&ghost=runs/1/]` once it listens (port 0 = any
 free port), then serves until interrupted. Only the loopback address is served by default.
@@ -52,6 +53,8 @@ def main(argv):
     parser.add_argument("--run", type=pathlib.Path, action="append", required=True)
     parser.add_argument("--port", type=int, default=8077)
     parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--ghost-offset", type=float, default=0.0,
+                        help="draw the ghost this many metres to the subject's right [m]")
     args = parser.parse_args(argv)
     if not (args.dist / "index.html").exists():
         print(f"serve_run: {args.dist}/index.html: not built (cmake --build build --target "
@@ -62,6 +65,8 @@ def main(argv):
     server = http.server.ThreadingHTTPServer((args.host, args.port),
                                              functools.partial(Handler, roots=roots))
     query = "run=runs/0/" + ("&ghost=runs/1/" if len(args.run) > 1 else "")
+    if len(args.run) > 1 and args.ghost_offset:
+        query += f"&ghost_offset={args.ghost_offset:g}"
     print(f"exo-view: http://{args.host}:{server.server_address[1]}/?{query}", flush=True)
     try:
         server.serve_forever()

@@ -126,6 +126,16 @@ try {
   check(near(Math.max(...plotted), Math.max(...raw), 1e-3) && near(Math.min(...plotted), Math.min(...raw), 1e-3),
     `EL2 curve keeps the extremes: ${Math.min(...plotted)}..${Math.max(...plotted)} deg vs ${Math.min(...raw)}..${Math.max(...raw)}`);
 
+  // A zoom re-decimates the visible rows: 100 rows (fewer than 2 x buckets) are drawn as they
+  // are, at the truth's times; the whole run again afterwards.
+  const zoomed = await page.evaluate((a, b) => window.exoView.zoom(a, b), t.number(100, 't_s'), t.number(199, 't_s'));
+  check(zoomed.exo_q.points === 100 && zoomed.exo_q.range[0] === 100 && zoomed.exo_q.range[1] === 200,
+    `zoom to rows 100..199: ${zoomed.exo_q.points} points, range ${zoomed.exo_q.range}`);
+  const zx = (await page.evaluate(() => window.exoView.seriesData('exo_q', 'exo_q_EL2', false))).x;
+  check(zx.length === 100 && zx.every((x, k) => near(x, t.number(100 + k, 't_s'), 1e-9)), 'zoomed x = the rows\' t_s');
+  const whole = await page.evaluate(() => window.exoView.showAll());
+  check(whole.exo_q.points === expected, `whole run again: ${whole.exo_q.points} points`);
+
   // The timeline's marks.
   const events = await page.evaluate(() => window.exoView.events());
   const marks = await page.$$eval('#timeline .mark', (m) => m.length);

@@ -1,7 +1,8 @@
 // exo-view: a recorded exohil run in 3D with its signals (docs/viewer.md).
 // URL parameters: run=URL of an exported run (default runs/0/), ghost=URL of a second run drawn
-// translucent and overlaid on the plots (optional), buckets=N min/max pairs per plot (default:
-// the chart's width in pixels), t=seconds to start at.
+// translucent and overlaid on the plots (optional), ghost_offset=M to draw the ghost M metres
+// to the subject's right instead of in the same place (-y, world frame), buckets=N min/max
+// pairs per plot (default: the chart's width in pixels), t=seconds to start at.
 import 'uplot/dist/uPlot.min.css';
 import { loadRun } from './run_data.js';
 import { columnsUsed } from './columns_used.js';
@@ -38,6 +39,7 @@ async function start() {
   let ghostBodies = null; let ghostArrows = null;
   if (ghost) {
     ghostBodies = new RunBodies(ghost, { ghost: true, withTarget: false });
+    ghostBodies.group.position.y = -Number(params.get('ghost_offset') || 0);
     ghostArrows = new WrenchArrows(ghost, ghostBodies, { ghost: true });
     view.add(ghostBodies.group); view.add(ghostArrows.group);
   }

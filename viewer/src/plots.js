@@ -109,9 +109,14 @@ class Chart {
     if (u.select.width < 3) return;
     const t0 = u.posToVal(u.select.left, 'x');
     const t1 = u.posToVal(u.select.left + u.select.width, 'x');
-    this.range = [this.main.rowAt(t0), Math.min(this.main.rows, this.main.rowAt(t1) + 1)];
     u.setSelect({ left: 0, width: 0, top: 0, height: 0 }, false);
-    u.setData(this.data());
+    this.zoom(t0, t1);
+  }
+
+  // Shows the rows from t0 to t1 [s] (nearest rows, both included), decimated anew.
+  zoom(t0, t1) {
+    this.range = [this.main.rowAt(t0), Math.min(this.main.rows, this.main.rowAt(t1) + 1)];
+    this.plot.setData(this.data());
   }
 
   showAll() {
@@ -133,6 +138,10 @@ export class Plots {
   }
 
   setTime(t) { for (const c of this.charts) c.setTime(t); }
+
+  zoom(t0, t1) { for (const c of this.charts) c.zoom(t0, t1); }
+
+  showAll() { for (const c of this.charts) c.showAll(); }
 
   // For the test API: per chart its points (x values) and series (main and ghost).
   pointCounts() {

@@ -1,4 +1,5 @@
-// The timeline: play / pause, speed, a scrubber over the run's time [s], the time and row, and
+// The timeline: play / pause (space), speed, a scrubber over the run's time [s] (arrow keys
+// step a row), the time and row, and
 // the run's events (faults, supervisor, signal readiness) as marks on the scrubber, each with
 // its text as a tooltip. Playback advances simulated time by wall time x speed.
 export class Timeline {
@@ -26,7 +27,17 @@ export class Timeline {
     this.button.addEventListener('click', () => this.toggle());
     container.querySelector('.speed').addEventListener('change', (e) => { this.speed = Number(e.target.value); });
     this.slider.addEventListener('input', () => this.set(this.t0 + (this.t1 - this.t0) * (this.slider.value / 100000)));
-    document.addEventListener('keydown', (e) => { if (e.code === 'Space' && e.target.tagName !== 'SELECT') { e.preventDefault(); this.toggle(); } });
+    document.addEventListener('keydown', (e) => {
+      if (e.target.tagName === 'SELECT' || e.target.tagName === 'INPUT') return;
+      if (e.code === 'Space') { e.preventDefault(); this.toggle(); }
+      // Left / right arrow: one row back / forward (shift: 80 rows = 1 s at 80 Hz).
+      if (e.code === 'ArrowLeft' || e.code === 'ArrowRight') {
+        e.preventDefault();
+        const step = (e.code === 'ArrowLeft' ? -1 : 1) * (e.shiftKey ? 80 : 1);
+        const row = Math.min(this.run.rows - 1, Math.max(0, this.run.rowAt(this.t) + step));
+        this.set(this.run.time[row]);
+      }
+    });
     this.markEvents(events);
     this.t = this.t0;
   }
