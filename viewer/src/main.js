@@ -39,7 +39,9 @@ async function start() {
   let ghostBodies = null; let ghostArrows = null;
   if (ghost) {
     ghostBodies = new RunBodies(ghost, { ghost: true, withTarget: false });
-    ghostBodies.group.position.y = -Number(params.get('ghost_offset') || 0);
+    const offset = Number(params.get('ghost_offset') || 0);  // [m]
+    ghostBodies.group.position.y = -offset;
+    if (offset > 0) view.widenForGhost(offset);
     ghostArrows = new WrenchArrows(ghost, ghostBodies, { ghost: true });
     view.add(ghostBodies.group); view.add(ghostArrows.group);
   }

@@ -39,6 +39,17 @@ export class SceneView {
 
   add(object) { this.scene.add(object); }
 
+  // Frames a second body set `offset_m` to the subject's right (-y): the view's centre moves
+  // half way there and the camera backs off along its line of sight.
+  widenForGhost(offsetM) {
+    const shift = new THREE.Vector3(0, -offsetM / 2, 0);
+    const back = new THREE.Vector3().subVectors(this.camera.position, this.controls.target)
+      .multiplyScalar(1 + offsetM);
+    this.controls.target.add(shift);
+    this.camera.position.copy(this.controls.target).add(back);
+    this.controls.update();
+  }
+
   resize() {
     const w = Math.max(1, this.container.clientWidth);
     const h = Math.max(1, this.container.clientHeight);
