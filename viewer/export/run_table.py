@@ -65,6 +65,37 @@ def read_run_table(path, text_columns=()):
         dup = next(n for n in header if header.count(n) > 1)
         raise RunFileError(f"{path}:{header_line}: column '{dup}' named twice")
     text_index = [header.index(n) for n in text_columns if n in header]
+    fast = _read_fast(lines[first_row:], header, text_index)
+    if fast is not None:
+        return RunTable(path, comments, header, fast[0], fast[1])
+    return _read_checked(path, lines, first_row, comments, header, text_index)
+
+
+def _read_fast(body, header, text_index):
+    """numpy's C parser over the rows; None on any irregularity (the checked reader then finds
+    and names it). A 20-minute run (96 000 rows x 240 columns) in seconds, not half a minute."""
+    rows = [line for line in body if line and not line.startswith("#")]
+    if not rows:
+        return None
+    width = len(header)
+    numeric = [c for c in range(width) if c not in text_index]
+    try:
+        values = np.loadtxt(rows, delimiter=",", usecols=numeric, dtype=np.float64, ndmin=2)
+        text = {}
+        if text_index:
+            cells = np.loadtxt(rows, delimiter=",", usecols=text_index, dtype=str, ndmin=2,
+                               comments=None)
+            text = {header[c]: list(cells[:, k]) for k, c in enumerate(text_index)}
+    except ValueError:
+        return None
+    if values.shape != (len(rows), len(numeric)) or any(r.count(",") != width - 1 for r in rows):
+        return None
+    matrix = np.full((len(rows), width), np.nan)
+    matrix[:, numeric] = values
+    return matrix, text
+
+
+def _read_checked(path, lines, first_row, comments, header, text_index):
     width = len(header)
     numbers, text = [], {header[c]: [] for c in text_index}
     for i in range(first_row, len(lines)):
