@@ -3,8 +3,9 @@
 Both are text: `#` comment lines, one header line of comma-separated column names, then one
 comma-separated row per cycle (docs/simulator.md "Ground truth", docs/controller.md "Signal log").
 Numbers become float64 (`nan` stays NaN); the columns named in `text_columns` are kept as strings.
-Every error names the file, the line (1-based) and, for a bad cell, the column (1-based) and what
-was expected.
+Every error names the file, the line (1-based) and, for a bad cell, the character column
+(1-based) and what was expected. numpy's C parser reads a regular file; when it refuses one, the
+checked line-by-line reader finds the first bad line and names it.
 """
 
 import dataclasses
