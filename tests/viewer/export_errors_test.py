@@ -105,7 +105,8 @@ def main():
         with open(d / "sim.err", "a") as fh:
             fh.write("exo-sim: fault emcy=0x2310:EL2@2.5+0.5: SYNC 201 of vcan0 until SYNC 241\n")
     code, err = run(corrupt("fault", with_fault, fixture, work), work / "fault.out")
-    events = json.loads((work / "fault.out" / "manifest.json").read_text())["events"] if code == 0 else []
+    manifest = work / "fault.out" / "manifest.json"
+    events = json.loads(manifest.read_text())["events"] if code == 0 else []
     faults = [e for e in events if e["kind"] == "fault"]
     sync_t = {int(l.split(",")[0]): float(l.split(",")[2]) for l in lines[header_at + 1:]
               if l.split(",")[1] == "0"}
@@ -125,7 +126,8 @@ def main():
         sizes = {os.path.getsize(work / "good" / "columns" / f"{n}.f32") for n in files}
         check(sizes == {rows * 4}, f"every column file {rows} float32 ({sizes})")
         check(os.path.getsize(work / "good" / "time.f64") == rows * 8, "time.f64 size")
-        check(m["alignment"]["q_rms_rad"] < 1e-4, f"alignment residual {m['alignment']['q_rms_rad']}")
+        rms = m["alignment"]["q_rms_rad"]
+        check(rms < 1e-4, f"alignment residual {rms}")
         check(m["alignment"]["signal_rows_placed"] == m["alignment"]["signal_rows"],
               "every signal row on a truth row")
         check(m["joints"]["exoskeleton"] == ["SC1", "SC2", "SH1", "SH2", "EL1", "EL2", "WR1",
