@@ -20,6 +20,9 @@ import urllib.parse
 class Handler(http.server.SimpleHTTPRequestHandler):
     # Keep-alive: the page fetches one file per column (~80), over the browser's six connections.
     protocol_version = "HTTP/1.1"
+    # Headers and body leave at once: with Nagle on, each small response on a kept-alive
+    # connection waits for the browser's delayed ACK (40 ms here, x 80 columns).
+    disable_nagle_algorithm = True
 
     def __init__(self, *args, roots, **kwargs):
         self.roots = roots  # URL prefix -> folder, longest first

@@ -121,10 +121,17 @@ def main():
         m = json.loads((work / "good" / "manifest.json").read_text())
         rows = len(lines) - header_at - 1
         check(m["rows"] == rows, f"manifest rows {m['rows']} = {rows}")
-        files = sorted(p.stem for p in (work / "good" / "columns").glob("*.f32"))
-        check(files == sorted(m["series"]["columns"]), f"one file per column ({len(files)})")
-        sizes = {os.path.getsize(work / "good" / "columns" / f"{n}.f32") for n in files}
-        check(sizes == {rows * 4}, f"every column file {rows} float32 ({sizes})")
+        blocks = m["series"]["blocks"]
+        listed = sorted(n for b in blocks for n in b["columns"])
+        check(listed == sorted(m["series"]["columns"]), f"every column in one block ({len(listed)})")
+        files = sorted(str(p.relative_to(work / "good")) for p in (work / "good").glob("columns/*"))
+        check(files == sorted(b["file"] for b in blocks), f"one file per block: {files}")
+        for b in blocks:
+            size = os.path.getsize(work / "good" / b["file"])
+            check(size == rows * 4 * len(b["columns"]), f"{b['file']}: {size} bytes")
+        exo_q = next(b for b in blocks if b["file"] == "columns/exo_q.f32")
+        check(exo_q["columns"] == [f"exo_q_{j}" for j in m["joints"]["exoskeleton"]],
+              f"the exo_q block: {exo_q['columns']}")
         check(os.path.getsize(work / "good" / "time.f64") == rows * 8, "time.f64 size")
         rms = m["alignment"]["q_rms_rad"]
         check(rms < 1e-4, f"alignment residual {rms}")

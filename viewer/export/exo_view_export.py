@@ -10,11 +10,12 @@ the method). OUT_DIR gets (docs/viewer.md "Data path"):
 - manifest.json: the run (method, scenario, subject, cycle period, rows, times), the joints, the
   columns and where they are, the supervisor's state names, the timeline's events, the URDFs;
 - time.f64: the ground truth's t_s [s], little-endian float64, one per truth row;
-- columns/NAME.f32: each exported column over the truth rows, little-endian float32 (one file
-  per column, so that the page fetches only the columns it shows): the truth's columns under
-  their own names (SI units as docs/simulator.md), the signal log's under `ctl_` + name, placed
-  on the truth row the controller's cycle read (NaN where it has none), magnitudes `*_f` / `*_t`
-  [N, N m];
+- columns/BLOCK.f32: the exported columns over the truth rows, little-endian float32, one file
+  per quantity (block_of: exo_q, arm_q, strap, ctl_w, magnitudes, ...), column after column
+  (column i of a block at byte i * rows * 4), so that the page fetches the blocks it shows in a
+  few requests: the truth's columns under their own names (SI units as docs/simulator.md), the
+  signal log's under `ctl_` + name, placed on the truth row the controller's cycle read (NaN
+  where it has none), magnitudes `*_f` / `*_t` [N, N m];
 - exoskeleton.urdf, arm.urdf: the run's two bodies (run_models.py).
 
 Exit 0 on success, 2 with FILE:LINE: what was expected on bad input.
@@ -23,6 +24,7 @@ Exit 0 on success, 2 with FILE:LINE: what was expected on bad input.
 import argparse
 import json
 import pathlib
+import re
 import sys
 
 import numpy as np
@@ -37,7 +39,27 @@ from signal_alignment import align_signals  # noqa: E402
 
 CUFFS = ("UA", "FA", "HA")
 AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
-FORMAT = "exo-view run 2"
+FORMAT = "exo-view run 3"
+
+
+BLOCK_RULES = (  # (pattern, block): the first match names a column's file
+    (r"^(strap|ft|ctl_w)_[A-Z]{2}_[ft]$", "magnitudes"),
+    (r"^ctl_(q|w|tau_cmd|tau_out)_", r"ctl_\1"),
+    (r"^ctl_", "ctl_status"),
+    (r"^(exo_q|exo_tau|arm_q|ref_q)_", r"\1"),
+    (r"^(ref_p|hand_p)_", "hand"),
+    (r"^(strap|ft)_", r"\1"),
+    (r"^act_", "activation"),
+)
+
+
+def block_of(name):
+    """The file (block) a column is written to: one per quantity."""
+    for pattern, block in BLOCK_RULES:
+        m = re.match(pattern, name)
+        if m:
+            return m.expand(block)
+    return "task"
 
 
 def truth_columns(truth, exo_joints, arm_joints):
@@ -122,13 +144,18 @@ def export(run_dir, out_dir, repo):
     out_dir.mkdir(parents=True, exist_ok=True)
     t_s.astype("<f8").tofile(out_dir / "time.f64")
     names = list(columns)
+    blocks = {}
+    for n in names:
+        blocks.setdefault(block_of(n), []).append(n)
     column_dir = out_dir / "columns"
     column_dir.mkdir(exist_ok=True)
     for old in column_dir.glob("*.f32"):
-        if old.stem not in columns:
-            old.unlink()  # a column of an earlier export that this run does not have
-    for n in names:
-        columns[n].astype("<f4").tofile(column_dir / f"{n}.f32")
+        if old.stem not in blocks:
+            old.unlink()  # a file of an earlier export that this run does not have
+    for block, members in blocks.items():
+        with open(column_dir / f"{block}.f32", "wb") as fh:
+            for n in members:
+                fh.write(columns[n].astype("<f4").tobytes())
     (out_dir / "exoskeleton.urdf").write_text(exo_text)
     (out_dir / "arm.urdf").write_text(arm_text)
     scenario = (header_value(truth, "scenario") or "").split(" (")[0]
@@ -149,7 +176,8 @@ def export(run_dir, out_dir, repo):
         "joints": {"exoskeleton": exo_joints, "arm": arm_joints},
         "cuffs": {c: {"link": f"cuff_{c.lower()}"} for c in CUFFS},
         "time": {"file": "time.f64", "dtype": "float64"},
-        "series": {"dir": "columns", "suffix": ".f32", "dtype": "float32", "columns": names},
+        "series": {"dtype": "float32", "columns": names,
+                   "blocks": [{"file": f"columns/{b}.f32", "columns": m} for b, m in blocks.items()]},
         "states": state_names,
         "events": events,
         "has_hand_reference": bool(np.isfinite(columns.get("ref_p_x", np.array([np.nan]))).any()),

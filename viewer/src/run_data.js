@@ -1,6 +1,7 @@
 // One exported run (viewer/export/exo_view_export.py): manifest, time axis and columns.
-// time.f64 holds the ground truth's t_s [s]; columns/NAME.f32 each column on the same rows.
-// Only the columns the page uses are fetched (`wanted(manifest)` names them). Arrays are views
+// time.f64 holds the ground truth's t_s [s]; columns/BLOCK.f32 the columns of one quantity on
+// the same rows, column after column. Only the blocks holding a column the page uses are fetched
+// (`wanted(manifest)` names those columns). Arrays are views
 // on the fetched buffers: nothing is parsed or copied.
 
 async function fetchOk(url, kind) {
@@ -9,7 +10,7 @@ async function fetchOk(url, kind) {
   return response;
 }
 
-const FORMAT = 'exo-view run 2';
+const FORMAT = 'exo-view run 3';
 
 // wanted(manifest) -> the column names to fetch (main.js: the scene's and the charts').
 export async function loadRun(baseUrl, wanted) {
@@ -19,22 +20,24 @@ export async function loadRun(baseUrl, wanted) {
     throw new Error(`${base}manifest.json: format '${manifest.format}', expected '${FORMAT}' (export again: scripts/view)`);
   }
   const rows = manifest.rows;
-  const names = manifest.series.columns.filter((n) => wanted(manifest).has(n));
-  const binary = (url) => fetchOk(url, 'column').then((r) => r.arrayBuffer()).then((b) => {
-    if (b.byteLength !== rows * (url.endsWith('.f64') ? 8 : 4)) {
-      throw new Error(`${url}: ${b.byteLength} bytes, expected the manifest's ${rows} rows`);
+  const used = wanted(manifest);
+  const blocks = manifest.series.blocks.filter((b) => b.columns.some((n) => used.has(n)));
+  const binary = (url, bytes) => fetchOk(url, 'columns').then((r) => r.arrayBuffer()).then((b) => {
+    if (b.byteLength !== bytes) {
+      throw new Error(`${url}: ${b.byteLength} bytes, expected ${bytes} (the manifest's ${rows} rows)`);
     }
     return b;
   });
-  const s = manifest.series;
   const [timeBuf, exoUrdf, armUrdf, ...buffers] = await Promise.all([
-    binary(base + manifest.time.file),
+    binary(base + manifest.time.file, rows * 8),
     fetchOk(base + manifest.urdf.exoskeleton, 'URDF').then((r) => r.text()),
     fetchOk(base + manifest.urdf.arm, 'URDF').then((r) => r.text()),
-    ...names.map((n) => binary(`${base}${s.dir}/${n}${s.suffix}`)),
+    ...blocks.map((b) => binary(base + b.file, rows * 4 * b.columns.length)),
   ]);
   const columns = new Map();
-  names.forEach((name, i) => columns.set(name, new Float32Array(buffers[i])));
+  blocks.forEach((b, k) => b.columns.forEach((name, i) => {
+    columns.set(name, new Float32Array(buffers[k], i * rows * 4, rows));
+  }));
   const bytes = timeBuf.byteLength + buffers.reduce((n, b) => n + b.byteLength, 0);
   return new Run(base, manifest, new Float64Array(timeBuf), columns, exoUrdf, armUrdf, bytes);
 }
