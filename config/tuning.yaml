@@ -8,9 +8,15 @@
 # method alike; the groups' tuned gains together must be stable.
 
 margin: 2.0          # gain margin [-]: tuned k = critical k / margin (6 dB, for every method)
-resolution: 0.05     # bisection stops when (unstable k - stable k) <= resolution x unstable k [-]
-start: 0.1           # first k tried; doubled until a run is unstable [-]
+resolution: 0.1      # bisection stops when (unstable k - stable k) <= resolution x unstable k [-]
+start: 0.4           # first k tried; doubled until a run is unstable [-] (every group was stable at 0.4 in the first searches)
 max_k: 12.8          # largest k tried; a method still stable there is reported as such [-]
+# The boundary is not sharp: near it the loop is marginal and gains a few per cent apart go
+# either way (ff's shoulder group, 2026-12-24: 2.1, 2.2 and 2.4 tripped, 2.244 did not). So the
+# check of the committed gains (scripts/tune-gains --check) asks for stability at
+# margin x k x (1 - check_band) and instability at margin x k x (1 + check_band), a band wider
+# than that marginal region, rather than at the bisection's resolution.
+check_band: 0.25     # [-]
 
 # A run is unstable when the supervisor trips (exit 3), or when the strap force oscillates: the
 # RMS of any cuff's true strap force (exo-sim's strap_<S>_fx..fz, the norm) above the band of the

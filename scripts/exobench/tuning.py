@@ -53,6 +53,7 @@ class Settings:
     resolution: float
     start: float
     max_k: float
+    check_band: float
     smoothing_s: float
     oscillation_ratio: float
     oscillation_floor_n: float
@@ -85,8 +86,8 @@ def load_settings(path):
         raise TuningError(f"{path}: {e}") from None
     if not isinstance(doc, dict):
         raise TuningError(f"{path}: expected a mapping")
-    known = {"margin", "resolution", "start", "max_k", "instability", "tasks", "groups",
-             "methods"}
+    known = {"margin", "resolution", "start", "max_k", "check_band", "instability", "tasks",
+             "groups", "methods"}
     for k in doc:
         if k not in known:
             raise TuningError(f"{path}: {k}: unknown key (expected {', '.join(sorted(known))})")
@@ -97,6 +98,7 @@ def load_settings(path):
                  resolution=_need(doc, "resolution", w, lo=0.001, hi=0.5),
                  start=_need(doc, "start", w, lo=1e-3, hi=10.0),
                  max_k=_need(doc, "max_k", w, lo=1e-3, hi=100.0),
+                 check_band=_need(doc, "check_band", w, lo=0.0, hi=0.9),
                  smoothing_s=_need(inst, "smoothing_s", w + ": instability", lo=0.05, hi=2.0),
                  oscillation_ratio=_need(inst, "oscillation_ratio", w + ": instability", lo=1.0,
                                          hi=100.0),

@@ -145,13 +145,16 @@ class Checker {
 };
 
 // The physical ranges (docs/control-law.md "Configuration", column "range"). The force-feedback
-// gains stop at the largest gain that settled in the closed-loop gain sweep against a fixed arm
-// (the stiff worst case, docs/control-law.md "How the defaults were chosen": ff and bas stable
-// at 0.6 and diverging at 1.0, fcm stable at 0.3 and diverging at 0.6). Combinations are not
-// bounded key by key: bas + fcm at both bounds diverges (ClosedLoopHarnessTest).
-constexpr double kMaxFfGain = 0.6;
-constexpr double kMaxBasGain = 0.6;
-constexpr double kMaxFcmGain = 0.3;
+// gains are tuned by scripts/tune-gains (docs/control-law.md "Tuning") to half of each joint
+// group's stability boundary on the strapped person; the boundaries it found lie between 1 and
+// 3.5 (ff, bas, fcm, bas+fcm). The bound of 5 refuses a gain beyond every boundary found, where
+// the exoskeleton would push back five times the person's own push: a typo guard. Whether a
+// gain below it is stable is the tuning check's (exo_tuning_check_vcan) and, on the bench, the
+// supervisor's. The fixed-arm sweep's limits (ff and bas 0.6, fcm 0.3) were the stiff worst
+// case of a person who is not there.
+constexpr double kMaxFfGain = 5.0;
+constexpr double kMaxBasGain = 5.0;
+constexpr double kMaxFcmGain = 5.0;
 // The feed-forward scales weigh model terms: 1 is the model's own size, above it the
 // exoskeleton pushes beyond its own weight and friction.
 constexpr double kMaxScale = 1.0;
