@@ -19,7 +19,7 @@ friction:                    # smoothed Stribeck model per joint (matches config
   viscous: [0.12, 0.08, 0.08, 0.08, 0.036, 0.036, 0.0166, 0.0066, 0.0066]  # b [N m s/rad]
 
 ff:                          # FF baseline: decoupled J^T F at each cuff
-  gain: [1.02, 1.02, 1.02, 1.02, 1.28, 1.28, 0.688, 0.688, 0.688]   # [N m per N m]
+  gain: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]   # [N m per N m]
 
 bas:                         # binding alignment strategy (Strategy 1)
   f_max:                     # saturation of the major forces [F_y, F_z] [N]

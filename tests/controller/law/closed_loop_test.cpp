@@ -249,9 +249,10 @@ TEST(ClosedLoopHarnessTest, DetectsTheDelayInstabilityOfAHighForceGain) {
 }
 
 TEST(ClosedLoopHarnessTest, GainsAboveTheirRangeAreRefused) {
-  // ff 1.0 diverged in the gain sweep (docs/control-law.md): the factory refuses it.
+  // ff 6 is beyond the bound of 5 (above every stability boundary scripts/tune-gains found,
+  // docs/control-law.md "Tuning"): the factory refuses it.
   ControlLawConfig config = test::DefaultConfig();
-  config.ff.gain.setConstant(1.0);
+  config.ff.gain.setConstant(6.0);
   EXPECT_THROW((void)MakeControlLaw(Method::kFeedForward, config, test::Exoskeleton()),
                support::ConfigError);
 }

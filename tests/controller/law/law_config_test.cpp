@@ -169,10 +169,15 @@ TEST(LawConfigTest, FactoryValidatesConfigurationsBuiltInCode) {
 
 TEST(LawConfigTest, GainsBeyondTheirPhysicalRangeAreRefusedWithTheLine) {
   // Before 2026-12-24 any gain >= 0 passed: ff.gain 1e300 reached the drives' torque limits.
+  // The ff section's gain line, whatever its tuned values (scripts/tune-gains writes them).
   std::string path;
-  const std::string e = LoadError("  gain: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
-                                  "  gain: [0.3, 0.3, 0.3, 0.3, 1e300, 0.3, 0.3, 0.3, 0.3]", &path);
-  EXPECT_THAT(e, HasSubstr(path + ":22: ff.gain[4]: expected a value in [0, 0.6] N m per N m"));
+  const std::string text = RepositoryText();
+  const std::size_t ff = text.find("\nff:");
+  const std::size_t from = text.find("  gain: [", ff);
+  const std::string line = text.substr(from, text.find(']', from) + 1 - from);
+  const std::string e = LoadError(line, "  gain: [1e300, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
+                                  &path);
+  EXPECT_THAT(e, HasSubstr(path + ":22: ff.gain[0]: expected a value in [0, 5] N m per N m"));
   EXPECT_THAT(LoadError("  lambda_elbow: 1.0", "  lambda_elbow: 50"),
               HasSubstr("fcm.lambda_elbow: expected a value in (0, 10], got 50"));
   EXPECT_THAT(LoadError("max_velocity: [3.0,", "max_velocity: [30.0,"),

@@ -100,7 +100,7 @@ expect "missing configuration file" "$work/none.yaml" "none.yaml: (file): does n
 # one loaded and checked, not the configuration's.
 expect "--law names a missing file" "$work/good.yaml" "no-such-law.yaml: (file): does not exist" \
   -- --law "$work/no-such-law.yaml"
-lawbad=$(variant l1 law 's/^  gain: \[0.3, 0.3,/  gain: [0.9, 0.3,/')
+lawbad=$(variant l1 law '/^ff:/,/^[a-z]/s/^  gain: \[[^,]*, /  gain: [9, /')
 expect "--law's file is the one checked" "$work/good.yaml" "re:l1/law.yaml:[0-9]+: ff.gain" \
   -- --law "$(dirname "$lawbad")/law.yaml"
 
@@ -117,8 +117,8 @@ expect "a folder as the configuration" "$work/folder" "folder: (file): is a fold
 e1=$(variant e1 good 's/^method: .*/method: ff/'); : > "$work/e1/law.yaml"
 expect "an empty law file" "$e1" "e1/law.yaml: (file): is empty, expected a YAML mapping"
 expect "ff.gain 1e300 in the list" \
-  "$(variant r1 law '/^ff:/,/^[a-z]/s/^  gain: \[0.3, /  gain: [1e300, /')" \
-  "re:law.yaml:[0-9]+: ff.gain\[0\]: expected a value in \[0, 0.6\] N m per N m, got 1e\+300"
+  "$(variant r1 law '/^ff:/,/^[a-z]/s/^  gain: \[[^,]*, /  gain: [1e300, /')" \
+  "re:law.yaml:[0-9]+: ff.gain\[0\]: expected a value in \[0, 5\] N m per N m, got 1e\+300"
 expect "wall margin 100 rad" "$(variant r2 good 's/^  wall_margin_rad: 0.1 /  wall_margin_rad: 100 /')" \
   "re:controller.yaml:[0-9]+: safety.wall_margin_rad: 100: expected a value in \[0.005, 0.5\] rad"
 expect "safety value with its line" \
