@@ -27,6 +27,11 @@ human:
   hold_s: 0.5             # rest in the donning pose first [s]
   lead_in_s: 1.0          # minimum-jerk move to the task's start pose [s]
   feedforward_scale: 1.0  # the person's internal model of their arm (1 = exact)
+  # The person leads target-oriented tasks with the hand (docs/scenarios.md "Human motor
+  # model"): hand impedance about the task's hand target, every axis; 0 and 0 = the joint-space
+  # tracker of before issue 17.
+  hand_stiffness_n_per_m: 300  # [N/m], in [0, 2000]
+  hand_damping_ns_per_m: 10    # [N s/m], in [0, 100]
 
 sensors:
   rate_hz: 1000                                     # sample-and-hold rate

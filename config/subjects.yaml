@@ -38,10 +38,14 @@ model:
 # The five volunteers of the seed paper (table "Volunteers physical information"): height,
 # weight, upper-arm and forearm length as printed there (cm, kg, mm converted to m, kg). The
 # segment lengths are taken as joint-centre distances (shoulder to elbow, elbow to wrist).
-# Optional per subject: hand (wrist centre to third metacarpal head) [m], clavicle [m].
+# Optional per subject: hand (wrist centre to third metacarpal head) [m], clavicle [m],
+# strength [-] (a fraction of model.max_torque, in [0.2, 2], default 1: the person's joint torque
+# limits). The female volunteers get 0.55: women's upper-body strength is about 52 % of men's
+# and their elbow flexors' 50-60 % (Miller et al. 1993, Eur J Appl Physiol 66:254); max_torque
+# is an adult man's.
 subjects:
   - {id: 1, label: "volunteer #1 (seed paper)", sex: male, height: 1.75, mass: 65, upper_arm: 0.318, forearm: 0.261}
   - {id: 2, label: "volunteer #2 (seed paper)", sex: male, height: 1.77, mass: 75, upper_arm: 0.323, forearm: 0.267}
-  - {id: 3, label: "volunteer #3 (seed paper)", sex: female, height: 1.65, mass: 51, upper_arm: 0.293, forearm: 0.255}
-  - {id: 4, label: "volunteer #4 (seed paper)", sex: female, height: 1.63, mass: 48, upper_arm: 0.290, forearm: 0.251}
+  - {id: 3, label: "volunteer #3 (seed paper)", sex: female, height: 1.65, mass: 51, upper_arm: 0.293, forearm: 0.255, strength: 0.55}
+  - {id: 4, label: "volunteer #4 (seed paper)", sex: female, height: 1.63, mass: 48, upper_arm: 0.290, forearm: 0.251, strength: 0.55}
   - {id: 5, label: "volunteer #5 (seed paper)", sex: male, height: 1.80, mass: 80, upper_arm: 0.332, forearm: 0.273}

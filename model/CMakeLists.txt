@@ -33,3 +33,9 @@ exo_target_warnings(exo-make-arm)
 add_executable(exo-kinematics tools/exo_kinematics.cpp)
 target_link_libraries(exo-kinematics PRIVATE exo::model exo::cli)
 exo_target_warnings(exo-kinematics)
+
+# exo-fit-exoskeleton: the exoskeleton configuration fitted to a subject (exo-bench's per-subject
+# fit; docs/models.md "Per-subject fit").
+add_executable(exo-fit-exoskeleton tools/fit_exoskeleton.cpp)
+target_link_libraries(exo-fit-exoskeleton PRIVATE exo::model exo::cli)
+exo_target_warnings(exo-fit-exoskeleton)

@@ -152,7 +152,8 @@ void ReadSettings(const YamlReader& r, const YAML::Node& node, ArmModelSettings&
 
 Subject ReadSubject(const YamlReader& r, const YAML::Node& node, const std::string& where) {
   r.CheckKeys(node, where,
-              {"id", "label", "sex", "height", "mass", "upper_arm", "forearm", "hand", "clavicle"});
+              {"id", "label", "sex", "height", "mass", "upper_arm", "forearm", "hand", "clavicle",
+               "strength"});
   Subject s;
   s.id = static_cast<int>(r.Integer(r.Required(node, where, "id", "an integer"),
                                     YamlReader::Child(where, "id"), 1, 1'000'000));
@@ -189,6 +190,12 @@ Subject ReadSubject(const YamlReader& r, const YAML::Node& node, const std::stri
   plausible("mass", s.mass, 25.0, 250.0, "kilograms");
   plausible("upper_arm", s.upper_arm, 0.1, 0.6, "metres");
   plausible("forearm", s.forearm, 0.1, 0.6, "metres");
+  if (node["strength"]) {
+    // A fraction of the shared max_torque: from a frail adult's (0.2) to a strong athlete's
+    // (2), docs/models.md.
+    s.strength = RequirePositive(r, node, where, "strength", kHuge);
+    plausible("strength", s.strength, 0.2, 2.0, "a fraction of model.max_torque");
+  }
   return s;
 }
 
@@ -328,7 +335,7 @@ std::string GenerateArmUrdf(const Subject& subject, const ArmModelSettings& sett
         << "\"/>\n"
         << "    <limit lower=\"" << Num(j.lower_deg * kDeg) << "\" upper=\""
         << Num(j.upper_deg * kDeg) << "\" velocity=\"" << Num(settings.max_velocity)
-        << "\" effort=\"" << Num(settings.max_torque[i]) << "\"/>\n"
+        << "\" effort=\"" << Num(settings.max_torque[i] * subject.strength) << "\"/>\n"
         << "  </joint>\n";
     parent = l.name;
   }

@@ -74,6 +74,11 @@ class RunSpec:
     extra_sim: list = field(default_factory=list)
     extra_ctl: list = field(default_factory=list)
     label: dict = field(default_factory=dict)  # experiment-specific cell (motion, speed, ...)
+    # The subject's fitted configurations (fit.py; None: the repository's config/sim.yaml and
+    # config/controller.yaml, the exoskeleton fitted to subject 1, as exo-bench --no-fit runs).
+    sim_config: Path = None
+    ctl_config: Path = None
+    exoskeleton: Path = None
 
     def identity(self):
         return {"name": self.name, "index": self.index, "method": self.method,
@@ -166,6 +171,16 @@ def matplotlib_pyplot():
     except ImportError:
         return None
     return plt
+
+
+def exoskeleton_of(spec, ctx):
+    """The exoskeleton configuration `spec` ran with: its fit, the copy of it in the run's folder
+    (runs.run keeps one, for a run analysed again), or the repository's."""
+    if spec.exoskeleton is not None:
+        return Path(spec.exoskeleton)
+    if spec.folder is not None and (Path(spec.folder) / "exoskeleton.yaml").exists():
+        return Path(spec.folder) / "exoskeleton.yaml"
+    return ctx.root / "config/exoskeleton.yaml"
 
 
 def spec_of(result, folder):

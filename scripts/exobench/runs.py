@@ -3,6 +3,7 @@ interface, their files in the run's folder (bus.log: exo-sim's candump -l of the
 its ground truth, signals.csv: the controller's log, *.err / *.out)."""
 
 import os
+import shutil
 import signal
 import subprocess
 import time
@@ -21,12 +22,16 @@ class Binaries:
 def run(spec, binaries, iface, timeout_s=600):
     """Runs `spec` (bench.RunSpec) on `iface`; returns (ok, why). The folder gets the run's
     files. exo-sim gets the trial's seed twice: --seed (sensor noise) and --trial-seed (the
-    trial's donning and the person's motor noise, docs/simulator.md)."""
+    trial's donning and the person's motor noise, docs/simulator.md). The spec's sim_config and
+    ctl_config (the subject's fit, fit.py) replace the binaries' configurations when set."""
     d = spec.folder
     d.mkdir(parents=True, exist_ok=True)
+    if spec.exoskeleton is not None:  # the run's record of the exoskeleton it ran with
+        shutil.copyfile(spec.exoskeleton, d / "exoskeleton.yaml")
     sim_err = open(d / "sim.err", "w")
     sim = subprocess.Popen(
-        [str(binaries.sim), "--config", str(binaries.sim_config), "--scenario", spec.scenario,
+        [str(binaries.sim), "--config", str(spec.sim_config or binaries.sim_config),
+         "--scenario", spec.scenario,
          "--subject", str(spec.subject), "--seed", str(spec.seed), "--trial-seed", str(spec.seed),
          "--can", iface,
          "--log-bus", str(d / "bus.log"), "--log-truth", str(d / "truth.csv"), *spec.extra_sim],
@@ -45,7 +50,8 @@ def run(spec, binaries, iface, timeout_s=600):
             return False, "exo-sim not ready within 120 s"
         with open(d / "controller.out", "w") as out, open(d / "controller.err", "w") as err:
             ctl = subprocess.run(
-                [str(binaries.controller), "--config", str(binaries.config), "--can", iface,
+                [str(binaries.controller), "--config", str(spec.ctl_config or binaries.config),
+                 "--can", iface,
                  "--method", spec.label.get("controller_method", spec.method), "--lock-step",
                  "--cycles", str(spec.cycles), *spec.extra_ctl,
                  "--heartbeat-timeout-ms", "5000", "--frame-timeout-ms", "2000",

@@ -46,11 +46,11 @@ def plan(ctx, methods, subjects, trials, quick):
     return specs
 
 
-def hand_twists(ctx, rows):
-    """exo-kinematics over rows of 9 positions + 9 velocities: [(v [m/s] x3, w [rad/s] x3)]."""
+def hand_twists(ctx, exoskeleton, rows):
+    """exo-kinematics over rows of 9 positions + 9 velocities through the exoskeleton
+    configuration `exoskeleton` (the run's fit): [(v [m/s] x3, w [rad/s] x3)]."""
     text = "".join(",".join(f"{x:.9g}" for x in r) + "\n" for r in rows)
-    p = subprocess.run([str(ctx.kinematics), "--exoskeleton",
-                        str(ctx.root / "config/exoskeleton.yaml")], input=text,
+    p = subprocess.run([str(ctx.kinematics), "--exoskeleton", str(exoskeleton)], input=text,
                        capture_output=True, text=True, check=False)
     if p.returncode != 0:
         raise ValueError(f"exo-kinematics exited {p.returncode}: {p.stderr.strip()}")
@@ -69,8 +69,9 @@ def analyse(spec, ctx):
     if not ks:
         raise ValueError(f"{spec.folder}: no SYNC of the window with every drive's TPDOs")
     joints = {j: metrics.max_abs([log.velocity[j][k] for k in ks]) for j in canlog.JOINTS}
-    twists = hand_twists(ctx, [[log.position[j][k] for j in canlog.JOINTS] +
-                               [log.velocity[j][k] for j in canlog.JOINTS] for k in ks])
+    rows = [[log.position[j][k] for j in canlog.JOINTS] +
+            [log.velocity[j][k] for j in canlog.JOINTS] for k in ks]
+    twists = hand_twists(ctx, bench.exoskeleton_of(spec, ctx), rows)
     linear = [math.sqrt(sum(x * x for x in v)) for v, _ in twists]
     angular = [math.sqrt(sum(x * x for x in w)) for _, w in twists]
     t0 = ks[0]

@@ -126,12 +126,22 @@ SimConfig Parse(const support::YamlReader& r) {
     }
   }
   if (const YAML::Node h = root["human"]) {
-    r.CheckKeys(h, "human", {"enabled", "hold_s", "lead_in_s", "feedforward_scale"});
+    r.CheckKeys(h, "human", {"enabled", "hold_s", "lead_in_s", "feedforward_scale",
+                             "hand_stiffness_n_per_m", "hand_damping_ns_per_m"});
     if (h["enabled"]) c.human = r.Bool(h["enabled"], "human.enabled");
     if (h["hold_s"]) c.hold_s = r.Number(h["hold_s"], "human.hold_s", 0, 3600);
     if (h["lead_in_s"]) c.lead_in_s = r.Number(h["lead_in_s"], "human.lead_in_s", 0, 60);
     if (h["feedforward_scale"]) {
       c.feedforward_scale = r.Number(h["feedforward_scale"], "human.feedforward_scale", 0, 2);
+    }
+    // Hand impedance: up to the stiffest hands measured with co-contraction, about 2000 N/m,
+    // and ten times the measured viscosity (docs/scenarios.md "Human motor model").
+    if (h["hand_stiffness_n_per_m"]) {
+      c.hand_stiffness =
+          r.Number(h["hand_stiffness_n_per_m"], "human.hand_stiffness_n_per_m", 0, 2000);
+    }
+    if (h["hand_damping_ns_per_m"]) {
+      c.hand_damping = r.Number(h["hand_damping_ns_per_m"], "human.hand_damping_ns_per_m", 0, 100);
     }
   }
   if (const YAML::Node s = root["sensors"]) {

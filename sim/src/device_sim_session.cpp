@@ -121,6 +121,8 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
     human::Task task(scenario_.task, arm_model, scenario_.source + ": " + scenario_.name);
     human::MotorParameters motor = human::DefaultMotorParameters(*arm_model);
     motor.feedforward_scale = config.feedforward_scale;
+    motor.hand_stiffness.setConstant(config.hand_stiffness);
+    motor.hand_damping.setConstant(config.hand_damping);
     if (trial_) motor.noise = trial_->motor_noise;
     human_ = std::make_unique<HumanArmDriver>(*world_, arm_model, std::move(task), motor,
                                               HumanTimeline{config.hold_s, config.lead_in_s});

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "exo/model/dynamics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "exo/sim/human/motor_model.hpp"
 
 namespace exo::sim::human {
@@ -17,6 +18,13 @@ MotorParameters DefaultMotorParameters(const Model9& model) {
   p.stiffness << 40, 40, 30, 30, 15, 15, 3, 3, 3;
   // Viscosity: 0.1-1 N m s/rad at the elbow (Bennett et al. 1992), scaled alike.
   p.damping << 2.0, 2.0, 1.0, 1.0, 0.5, 1.0, 0.2, 0.2, 0.2;
+  // Hand impedance in target-oriented tasks, on top of the joints': the stiffness of the hand
+  // measured in the horizontal plane is 300-800 N/m at rest (Mussa-Ivaldi, Hogan and Bizzi
+  // 1985) and lower while moving, 100-400 N/m (Gomi and Kawato 1997); the joint gains above
+  // give about 100-200 N/m at the hand, so 300 N/m more puts the total within the postural
+  // range. Viscosity 5-20 N s/m (Tsuji et al. 1995): 10 N s/m.
+  p.hand_stiffness = Eigen::Vector3d::Constant(300.0);
+  p.hand_damping = Eigen::Vector3d::Constant(10.0);
   p.max_torque = model.effort_limit();
   p.feedforward_scale = 1.0;
   return p;
@@ -54,6 +62,18 @@ HumanMotorModel::HumanMotorModel(std::shared_ptr<const Model9> model,
   check(parameters_.stiffness, "stiffness");
   check(parameters_.damping, "damping");
   check(parameters_.max_torque, "max_torque");
+  const auto check3 = [](const Eigen::Vector3d& v, const char* name) {
+    if (!v.allFinite() || (v.array() < 0.0).any()) {
+      throw std::runtime_error(std::string("HumanMotorModel: ") + name +
+                               " must be finite and >= 0 on every axis");
+    }
+  };
+  check3(parameters_.hand_stiffness, "hand_stiffness");
+  check3(parameters_.hand_damping, "hand_damping");
+  if ((parameters_.hand_stiffness.array() > 0.0).any() ||
+      (parameters_.hand_damping.array() > 0.0).any()) {
+    hand_frame_ = model_->FrameIndex("hand_end");  // throws naming the model
+  }
   if (!std::isfinite(parameters_.feedforward_scale) || parameters_.feedforward_scale < 0.0) {
     throw std::runtime_error("HumanMotorModel: feedforward_scale must be finite and >= 0");
   }
@@ -90,6 +110,18 @@ const Vector9& HumanMotorModel::Compute(const Vector9& q, const Vector9& qd, con
   tau_ = parameters_.feedforward_scale * feedforward +
          parameters_.stiffness.cwiseProduct(ref.q - q) +
          parameters_.damping.cwiseProduct(ref.qd - qd);
+  hand_force_.setZero();
+  if (ref.has_target && hand_frame_ >= 0) {
+    // Rnea ran ForwardKinematics(q) on data_: the hand's placement and Jacobian from it.
+    Eigen::Isometry3d hand = Eigen::Isometry3d::Identity();
+    exo::model::FramePlacement(*model_, data_, hand_frame_, hand);
+    exo::model::FrameJacobian(*model_, data_, hand_frame_, exo::model::JointRange{0, 9},
+                              exo::model::ReferenceFrame::kWorldAligned, hand_jacobian_);
+    const Eigen::Vector3d hand_velocity = hand_jacobian_.topRows<3>() * qd;
+    hand_force_ = parameters_.hand_stiffness.cwiseProduct(ref.p - hand.translation()) +
+                  parameters_.hand_damping.cwiseProduct(ref.pd - hand_velocity);
+    tau_.noalias() += hand_jacobian_.topRows<3>().transpose() * hand_force_;
+  }
   // Signal-dependent noise on the command, before the saturation (the command cannot exceed
   // the person's strength, noise included). Skipped when off, so the torques stay bit for bit
   // those of the noise-free model.

@@ -9,5 +9,6 @@ exo_add_vcan_test(NAME exo_bench_quick_vcan
                   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/quick_vcan.sh
                           $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>
                           $<TARGET_FILE:exo-kinematics> ${PROJECT_SOURCE_DIR}
+                          $<TARGET_FILE:exo-fit-exoskeleton>
                   COUNT 1
                   TIMEOUT 400)

@@ -6,13 +6,15 @@
 # same measures; then the flexibility sweep as two shards (--shard 1/2, 2/2: the same seeds run
 # again) merged (exo-bench merge) gives a table identical to the unsharded one (the same seeds
 # give the same table).
-# Usage: quick_vcan.sh EXO_SIM EXO_CONTROLLER EXO_KINEMATICS SRC
+# Every subject runs in its own fitted exoskeleton (exo-fit-exoskeleton, OUT/fit/subjectN/), and
+# each run keeps the exoskeleton it ran with.
+# Usage: quick_vcan.sh EXO_SIM EXO_CONTROLLER EXO_KINEMATICS SRC EXO_FIT_EXOSKELETON
 set -uo pipefail
-sim=${1:?usage}; ctl=${2:?usage}; kin=${3:?usage}; src=${4:?usage}
+sim=${1:?usage}; ctl=${2:?usage}; kin=${3:?usage}; src=${4:?usage}; fit=${5:?usage}
 out=$(mktemp -d /tmp/exo-bench.XXXXXX)
 trap 'rm -rf "$out"' EXIT
 cd "$src" || exit 1
-bins=(--inside --sim "$sim" --controller "$ctl" --kinematics "$kin")
+bins=(--inside --sim "$sim" --controller "$ctl" --kinematics "$kin" --fit-tool "$fit")
 rc=0
 /usr/bin/python3 scripts/exo-bench all --quick "${bins[@]}" --out "$out" || rc=$?
 [ "$rc" -eq 0 ] || { echo "FAIL: exo-bench all --quick exit $rc"; exit 1; }
@@ -43,6 +45,11 @@ needles = {"flexibility": ["| ff (bench) |", "| ff (paper) | 13.44 / 11.27", "Ra
            "speed": ["| bas+fcm (paper) |", "| ff (bench) |"],
            "fatigue": ["| WO Exo (paper) | 312 | 95.75", "Mean activation relative to WO Exo"]}
 index = (out / "index.md").read_text()
+# Subject 1's fit: the volunteer table's upper arm and forearm (config/subjects.yaml).
+fit_text = (out / "fit/subject1/exoskeleton.yaml").read_text()
+for n in ("length: 0.318", "length: 0.261", "length: 0.16625"):
+    if n not in fit_text:
+        bad.append(f"fit/subject1/exoskeleton.yaml lacks '{n}'")
 for e in (flexibility, adaptability, accuracy, speed, fatigue):
     d = out / e.NAME
     if f"[{e.NAME}]({e.NAME}/report.md)" not in index:
@@ -55,6 +62,8 @@ for e in (flexibility, adaptability, accuracy, speed, fatigue):
     for f in sorted((d / "runs").glob("*/result.json")):
         r = json.loads(f.read_text())
         results.append(r)
+        if not (f.parent / "exoskeleton.yaml").exists():
+            bad.append(f"{e.NAME}/{f.parent.name}: no exoskeleton.yaml (the fit it ran with)")
         # The measures come from the logs alone: analysing the kept logs again gives them again.
         again = e.analyse(bench.spec_of(r, f.parent), ctx)
         for k, v in again.items():

@@ -189,6 +189,8 @@ Tracking Track(const Scenario& scenario) {
   SimWorld world(*exo_urdf, arm_urdf.get(), scene);
   MotorParameters motor = DefaultMotorParameters(*model);
   motor.feedforward_scale = config.feedforward_scale;
+  motor.hand_stiffness.setConstant(config.hand_stiffness);
+  motor.hand_damping.setConstant(config.hand_damping);
   const devices::HumanTimeline timeline{config.hold_s, config.lead_in_s};
   devices::HumanArmDriver driver(world, model, Task(scenario.task, model, scenario.name), motor,
                                  timeline);

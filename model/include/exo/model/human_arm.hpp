@@ -39,6 +39,10 @@ struct Subject {
   double forearm = 0.0;            ///< elbow to wrist joint centre [m]
   std::optional<double> hand;      ///< wrist joint centre to MET3 [m]; default: scaled de Leva
   std::optional<double> clavicle;  ///< SC joint to glenohumeral centre [m]; default: per height
+  /// The subject's strength as a fraction of ArmModelSettings::max_torque [-], in [0.2, 2]: the
+  /// generated arm's effort limits (the human motor model's saturation, the muscle model's
+  /// maximum torque) are max_torque x strength. Default 1.
+  double strength = 1.0;
 };
 
 /// Generation settings shared by all subjects (the `model` section of subjects.yaml).

@@ -10,7 +10,8 @@
 /// cycle_period_us: 12500        # T: physics per SYNC; should equal the master's 0x60C2
 /// master_loss_periods: 16       # no SYNC for this many periods: physics on its own clock
 /// physics: {max_sub_step_s: 0.001, friction: true, joint_limits: true, solver_iterations: 100}
-/// human: {enabled: true, hold_s: 0.5, lead_in_s: 1.0, feedforward_scale: 1.0}
+/// human: {enabled: true, hold_s: 0.5, lead_in_s: 1.0, feedforward_scale: 1.0,
+///         hand_stiffness_n_per_m: 300, hand_damping_ns_per_m: 10}
 /// sensors: {rate_hz: 1000, noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002],
 ///           bias: [0, 0, 0, 0, 0, 0], seed: 1}
 /// drives: {sdo_timeout_ms: 1000, overload_continuous_ratio: 1.0, overload_peak_time_s: 1.0}
@@ -78,6 +79,11 @@ struct SimConfig {
   double hold_s = 0.5;             ///< human timeline (HumanTimeline) [s]
   double lead_in_s = 1.0;          ///< [s]
   double feedforward_scale = 1.0;  ///< human internal-model scale s_ff, [0, 2]
+  /// The person's hand impedance in target-oriented tasks (human::MotorParameters, every axis):
+  /// stiffness K_h [N/m] in [0, 2000] and viscosity D_h [N s/m] in [0, 100]; 0 and 0 = the
+  /// joint-space tracker of before issue 17.
+  double hand_stiffness = 300.0;
+  double hand_damping = 10.0;
   double sensor_rate_hz = 1000.0;  ///< F/T sampling rate, > 0
   std::array<double, 6> sensor_noise_std{0.05, 0.05, 0.05, 0.002, 0.002, 0.002};  ///< [N|N m]
   std::array<double, 6> sensor_bias{};                                            ///< [N|N m]

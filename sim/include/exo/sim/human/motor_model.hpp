@@ -1,13 +1,21 @@
 #pragma once
 /// @file
-/// The human motor model: the joint torques [N m] with which the simulated person tracks a task.
+/// The human motor model: the joint torques [N m] with which the simulated person leads a task.
 ///
 ///   tau_h = sat( tau_c + (b + k |tau_c|) n(t) ),
 ///   tau_c = s_ff (M(q) qdd_ref + h(q, qd) + g(q)) + Kp (q_ref - q) + Kd (qd_ref - qd)
+///           + J_h(q)^T ( K_h (p_ref - p_h(q)) + D_h (pd_ref - J_h(q) qd) )   [hand tasks]
 ///
 /// The bracket is the person's internal model of their own arm (feed-forward; s_ff < 1 makes it
-/// imperfect), Kp and Kd are the finite joint stiffness and viscosity of a moving human arm, and
-/// sat() clips each joint at its maximum voluntary torque. With an exoskeleton attached, any
+/// imperfect; it knows nothing of an exoskeleton), Kp and Kd are the finite joint stiffness and
+/// viscosity of a moving human arm, and sat() clips each joint at the subject's maximum
+/// voluntary torque. In a target-oriented task (the reference has a hand target) the person
+/// also drives the hand point (frame `hand_end`, p_h, its 3 x 9 position Jacobian J_h, arm base
+/// axes) towards the intended hand motion with the hand impedance K_h, D_h: the intent is in
+/// task space, so a lag of the hand behind the target (an exoskeleton that does not follow)
+/// is answered by a push along the intended hand motion, shared by all the arm's joints as J_h^T
+/// shares it, which the straps carry to the cuffs. Joint-oriented tasks (pendulums) have no hand
+/// target and only the joint impedance acts. With an exoskeleton attached, any
 /// resistance the internal model does not know about is taken up only by Kp and Kd, so it shows
 /// up as tracking deviation (about tau_resist / Kp at low speed) and as strap force, as it does
 /// for a person. Human effort (integral of tau^2 and |tau|) is the fatigue proxy.
@@ -61,12 +69,18 @@ struct MotorParameters {
   Vector9 stiffness = Vector9::Zero();   ///< Kp [N m/rad]
   Vector9 damping = Vector9::Zero();     ///< Kd [N m s/rad]
   Vector9 max_torque = Vector9::Zero();  ///< saturation |tau| <= max_torque [N m]
+  /// K_h: hand-point stiffness about the task's hand reference [N/m], per arm base axis (x
+  /// anterior, y left, z up); target-oriented tasks only; all 0 = a joint-space tracker only.
+  Eigen::Vector3d hand_stiffness = Eigen::Vector3d::Zero();
+  /// D_h: hand-point viscosity [N s/m], per arm base axis.
+  Eigen::Vector3d hand_damping = Eigen::Vector3d::Zero();
   double feedforward_scale = 1.0;        ///< s_ff, 1 = exact internal model [-]
   MotorNoiseParams noise;                ///< signal-dependent motor noise (default: off)
 };
 
-/// Defaults: stiffness and viscosity of the moving arm (docs/scenarios.md gives the sources),
-/// max torque = the arm model's URDF effort limits (config/subjects.yaml `max_torque`).
+/// Defaults: stiffness and viscosity of the moving arm and of the hand in target-oriented tasks
+/// (docs/scenarios.md gives the sources), max torque = the arm model's URDF effort limits (the
+/// subject's strength: config/subjects.yaml `max_torque` times the subject's `strength`).
 MotorParameters DefaultMotorParameters(const Model9& model);
 
 /// Running human-effort integrals (the fatigue proxy).
@@ -90,7 +104,8 @@ struct MotorStats {
 class HumanMotorModel {
  public:
   /// @throws std::runtime_error when a gain, limit or noise parameter is negative or not
-  ///         finite, or the noise has more than kMaxSines sines
+  ///         finite, the noise has more than kMaxSines sines, or a hand gain is set and the
+  ///         model has no frame `hand_end`
   HumanMotorModel(std::shared_ptr<const Model9> model, const MotorParameters& parameters);
 
   /// Joint torques [N m] for measured q [rad], qd [rad/s] and the task's reference `ref`, with
@@ -104,6 +119,9 @@ class HumanMotorModel {
 
   [[nodiscard]] const MotorParameters& parameters() const noexcept { return parameters_; }
   [[nodiscard]] const Vector9& torque() const noexcept { return tau_; }  ///< last output
+  /// The hand impedance's force in the last Compute() [N], arm base axes (zero without a hand
+  /// target): the person's intent in task space, K_h (p_ref - p_h) + D_h (pd_ref - pd_h).
+  [[nodiscard]] const Eigen::Vector3d& hand_force() const noexcept { return hand_force_; }
   /// The motor noise added in the last Compute(), before the saturation [N m] (zero when off).
   [[nodiscard]] const Vector9& noise() const noexcept { return noise_; }
   [[nodiscard]] const TaskSample& reference() const noexcept { return sample_; }
@@ -114,7 +132,10 @@ class HumanMotorModel {
  private:
   std::shared_ptr<const Model9> model_;
   MotorParameters parameters_;
+  int hand_frame_ = -1;  // frame `hand_end`, -1 when the hand gains are zero
   exo::model::Data<9> data_;
+  Eigen::Matrix<double, 6, 9> hand_jacobian_ = Eigen::Matrix<double, 6, 9>::Zero();
+  Eigen::Vector3d hand_force_ = Eigen::Vector3d::Zero();
   TaskSample sample_;
   Vector9 tau_ = Vector9::Zero();
   Vector9 noise_ = Vector9::Zero();
