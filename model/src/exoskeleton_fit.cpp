@@ -38,9 +38,10 @@ std::string WriteExoskeletonConfig(const ExoskeletonFit& fit, const std::string&
                                    const std::string& origin) {
   std::ostringstream out;
   out << std::setprecision(6);
-  out << "# The exoskeleton fitted to " << origin << " (exo-fit-exoskeleton; docs/models.md\n"
-      << "# \"Per-subject fit\"): every adjustable segment set to the subject's segment length,\n"
-      << "# clamped to the tube's stroke. Generated: edit the subject, not this file.\n"
+  out << "# The exoskeleton fitted to " << origin << ".\n"
+      << "# Written by exo-fit-exoskeleton (docs/models.md \"Per-subject fit\"): every adjustable\n"
+      << "# segment set to the subject's segment length, clamped to the tube's stroke.\n"
+      << "# Generated: edit the subject, not this file.\n"
       << "urdf: " << urdf << "\n"
       << "segment_lengths:\n";
   for (std::size_t i = 0; i < fit.config.segments.size(); ++i) {

@@ -135,7 +135,9 @@ TEST(ExoskeletonFitTest, FittedJointCentresAndAxesAreTheSubjects) {
     // Without the fit (subject 1's exoskeleton) the smaller subjects' wrists are centimetres
     // off: subject 3's upper arm and forearm are 25 + 6 mm shorter than subject 1's. So the
     // check above can fail.
-    if (id == 3 || id == 4) EXPECT_GT(worst_unfitted, 0.025);
+    if (id == 3 || id == 4) {
+      EXPECT_GT(worst_unfitted, 0.025);
+    }
   }
 }
 

@@ -233,20 +233,22 @@ TEST_P(HumanTrackingTest, TracksTheReferenceWithoutExoskeleton) {
   // of 0.96 ms per 12.5 ms cycle, hold 0.5 s, lead-in 1 s), so that a regression of the motor
   // model, the driver's timeline or SimWorld's arm stepping fails here instead of hiding under
   // a loose bound. What is left is semi-implicit Euler against the continuous reference,
-  // O(dt qdd), largest in the punch (28.7 N m peak). Measured worst: joint RMS 0.047 deg and
-  // max 0.131 deg (punch), lead-in max 0.027 deg (punch), hold 0 (the arm rests in its zero
-  // pose, which is the reference), hand RMS 0.40 mm and max 0.61 mm (fast_circle).
+  // O(dt qdd), largest in the punch (28.7 N m peak). Measured worst (with the hand impedance
+  // of target-oriented tasks, issue 17): joint RMS 0.048 deg and max 0.146 deg (punch), lead-in
+  // max 0.027 deg (punch), hold 0 (the arm rests in its zero pose, which is the reference),
+  // hand RMS 0.23 mm and max 0.66 mm (punch; the joint tracker before had 0.40 / 0.61 mm in
+  // fast_circle, and joint max 0.131 deg).
   // (For scale: a person follows a visual pendulum within a few degrees, and a pencil line is
   // about 1 mm wide.)
-  EXPECT_LT(r.joint_rms, 0.1 * kDeg);   // 2.1x 0.047 deg
-  EXPECT_LT(r.joint_max, 0.25 * kDeg);  // 1.9x 0.131 deg
+  EXPECT_LT(r.joint_rms, 0.1 * kDeg);  // 2.1x 0.048 deg
+  EXPECT_LT(r.joint_max, 0.3 * kDeg);  // 2.1x 0.146 deg
   EXPECT_LT(r.lead_max, 0.05 * kDeg);   // 1.9x 0.027 deg
   // Hold: the arm starts at rest on its reference and the internal model is exact, so only
   // round-off may move it (measured exactly 0 rad in every scenario).
   EXPECT_LT(r.hold_max, 1e-9);
   if (!IsJointTask(scenario.task.kind)) {
-    EXPECT_LT(r.hand_rms, 0.8e-3);  // 2.0x 0.40 mm
-    EXPECT_LT(r.hand_max, 1.2e-3);  // 2.0x 0.61 mm
+    EXPECT_LT(r.hand_rms, 0.5e-3);  // 2.1x 0.23 mm
+    EXPECT_LT(r.hand_max, 1.3e-3);  // 2.0x 0.66 mm
   }
   EXPECT_EQ(r.ik_failures, 0U);
   // The human's torques stay within the strength limits without clipping for the nominal task.
