@@ -5,6 +5,8 @@
 
 #include "exo/sim/devices/human_driver.hpp"
 
+#include "exo/model/kinematics.hpp"
+
 namespace exo::sim::devices {
 
 HumanArmDriver::HumanArmDriver(const SimWorld& world, std::shared_ptr<const human::Model9> model,
@@ -24,6 +26,7 @@ HumanArmDriver::HumanArmDriver(const SimWorld& world, std::shared_ptr<const huma
   human::Vector9 qd;
   ReadArm(world, donning_q_, qd);
   task_.Sample(0.0, start_);
+  if (start_.has_target) hand_frame_ = task_.hand_frame();
 }
 
 void HumanArmDriver::ReadArm(const SimWorld& world, human::Vector9& q,
@@ -48,6 +51,7 @@ void HumanArmDriver::ReferenceAt(double time_s, human::TaskSample& out) noexcept
   out.pd.setZero();
   out.pdd.setZero();
   out.ik_residual = 0.0;
+  out.hand_weight = 0.0;
   if (time_s < lead_start || timeline_.lead_in_s <= 0.0) {
     out.q = donning_q_;
     out.qd.setZero();
@@ -65,6 +69,18 @@ void HumanArmDriver::ReferenceAt(double time_s, human::TaskSample& out) noexcept
   out.q = donning_q_ + p * delta;
   out.qd = dp * delta;
   out.qdd = ddp * delta;
+  if (hand_frame_ >= 0) {
+    // The hand target of the move (pdd is not used by the motor model and stays zero).
+    exo::model::ForwardKinematics(*model_, *data_, out.q);
+    Eigen::Isometry3d hand = Eigen::Isometry3d::Identity();
+    exo::model::FramePlacement(*model_, *data_, hand_frame_, hand);
+    exo::model::FrameJacobian(*model_, *data_, hand_frame_, exo::model::JointRange{0, 9},
+                              exo::model::ReferenceFrame::kWorldAligned, jacobian_);
+    out.has_target = true;
+    out.p = hand.translation();
+    out.pd = jacobian_.topRows<3>() * out.qd;
+    out.hand_weight = p;
+  }
 }
 
 void HumanArmDriver::ComputeArmTorques(const SimWorld& world, double time_s, double dt_s,

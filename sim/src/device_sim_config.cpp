@@ -126,8 +126,9 @@ SimConfig Parse(const support::YamlReader& r) {
     }
   }
   if (const YAML::Node h = root["human"]) {
-    r.CheckKeys(h, "human", {"enabled", "hold_s", "lead_in_s", "feedforward_scale",
-                             "hand_stiffness_n_per_m", "hand_damping_ns_per_m"});
+    r.CheckKeys(h, "human",
+                {"enabled", "hold_s", "lead_in_s", "feedforward_scale", "hand_stiffness_n_per_m",
+                 "hand_damping_ns_per_m"});
     if (h["enabled"]) c.human = r.Bool(h["enabled"], "human.enabled");
     if (h["hold_s"]) c.hold_s = r.Number(h["hold_s"], "human.hold_s", 0, 3600);
     if (h["lead_in_s"]) c.lead_in_s = r.Number(h["lead_in_s"], "human.lead_in_s", 0, 60);

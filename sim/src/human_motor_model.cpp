@@ -118,8 +118,9 @@ const Vector9& HumanMotorModel::Compute(const Vector9& q, const Vector9& qd, con
     exo::model::FrameJacobian(*model_, data_, hand_frame_, exo::model::JointRange{0, 9},
                               exo::model::ReferenceFrame::kWorldAligned, hand_jacobian_);
     const Eigen::Vector3d hand_velocity = hand_jacobian_.topRows<3>() * qd;
-    hand_force_ = parameters_.hand_stiffness.cwiseProduct(ref.p - hand.translation()) +
-                  parameters_.hand_damping.cwiseProduct(ref.pd - hand_velocity);
+    hand_force_ = std::clamp(ref.hand_weight, 0.0, 1.0) *
+                  (parameters_.hand_stiffness.cwiseProduct(ref.p - hand.translation()) +
+                   parameters_.hand_damping.cwiseProduct(ref.pd - hand_velocity));
     tau_.noalias() += hand_jacobian_.topRows<3>().transpose() * hand_force_;
   }
   // Signal-dependent noise on the command, before the saturation (the command cannot exceed

@@ -450,6 +450,7 @@ void Task::Sample(double t, TaskSample& out) noexcept {
   const TaskParameters& c = parameters_;
   ++stats_.samples;
   t = std::clamp(t, 0.0, c.duration);
+  out.hand_weight = 1.0;
   if (IsJointTask(c.kind)) {
     out.has_target = false;
     out.p.setZero();

@@ -3,6 +3,8 @@
 // the tubes' strokes, the fitted exoskeleton's joint centres on the subject's, the written
 // configuration read back as the same chain, and the fit tool's file.
 
+#include "exo/model/exoskeleton_fit.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,7 +16,6 @@
 #include <string>
 #include <utility>
 
-#include "exo/model/exoskeleton_fit.hpp"
 #include "exo/model/kinematics.hpp"
 #include "exo/model/urdf_loader.hpp"
 #include "model_test_util.hpp"
@@ -32,8 +33,8 @@ ExoskeletonConfig Base() {
 /// The fitted exoskeleton as the simulator and the controller build it (the written file read
 /// back through LoadConfiguredExoskeleton).
 Model9 FittedExoskeleton(int subject) {
-  const ExoskeletonFit fit = FitExoskeleton(Base(), FindSubject(test::Subjects(), subject),
-                                            test::Subjects().settings);
+  const ExoskeletonFit fit =
+      FitExoskeleton(Base(), FindSubject(test::Subjects(), subject), test::Subjects().settings);
   const std::string path = ::testing::TempDir() + "exo_fit_" + std::to_string(subject) + ".yaml";
   std::ofstream(path) << WriteExoskeletonConfig(fit, Base().urdf_path, "the test");
   const auto urdf = LoadConfiguredExoskeleton(path);
@@ -127,8 +128,7 @@ TEST(ExoskeletonFitTest, FittedJointCentresAndAxesAreTheSubjects) {
         EXPECT_TRUE(exo_data.axis_world[ei].isApprox(arm_data.axis_world[hi], 1e-12)) << e;
       }
       worst_unfitted = std::max(
-          worst_unfitted,
-          (unfitted_data.position_world[ei] - arm_data.position_world[hi]).norm());
+          worst_unfitted, (unfitted_data.position_world[ei] - arm_data.position_world[hi]).norm());
     }
     std::printf("subject %d: worst joint-centre distance, unfitted exoskeleton %.1f mm\n", id,
                 worst_unfitted * 1e3);

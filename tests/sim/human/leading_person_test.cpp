@@ -115,6 +115,46 @@ TEST(HumanMotorModelTest, TorquesSaturateAtTheSubjectsOwnStrength) {
   EXPECT_DOUBLE_EQ(weaker->effort_limit()(5), 38.5);  // elbow: 0.55 x 70 N m
 }
 
+TEST(HumanArmDriverTest, LeadInRampsTheHandIntentInWithoutAStep) {
+  const Scenario& scenario = FindScenario(test::AllScenarios(), "slider_track");
+  const auto exo_urdf =
+      model::LoadConfiguredExoskeleton(test::SourcePath("config/exoskeleton.yaml"));
+  const auto arm_urdf = test::ArmUrdf(1);
+  const auto model = test::Arm(1);
+  SceneParams scene;
+  scene.straps.clear();
+  SimWorld world(*exo_urdf, arm_urdf.get(), scene);
+  const devices::HumanTimeline timeline{0.5, 1.0};
+  devices::HumanArmDriver driver(world, model, Task(scenario.task, model, scenario.name),
+                                 DefaultMotorParameters(*model), timeline);
+  TaskSample hold, lead_start, lead_mid, lead_end, task_start;
+  driver.ReferenceAt(0.25, hold);
+  driver.ReferenceAt(0.5, lead_start);
+  driver.ReferenceAt(1.0, lead_mid);
+  driver.ReferenceAt(1.5 - 1e-9, lead_end);
+  driver.ReferenceAt(1.5, task_start);
+  EXPECT_FALSE(hold.has_target);  // the hold is the joint tracker's, at rest
+  ASSERT_TRUE(lead_start.has_target);
+  EXPECT_DOUBLE_EQ(lead_start.hand_weight, 0.0);
+  EXPECT_NEAR(lead_mid.hand_weight, 0.5, 1e-12);  // minimum jerk at s = 1/2
+  EXPECT_NEAR(lead_end.hand_weight, 1.0, 1e-12);
+  EXPECT_DOUBLE_EQ(task_start.hand_weight, 1.0);
+  // The lead-in's target is the hand point of its joint reference, so at the task's start it
+  // meets the task's own target to the IK's residual (its tolerance, well under 1e-6 m) and
+  // both are at rest there (the task's speed ramps in from 0).
+  EXPECT_LT((lead_end.p - task_start.p).norm(), 1e-6);
+  EXPECT_TRUE(lead_start.p.isApprox(HandAt(*model, lead_start.q), 1e-12));
+  EXPECT_LT(lead_end.pd.norm(), 1e-6);
+  EXPECT_LT(task_start.pd.norm(), 1e-6);
+  // A pendulum's lead-in has no hand target.
+  devices::HumanArmDriver pendulum(
+      world, model, Task(FindScenario(test::AllScenarios(), "elbow_flexion@1.5").task, model, "e"),
+      DefaultMotorParameters(*model), timeline);
+  TaskSample p;
+  pendulum.ReferenceAt(1.0, p);
+  EXPECT_FALSE(p.has_target);
+}
+
 /// Slider track, subject 1, strapped into the unpowered exoskeleton (drives at zero torque with
 /// their friction, as exo-sim's drives before a master enables them): per cycle of the task the
 /// strap forces on the three cuffs, summed (world axes), against the intended hand velocity.
@@ -183,8 +223,8 @@ TEST(LeadingPersonTest, StrapsCarryTheIntendedHandMotionIntoAnUnpoweredExoskelet
   ASSERT_GT(leading.samples, 400);  // the four sides' horizontal parts: about half of 20 s
   // The person pulls the exoskeleton along the intended motion: the summed strap force on the
   // cuffs has a positive component along the intended hand velocity on average (measured
-  // 4.30 N), about twice the joint tracker's (2.19 N), whose pull is only its joints' lag.
-  // Cycle by cycle the sign is even (51 % > 0 for both): the unpowered exoskeleton's drive
+  // 4.84 N), about twice the joint tracker's (2.19 N), whose pull is only its joints' lag.
+  // Cycle by cycle the sign is even (50 and 51 % > 0): the unpowered exoskeleton's drive
   // friction sticks and slips, so the pull comes in bursts, and the mean is the measure.
   EXPECT_GT(leading.along, 2.0);
   EXPECT_GT(leading.along, 1.5 * joint_only.along);

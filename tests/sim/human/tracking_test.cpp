@@ -130,7 +130,7 @@ class RecordingDriver final : public ArmTorqueSource {
     } else if (driver_.TaskTime(time_s) < 0.0) {
       r_.lead_max = std::max(r_.lead_max, e_max);
     }
-    if (ref_.has_target) {
+    if (ref_.has_target && driver_.TaskTime(time_s) >= 0.0) {  // the task's hand path
       model::ForwardKinematics(driver_.model(), data_, q_);
       Eigen::Isometry3d pose;
       model::FramePlacement(driver_.model(), data_, driver_.task().hand_frame(), pose);
@@ -235,14 +235,14 @@ TEST_P(HumanTrackingTest, TracksTheReferenceWithoutExoskeleton) {
   // a loose bound. What is left is semi-implicit Euler against the continuous reference,
   // O(dt qdd), largest in the punch (28.7 N m peak). Measured worst (with the hand impedance
   // of target-oriented tasks, issue 17): joint RMS 0.048 deg and max 0.146 deg (punch), lead-in
-  // max 0.027 deg (punch), hold 0 (the arm rests in its zero pose, which is the reference),
+  // max 0.022 deg (punch), hold 0 (the arm rests in its zero pose, which is the reference),
   // hand RMS 0.23 mm and max 0.66 mm (punch; the joint tracker before had 0.40 / 0.61 mm in
   // fast_circle, and joint max 0.131 deg).
   // (For scale: a person follows a visual pendulum within a few degrees, and a pencil line is
   // about 1 mm wide.)
   EXPECT_LT(r.joint_rms, 0.1 * kDeg);  // 2.1x 0.048 deg
   EXPECT_LT(r.joint_max, 0.3 * kDeg);  // 2.1x 0.146 deg
-  EXPECT_LT(r.lead_max, 0.05 * kDeg);   // 1.9x 0.027 deg
+  EXPECT_LT(r.lead_max, 0.05 * kDeg);  // 2.3x 0.022 deg
   // Hold: the arm starts at rest on its reference and the internal model is exact, so only
   // round-off may move it (measured exactly 0 rad in every scenario).
   EXPECT_LT(r.hold_max, 1e-9);

@@ -25,9 +25,9 @@ namespace exo::model {
 
 /// One fitted segment (for reports: what the subject wanted and what the stroke allowed).
 struct FittedSegment {
-  std::string name;     ///< the segment key, e.g. "upper_arm"
-  double wanted = 0.0;  ///< the subject's segment length [m]
-  double length = 0.0;  ///< the set length, `wanted` clamped to [min, max] [m]
+  std::string name;      ///< the segment key, e.g. "upper_arm"
+  double wanted = 0.0;   ///< the subject's segment length [m]
+  double length = 0.0;   ///< the set length, `wanted` clamped to [min, max] [m]
   bool clamped = false;  ///< true when the stroke did not reach `wanted`
 };
 

@@ -9,7 +9,11 @@
 ///                                the zero pose in which the straps were put on), at rest;
 ///   hold_s <= t < hold_s + lead  minimum-jerk move (10 s^3 - 15 s^4 + 6 s^5, zero velocity and
 ///                                acceleration at both ends) from the donning pose to the
-///                                task's pose at its time 0;
+///                                task's pose at its time 0; in a hand task the hand target
+///                                of this move (the hand point of the joint reference, its
+///                                velocity J qd_ref) with the hand weight ramped in by the
+///                                same profile, 0 -> 1, so the person's hand intent has no
+///                                step where the task begins;
 ///   after that                   the task, at task time t - hold_s - lead_in_s (the task holds
 ///                                its final reference once its duration is over).
 /// So the arm never has to jump to where the task starts, and the exoskeleton, strapped to it,
@@ -102,6 +106,11 @@ class HumanArmDriver final : public ArmTorqueSource {
   HumanTimeline timeline_;
   human::Vector9 donning_q_ = human::Vector9::Zero();
   human::TaskSample start_;  // the task at its time 0
+  int hand_frame_ = -1;      // `hand_end` in model_ (hand tasks), else -1
+  // Workspace of the lead-in's hand target, on the heap (a Data<9> is large; the drivers of a
+  // test live on its stack), allocated once at construction.
+  std::unique_ptr<exo::model::Data<9>> data_ = std::make_unique<exo::model::Data<9>>();
+  Eigen::Matrix<double, 6, 9> jacobian_ = Eigen::Matrix<double, 6, 9>::Zero();
   human::TaskSample sample_;
   human::HumanEffort effort_;
   std::array<int, 9> arm_joint_{};  // model joint i -> Bullet arm joint index

@@ -74,8 +74,8 @@ struct MotorParameters {
   Eigen::Vector3d hand_stiffness = Eigen::Vector3d::Zero();
   /// D_h: hand-point viscosity [N s/m], per arm base axis.
   Eigen::Vector3d hand_damping = Eigen::Vector3d::Zero();
-  double feedforward_scale = 1.0;        ///< s_ff, 1 = exact internal model [-]
-  MotorNoiseParams noise;                ///< signal-dependent motor noise (default: off)
+  double feedforward_scale = 1.0;  ///< s_ff, 1 = exact internal model [-]
+  MotorNoiseParams noise;          ///< signal-dependent motor noise (default: off)
 };
 
 /// Defaults: stiffness and viscosity of the moving arm and of the hand in target-oriented tasks

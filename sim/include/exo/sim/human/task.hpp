@@ -118,6 +118,10 @@ struct TaskSample {
   Eigen::Vector3d pd = Eigen::Vector3d::Zero();   ///< [m/s]
   Eigen::Vector3d pdd = Eigen::Vector3d::Zero();  ///< [m/s^2]
   double ik_residual = 0.0;                       ///< worst IK position residual of this sample [m]
+  /// Weight of the hand target in the motor model's hand impedance, in [0, 1]: 1 in a hand
+  /// task; the driver's lead-in ramps it in (devices::HumanArmDriver), so the intent in task
+  /// space starts without a step.
+  double hand_weight = 1.0;
 };
 
 /// Counters of Task::Sample().
