@@ -116,7 +116,7 @@ foreach(lib support hil model controller sim validate)
   install(DIRECTORY ${lib}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
 install(TARGETS exo_sim_bin exo_controller_bin exo_validate_bin exo_candecode exo_candiff exo_drive_emu exo_bringup
-                exo-make-arm exo-kinematics
+                exo-make-arm exo-kinematics exo-fit-exoskeleton
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY config/ DESTINATION ${EXOHIL_INSTALL_CONFIG_DIR})
 install(DIRECTORY urdf/ DESTINATION ${EXOHIL_INSTALL_URDF_DIR})
