@@ -63,14 +63,15 @@ signals:
   velocity_cutoff_hz: 20.0          # low-pass on qd [Hz]
   acceleration_cutoff_hz: 10.0      # low-pass on qdd [Hz]
   tare_samples: 16                  # readings averaged for the sensor bias (0.2 s at 80 Hz)
-  # The tare's stillness checks below are loose on purpose: the exoskeleton is unsupported
-  # until its drives are enabled (the CiA 402 walk takes 3-4 SYNCs), so it sags into the straps
-  # and settles under the gravity compensation during the first 0.5 s; exo-sim's person moves
-  # after 0.5 s. With the strict values (1 N, 0.1 N m, 0.02 rad) no tare window ever passes in
-  # the closed loop. On the real exoskeleton tare with the cuffs unloaded and tighten these.
-  tare_max_force_spread_n: 30.0     # max - min of each force axis during the tare [N]
-  tare_max_torque_spread_nm: 3.0    # max - min of each torque axis during the tare [N m]
-  tare_max_joint_motion_rad: 0.3    # largest joint motion during the tare [rad]
+  # The tare is taken with the straps unloaded (exo-sim: before straps.attach_s, the cuffs open
+  # around the resting arm; on the real exoskeleton: before strapping in), the exoskeleton held
+  # by its drives' gravity compensation: a reading of zero load plus the sensor's bias (the
+  # cuff's own weight is not in the reading: docs/safety.md "The tare"). The stillness checks
+  # are those of a still, unloaded sensor: noise 0.05 N SD and the quantum 0.02 N give a spread
+  # of about 0.3 N over 16 readings.
+  tare_max_force_spread_n: 1.0      # max - min of each force axis during the tare [N]
+  tare_max_torque_spread_nm: 0.1    # max - min of each torque axis during the tare [N m]
+  tare_max_joint_motion_rad: 0.02   # largest joint motion during the tare [rad]
   force_range_n: 50.0               # sensor force range [N]
   torque_range_nm: 5.0              # sensor torque range [N m]
 

@@ -5,8 +5,9 @@
 classification:
   redundant_gain: 0.0        # factor on the RC T_x^s, T_x^e [-]; 0 = the paper's F_a vectors
 
-feedforward:                 # tau_com = s_M M qdd + s_h h + s_g g + s_f f(qd)
-  inertia_scale: 0.0         # s_M [-]: delayed qdd feed-forward = negative damping (docs)
+feedforward:                 # tau_com = s_M M qdd_hat + s_h h + s_g g + s_f (f(qd) + breakaway)
+  inertia_scale: 0.05        # s_M [-], [0, 0.1]: on M qdd_hat = tau_applied + J^T w - h - g - f,
+                             # the wrench-balance acceleration; half the closed loop's bound
   coriolis_scale: 1.0        # s_h [-]
   gravity_scale: 1.0         # s_g [-]
   friction_scale: 1.0        # s_f [-]
@@ -17,6 +18,10 @@ friction:                    # smoothed Stribeck model per joint (matches config
   stribeck_velocity: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]  # v_s [rad/s]
   smoothing_velocity: [0.03, 0.05, 0.04, 0.04, 0.4, 0.12, 0.5, 0.5, 1.3]  # a [rad/s]
   viscous: [0.12, 0.08, 0.08, 0.08, 0.036, 0.036, 0.0166, 0.0066, 0.0066]  # b [N m s/rad]
+  # Breakaway assistance near v = 0, in the direction the person pushes (docs "Stiction"):
+  # beta sat(tau_h / tau_on) exp(-|v / v_s|) max(0, f_s - |f(v)|)
+  breakaway_fraction: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]       # beta [-], [0, 1]
+  breakaway_torque: [1.8, 1.2, 1.2, 1.2, 0.54, 0.54, 0.249, 0.099, 0.099]  # tau_on [N m], (0, 20]
 
 ff:                          # FF baseline: decoupled J^T F at each cuff
   gain: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]   # [N m per N m]
@@ -41,8 +46,6 @@ fcm:                         # full-arm coordination with intention distinction 
   lambda_wrist: 1.0          # lambda_c^w [-]
   gain: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]   # on tau_FCM [N m per N m]
 
-vmc:                         # virtual-mass admittance
-  virtual_inertia: [0.5, 0.5, 0.5, 0.5, 0.1, 0.1, 0.01, 0.01, 0.01]   # I_v [kg m^2]
-  virtual_damping: [2.0, 2.0, 2.0, 2.0, 0.5, 0.5, 0.05, 0.05, 0.05]   # D_v [N m s/rad]
-  tracking_gain: [3.0, 3.0, 3.0, 3.0, 0.6, 0.6, 0.06, 0.03, 0.03]      # K [N m s/rad]
-  max_velocity: [3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0, 3.0]         # |qd_v| limit [rad/s]
+vmc:                         # virtual mass control (zimmermann2020iros): rho .* (M qdd_hat) + h + g + f
+  # apparent inertia (1 - rho) M; rho [-] in [0, 0.175], about half the closed loop's bound
+  inertia_reduction: [0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08]

@@ -28,6 +28,14 @@ human:
   lead_in_s: 1.0          # minimum-jerk move to the task's start pose [s]
   feedforward_scale: 1.0  # the person's internal model of their arm (1 = exact)
 
+# The donning phase (docs/simulator.md "Donning"): the person's arm rests in the open cuffs and
+# the straps carry no load until attach_s, so the controller's F/T tare (done about 0.25 s into
+# the run) measures zero load; then the strap wrench ramps in (smoothstep) over engage_s, within
+# the person's hold (hold_s). attach_s = engage_s = 0: strapped from the start.
+straps:
+  attach_s: 0.35          # [s], in [0, 3600]
+  engage_s: 0.1           # [s], in [0, 10]
+
 sensors:
   rate_hz: 1000                                     # sample-and-hold rate
   noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]  # [N, N, N, N m, N m, N m]

@@ -96,8 +96,8 @@ SimConfig Parse(const support::YamlReader& r) {
   c.scenarios = base / "scenarios";
   if (root.IsNull()) return c;
   r.CheckKeys(root, "",
-              {"paths", "cycle_period_us", "master_loss_periods", "physics", "human", "sensors",
-               "drives", "report", "faults", "hardware_drives", "trial"});
+              {"paths", "cycle_period_us", "master_loss_periods", "physics", "human", "straps",
+               "sensors", "drives", "report", "faults", "hardware_drives", "trial"});
   if (const YAML::Node p = root["paths"]) {
     r.CheckKeys(p, "paths", {"bus_map", "exoskeleton", "subjects", "scenarios"});
     if (p["bus_map"]) c.bus_map = r.Path(p["bus_map"], "paths.bus_map");
@@ -132,6 +132,15 @@ SimConfig Parse(const support::YamlReader& r) {
     if (h["lead_in_s"]) c.lead_in_s = r.Number(h["lead_in_s"], "human.lead_in_s", 0, 60);
     if (h["feedforward_scale"]) {
       c.feedforward_scale = r.Number(h["feedforward_scale"], "human.feedforward_scale", 0, 2);
+    }
+  }
+  if (const YAML::Node s = root["straps"]) {
+    r.CheckKeys(s, "straps", {"attach_s", "engage_s"});
+    if (s["attach_s"]) {
+      c.strap_engagement.attach_s = r.Number(s["attach_s"], "straps.attach_s", 0, 3600);
+    }
+    if (s["engage_s"]) {
+      c.strap_engagement.engage_s = r.Number(s["engage_s"], "straps.engage_s", 0, 10);
     }
   }
   if (const YAML::Node s = root["sensors"]) {

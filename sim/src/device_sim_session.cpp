@@ -113,9 +113,9 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
   wp.friction = config.friction;
   wp.joint_limits = config.joint_limits;
   wp.solver_iterations = config.solver_iterations;
-  world_ =
-      std::make_unique<SimWorld>(*exo_urdf_, arm_urdf_.get(),
-                                 SceneFor(scenario_, wp, trial_ ? &*trial_ : nullptr, unstrapped_));
+  SceneParams scene = SceneFor(scenario_, wp, trial_ ? &*trial_ : nullptr, unstrapped_);
+  scene.engagement = config.strap_engagement;  // the donning phase (docs/simulator.md)
+  world_ = std::make_unique<SimWorld>(*exo_urdf_, arm_urdf_.get(), scene);
 
   if (config.human) {
     human::Task task(scenario_.task, arm_model, scenario_.source + ": " + scenario_.name);
@@ -156,7 +156,9 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
         "cycle_period_s " + std::to_string(static_cast<double>(config.cycle_period_ns) * 1e-9),
         "sub_step_s " + std::to_string(wp.sub_step_s),
         "human hold_s " + std::to_string(config.hold_s) + " lead_in_s " +
-            std::to_string(config.lead_in_s)};
+            std::to_string(config.lead_in_s),
+        "straps attach_s " + std::to_string(config.strap_engagement.attach_s) + " engage_s " +
+            std::to_string(config.strap_engagement.engage_s)};
     if (trial_) {
       header.push_back("trial_seed " + std::to_string(trial_->seed));
       for (const CuffDonning& c : trial_->cuffs) header.push_back("trial " + DescribeCuff(c));

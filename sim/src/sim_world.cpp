@@ -79,6 +79,7 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
   if (w.solver_iterations < 1) {
     throw std::runtime_error("world.solver_iterations must be >= 1");
   }
+  params_.engagement.Validate();
   configuration_ = std::make_unique<btDefaultCollisionConfiguration>();
   dispatcher_ = std::make_unique<btCollisionDispatcher>(configuration_.get());
   broadphase_ = std::make_unique<btDbvtBroadphase>();
@@ -186,7 +187,8 @@ void SimWorld::Refresh() noexcept {
   exo_kin_->Refresh();
   if (arm_) {
     arm_kin_->Refresh();
-    for (StrapModel& s : straps_) s.Compute(*arm_kin_, *exo_kin_);
+    const double engagement = params_.engagement.Factor(time_s_);
+    for (StrapModel& s : straps_) s.Compute(*arm_kin_, *exo_kin_, engagement);
   }
 }
 

@@ -92,7 +92,27 @@ StrapModel::StrapModel(const StrapParams& params, const BodyKinematics& human,
   Compute(human, exo);
 }
 
-void StrapModel::Compute(const BodyKinematics& human, const BodyKinematics& exo) noexcept {
+double StrapEngagement::Factor(double time_s) const noexcept {
+  if (!(time_s >= attach_s)) return 0.0;
+  if (!(engage_s > 0.0)) return 1.0;
+  const double x = (time_s - attach_s) / engage_s;
+  if (x >= 1.0) return 1.0;
+  return x * x * (3.0 - 2.0 * x);
+}
+
+void StrapEngagement::Validate() const {
+  if (!std::isfinite(attach_s) || attach_s < 0.0 || attach_s > 3600.0) {
+    throw std::runtime_error("straps.attach_s = " + std::to_string(attach_s) +
+                             " (expected a time in [0, 3600] s)");
+  }
+  if (!std::isfinite(engage_s) || engage_s < 0.0 || engage_s > 10.0) {
+    throw std::runtime_error("straps.engage_s = " + std::to_string(engage_s) +
+                             " (expected a duration in [0, 10] s)");
+  }
+}
+
+void StrapModel::Compute(const BodyKinematics& human, const BodyKinematics& exo,
+                         double engagement) noexcept {
   const btTransform attachment = human.UrdfFrame(human_frame_) * segment_to_attachment_;
   const btTransform cuff = exo.UrdfFrame(cuff_frame_);
   const btMatrix3x3& ra = attachment.getBasis();
@@ -104,8 +124,10 @@ void StrapModel::Compute(const BodyKinematics& human, const BodyKinematics& exo)
   const btVector3 r = RotationVector(ra_t * cuff.getBasis());
   const btVector3 v_rel = ra_t * (c.PointVelocity(p) - h.PointVelocity(p));
   const btVector3 w_rel = ra_t * (c.angular - h.angular);
-  const btVector3 f_a = -(params_.stiffness_linear * d) - params_.damping_linear * v_rel;
-  const btVector3 t_a = -(params_.stiffness_angular * r) - params_.damping_angular * w_rel;
+  const btVector3 f_a =
+      engagement * (-(params_.stiffness_linear * d) - params_.damping_linear * v_rel);
+  const btVector3 t_a =
+      engagement * (-(params_.stiffness_angular * r) - params_.damping_angular * w_rel);
   state_.force = ra * f_a;
   state_.torque = ra * t_a;
   state_.point = p;

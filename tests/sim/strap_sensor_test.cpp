@@ -200,6 +200,70 @@ FtSensorParams Quiet() {
 }
 
 // Bias and quantisation: the reading is round((true + bias) / quantum) * quantum per axis.
+TEST(StrapEngagementTest, FactorIsZeroBeforeAttachAndASmoothstepUpToOne) {
+  const StrapEngagement e{.attach_s = 0.35, .engage_s = 0.1};
+  EXPECT_EQ(e.Factor(0.0), 0.0);
+  EXPECT_EQ(e.Factor(0.3499), 0.0);
+  EXPECT_EQ(e.Factor(0.35), 0.0);
+  EXPECT_NEAR(e.Factor(0.40), 0.5, 1e-12);  // 3/4 - 2/8 at x = 1/2 (0.4 - 0.35 rounds)
+  EXPECT_NEAR(e.Factor(0.375), 0.15625, 1e-12);  // x = 1/4: 3/16 - 2/64
+  EXPECT_EQ(e.Factor(0.45), 1.0);
+  EXPECT_EQ(e.Factor(100.0), 1.0);
+  // Continuous with zero slope at both ends: steps of 1e-6 s change it by O(1e-12) there,
+  // and by at most 1.5 dt / engage_s (the largest slope, at x = 1/2) anywhere.
+  EXPECT_LT(e.Factor(0.35 + 1e-6), 1e-9);
+  EXPECT_GT(e.Factor(0.45 - 1e-6), 1.0 - 1e-9);
+  for (int k = 0; k < 1200; ++k) {
+    const double t = 0.34 + 1e-4 * k;
+    EXPECT_LE(e.Factor(t + 1e-4) - e.Factor(t), 1.5 * 1e-4 / 0.1 + 1e-12) << t;
+    EXPECT_GE(e.Factor(t + 1e-4), e.Factor(t)) << t;  // monotonic
+  }
+  // A step at attach_s without a ramp; strapped from the start by default.
+  const StrapEngagement step{.attach_s = 0.2, .engage_s = 0.0};
+  EXPECT_EQ(step.Factor(0.1999), 0.0);
+  EXPECT_EQ(step.Factor(0.2), 1.0);
+  EXPECT_EQ(StrapEngagement{}.Factor(0.0), 1.0);
+  EXPECT_THROW((StrapEngagement{.attach_s = -1.0, .engage_s = 0.1}.Validate()),
+               std::runtime_error);
+  EXPECT_THROW((StrapEngagement{.attach_s = 0.0, .engage_s = 11.0}.Validate()),
+               std::runtime_error);
+}
+
+TEST(StrapEngagementTest, StrapsCarryNothingBeforeAttachAndTheFullWrenchAfterTheRamp) {
+  // The donning offsets of StaticForceIsStiffnessTimesDonningOffsetPerAxis (4 mm on y: F_y =
+  // K_y 4 mm = 18 N once engaged), both bodies held at the donning pose (zero velocities, no
+  // gravity): the strap wrench is exactly zero before attach_s, factor(t) of the full one
+  // during the ramp (the same displacement, so the same full wrench), and whole after it.
+  const auto arm = test::ArmUrdf(1);
+  SceneParams p = StaticScene();
+  for (StrapParams& s : p.straps) s.offset_position = btVector3(0, 0.004, 0);
+  p.engagement = StrapEngagement{.attach_s = 0.05, .engage_s = 0.02};
+  SceneParams full = StaticScene();
+  for (StrapParams& s : full.straps) s.offset_position = btVector3(0, 0.004, 0);
+  SimWorld reference(*test::ExoUrdf(), arm.get(), full);
+  SimWorld world(*test::ExoUrdf(), arm.get(), p);
+  const std::array<double, 9> zero{};
+  for (int k = 0; k <= 100; ++k) {  // 1 ms steps to 0.1 s, the bodies re-held every step
+    const double t = world.time_s();
+    for (int i = 0; i < world.num_straps(); ++i) {
+      const btVector3 f = world.strap(i).state().force;
+      const btVector3 f_full = reference.strap(i).state().force;
+      ASSERT_GT(f_full.length(), 17.0);
+      if (t < 0.05) {
+        EXPECT_EQ(f.length(), 0.0) << t;
+        EXPECT_EQ(world.strap(i).state().torque.length(), 0.0) << t;
+      } else {
+        EXPECT_NEAR((f - p.engagement.Factor(t) * f_full).length(), 0.0, 1e-9 * f_full.length())
+            << t;
+      }
+    }
+    world.Step(1);
+    EXPECT_TRUE(world.SetExoState(zero, zero));
+    EXPECT_TRUE(world.SetArmState(zero, zero));
+  }
+  EXPECT_EQ(p.engagement.Factor(world.time_s()), 1.0);
+}
+
 TEST(FtSensorTest, BiasAndQuantisation) {
   FtSensorParams p = Quiet();
   p.bias = {0.5, -0.25, 0.013, 0.002, -0.0013, 0.0};

@@ -166,11 +166,17 @@ constexpr double kMaxViscous = 5.0;  // N m s/rad: 5 N m at 1 rad/s, the frictio
 // strap transmits to an arm without harm (and beyond the sensors' 50 N default range).
 constexpr double kMaxCuffForce = 200.0;
 constexpr double kMaxLambda = 10.0;  // the FCM's weights: 1 in the paper
-// VMC: the virtual inertia may not vanish (a massless virtual joint is an infinite gain on the
-// torque); the largest is ten times the exoskeleton's shoulder inertia.
-constexpr double kMaxVirtualInertia = 10.0;   // kg m^2
-constexpr double kMaxVirtualDamping = 100.0;  // N m s/rad
-constexpr double kMaxVirtualVelocity = 12.0;  // rad/s, the URDF's velocity limit
+// The inertia feed-forward s_M on M qdd_hat = tau_net, and VMC's inertia reduction rho (the same
+// term per joint): the part of the exoskeleton's inertia the drives carry. It closes a loop
+// through the previous cycle's command (tau_net holds tau_applied): u_k = s u_{k-1} + ...,
+// the strap force fed back with 1 / (1 - s) (docs/control-law.md "The acceleration estimate").
+// The bounds are the closed-loop sweep's largest values that settled at the default gains:
+// s_M 0.1 (ff and bas+fcm diverged at 0.125), rho 0.175 (VMC diverged at 0.19).
+constexpr double kMaxInertiaScale = 0.1;
+constexpr double kMaxInertiaReduction = 0.175;
+// The breakaway assistance supplies at most the missing static friction (fraction <= 1); the
+// person's torque of full assistance has the friction torques' bound.
+constexpr double kMaxBreakawayFraction = 1.0;
 
 }  // namespace
 
@@ -199,7 +205,7 @@ namespace {
 void Validate(const ControlLawConfig& config, const YamlReader* file) {
   const Checker c(config.source, file);
   const FeedForwardConfig& ff = config.feedforward;
-  c.InRange(ff.inertia_scale, 0.0, kMaxScale, "feedforward.inertia_scale", "");
+  c.InRange(ff.inertia_scale, 0.0, kMaxInertiaScale, "feedforward.inertia_scale", "");
   c.InRange(ff.coriolis_scale, 0.0, kMaxScale, "feedforward.coriolis_scale", "");
   c.InRange(ff.gravity_scale, 0.0, kMaxScale, "feedforward.gravity_scale", "");
   c.InRange(ff.friction_scale, 0.0, kMaxScale, "feedforward.friction_scale", "");
@@ -218,6 +224,9 @@ void Validate(const ControlLawConfig& config, const YamlReader* file) {
     c.Positive(p.smoothing_velocity, kMaxFrictionVelocity, "friction.smoothing_velocity" + n,
                " rad/s");
     c.InRange(p.viscous, 0.0, kMaxViscous, "friction.viscous" + n, " N m s/rad");
+    c.InRange(p.breakaway_fraction, 0.0, kMaxBreakawayFraction, "friction.breakaway_fraction" + n,
+              "");
+    c.Positive(p.breakaway_torque, kMaxFrictionNm, "friction.breakaway_torque" + n, " N m");
   }
   c.InRange(config.classifier.redundant_gain, 0.0, 1.0, "classification.redundant_gain", "");
   c.Joints(config.ff.gain, kMaxFfGain, "ff.gain", " N m per N m", false);
@@ -228,11 +237,8 @@ void Validate(const ControlLawConfig& config, const YamlReader* file) {
   c.Positive(config.fcm.lambda_elbow, kMaxLambda, "fcm.lambda_elbow", "");
   c.Positive(config.fcm.lambda_wrist, kMaxLambda, "fcm.lambda_wrist", "");
   c.Joints(config.fcm.gain, kMaxFcmGain, "fcm.gain", " N m per N m", false);
-  c.Joints(config.vmc.virtual_inertia, kMaxVirtualInertia, "vmc.virtual_inertia", " kg m^2", true);
-  c.Joints(config.vmc.virtual_damping, kMaxVirtualDamping, "vmc.virtual_damping", " N m s/rad",
+  c.Joints(config.vmc.inertia_reduction, kMaxInertiaReduction, "vmc.inertia_reduction", "",
            false);
-  c.Joints(config.vmc.tracking_gain, kMaxVirtualDamping, "vmc.tracking_gain", " N m s/rad", false);
-  c.Joints(config.vmc.max_velocity, kMaxVirtualVelocity, "vmc.max_velocity", " rad/s", true);
 }
 
 }  // namespace
@@ -259,7 +265,7 @@ ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
             {"inertia_scale", "coriolis_scale", "gravity_scale", "friction_scale"});
   FeedForwardConfig& f = config.feedforward;
   f.inertia_scale =
-      r.Number(ff, "inertia_scale", "feedforward.inertia_scale", "a factor in [0, 1]");
+      r.Number(ff, "inertia_scale", "feedforward.inertia_scale", "a factor in [0, 0.1]");
   f.coriolis_scale =
       r.Number(ff, "coriolis_scale", "feedforward.coriolis_scale", "a factor in [0, 1]");
   f.gravity_scale =
@@ -269,7 +275,8 @@ ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
 
   const YAML::Node fr =
       r.Map(root, "friction", "friction",
-            {"coulomb", "stiction", "stribeck_velocity", "smoothing_velocity", "viscous"});
+            {"coulomb", "stiction", "stribeck_velocity", "smoothing_velocity", "viscous",
+             "breakaway_fraction", "breakaway_torque"});
   const JointVector fc = r.Joints(fr, "coulomb", "friction.coulomb", "f_c in N m");
   const JointVector fs = r.Joints(fr, "stiction", "friction.stiction", "f_s in N m");
   const JointVector vs =
@@ -277,8 +284,13 @@ ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
   const JointVector a =
       r.Joints(fr, "smoothing_velocity", "friction.smoothing_velocity", "a in rad/s");
   const JointVector b = r.Joints(fr, "viscous", "friction.viscous", "b in N m s/rad");
+  const JointVector beta =
+      r.Joints(fr, "breakaway_fraction", "friction.breakaway_fraction", "beta in [0, 1]");
+  const JointVector tau_on =
+      r.Joints(fr, "breakaway_torque", "friction.breakaway_torque", "tau_on in N m");
   for (int i = 0; i < kJoints; ++i) {
-    f.friction[static_cast<std::size_t>(i)] = FrictionParameters{fc(i), fs(i), vs(i), a(i), b(i)};
+    f.friction[static_cast<std::size_t>(i)] =
+        FrictionParameters{fc(i), fs(i), vs(i), a(i), b(i), beta(i), tau_on(i)};
   }
 
   const YAML::Node dec = r.Map(root, "ff", "ff", {"gain"});
@@ -296,12 +308,9 @@ ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
   config.fcm.lambda_wrist = r.Number(fcm, "lambda_wrist", "fcm.lambda_wrist", "lambda_c^w > 0");
   config.fcm.gain = r.Joints(fcm, "gain", "fcm.gain", "N m per N m");
 
-  const YAML::Node vmc = r.Map(
-      root, "vmc", "vmc", {"virtual_inertia", "virtual_damping", "tracking_gain", "max_velocity"});
-  config.vmc.virtual_inertia = r.Joints(vmc, "virtual_inertia", "vmc.virtual_inertia", "kg m^2");
-  config.vmc.virtual_damping = r.Joints(vmc, "virtual_damping", "vmc.virtual_damping", "N m s/rad");
-  config.vmc.tracking_gain = r.Joints(vmc, "tracking_gain", "vmc.tracking_gain", "N m s/rad");
-  config.vmc.max_velocity = r.Joints(vmc, "max_velocity", "vmc.max_velocity", "rad/s");
+  const YAML::Node vmc = r.Map(root, "vmc", "vmc", {"inertia_reduction"});
+  config.vmc.inertia_reduction =
+      r.Joints(vmc, "inertia_reduction", "vmc.inertia_reduction", "rho in [0, 0.175]");
 
   Validate(config, &yaml);
   return config;

@@ -31,7 +31,9 @@ void Clear(ControlTerms& terms) noexcept {
   terms.tau_coriolis.setZero();
   terms.p_c_elbow = 0.0;
   terms.p_c_wrist = 0.0;
-  terms.qd_virtual.setZero();
+  terms.tau_human.setZero();
+  terms.tau_breakaway.setZero();
+  terms.tau_net.setZero();
 }
 
 /// What every method shares: the model workspace and tau_com.
@@ -46,8 +48,20 @@ class LawBase : public ControlLaw {
   /// Clears `terms`, runs the feed-forward (and with it the kinematics of input.q).
   void FeedForward(const ControlInput& input, ControlTerms& terms) noexcept {
     Clear(terms);
-    feedforward_.Compute(input, data_, ff_);
+    feedforward_.Compute(input, data_, ff_, terms.tau_human);
+    CopyFeedForward(terms);
+  }
+  /// The same with a per-joint inertia scale in place of s_M (VMC's rho).
+  void FeedForward(const ControlInput& input, ControlTerms& terms,
+                   const JointVector& inertia_scale) noexcept {
+    Clear(terms);
+    feedforward_.Compute(input, data_, ff_, terms.tau_human, inertia_scale);
+    CopyFeedForward(terms);
+  }
+  void CopyFeedForward(ControlTerms& terms) const noexcept {
     terms.tau_com = ff_.total;
+    terms.tau_breakaway = ff_.breakaway;
+    terms.tau_net = ff_.net;
     terms.tau_inertia = ff_.inertia;
     terms.tau_coriolis = ff_.coriolis;
     terms.tau_gravity = ff_.gravity;
@@ -93,50 +107,25 @@ class DecoupledLaw final : public LawBase {
   std::array<model::JointRange, kCuffs> range_{};
 };
 
-/// "vmc": virtual-mass admittance. The straps' torque on the joints, tau_h = sum_i J_i^T F_i
-/// (base-to-cuff Jacobians of the sensor frames, local axes), drives a virtual joint-space
-/// mass-damper I_v qdd_v + D_v qd_v = tau_h; the exoskeleton tracks its velocity with
-/// tau_ft = K (qd_v - qd) on top of the feed-forward (docs/control-law.md).
+/// "vmc": virtual mass control as the paper's reference has it (zimmermann2020iros, ANYexo):
+/// the measured acceleration fed through the inverse dynamics, tau = rho .* (M qdd_hat) + h + g
+/// + f, so that the person moves an exoskeleton of apparent inertia (1 - rho) M. The ANYexo
+/// measures qdd with IMUs; this exoskeleton has none on the bus, so qdd_hat is the
+/// wrench-balance estimate (acceleration_estimate.hpp; M qdd_hat = tau_net). No other force
+/// feedback: the person's wrench enters through tau_net (docs/control-law.md "VMC").
 class VirtualMassLaw final : public LawBase {
  public:
   VirtualMassLaw(const ControlLawConfig& config, const model::Model<kJoints>& model)
-      : LawBase(Method::kVirtualMass, config, model), config_(config.vmc) {
-    frame_ = {model.FrameIndex("ft_ua"), model.FrameIndex("ft_fa"), model.FrameIndex("ft_ha")};
-    all_ = model.Range("SC1", "WR3");
-  }
-  void Reset(const ControlInput& input) noexcept override {
-    qd_virtual_ = input.qd.cwiseMax(-config_.max_velocity).cwiseMin(config_.max_velocity);
-    if (!qd_virtual_.allFinite()) qd_virtual_.setZero();
-  }
+      : LawBase(Method::kVirtualMass, config, model),
+        inertia_reduction_(config.vmc.inertia_reduction) {}
+  void Reset(const ControlInput& /*input*/) noexcept override {}
   void Compute(const ControlInput& input, ControlTerms& terms) noexcept override {
-    FeedForward(input, terms);
-    JointVector tau_h = JointVector::Zero();
-    for (std::size_t c = 0; c < kCuffs; ++c) {
-      Eigen::Matrix<double, 6, kJoints> j;
-      FrameJacobian(*model_, data_, frame_[c], all_, model::ReferenceFrame::kLocal, j);
-      tau_h.noalias() += j.transpose() * input.wrench[c];
-    }
-    // Semi-implicit Euler (damping implicit, so any D_v dt is stable):
-    //   qd_v+ = (I_v qd_v + dt tau_h) / (I_v + dt D_v),  then |qd_v+| <= max_velocity.
-    // A non-finite force or period leaves the virtual state as it was (it would otherwise stay
-    // NaN for ever); the supervisor reports the bad input.
-    const double dt = input.dt;
-    if (tau_h.allFinite() && std::isfinite(dt) && dt > 0.0) {
-      const JointVector next =
-          (config_.virtual_inertia.cwiseProduct(qd_virtual_) + dt * tau_h)
-              .cwiseQuotient(config_.virtual_inertia + dt * config_.virtual_damping);
-      qd_virtual_ = next.cwiseMax(-config_.max_velocity).cwiseMin(config_.max_velocity);
-    }
-    terms.qd_virtual = qd_virtual_;
-    terms.tau_ft = config_.tracking_gain.cwiseProduct(qd_virtual_ - input.qd);
+    FeedForward(input, terms, inertia_reduction_);
     Finish(terms);
   }
 
  private:
-  VmcConfig config_;
-  std::array<int, kCuffs> frame_{};
-  model::JointRange all_{};
-  JointVector qd_virtual_ = JointVector::Zero();
+  JointVector inertia_reduction_;
 };
 
 /// "bas", "fcm", "bas+fcm": classification, then Strategy 1 and/or Strategy 2.

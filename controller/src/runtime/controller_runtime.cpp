@@ -155,6 +155,8 @@ bool ControllerRuntime::Activate(RuntimeClock& clock,
   signals_->Reset();
   // The rate limit starts from what the drives apply now.
   supervisor_->Reset(hardware_->LastTorque());
+  // What the drives apply from the first cycle's SYNC on: the hold torque of the activation.
+  input_.tau_applied = options_.passive ? JointVector::Zero() : hardware_->LastTorque();
   summary_ = RunSummary{};
   return true;
 }
@@ -291,6 +293,8 @@ void ControllerRuntime::Cycle() noexcept {
   command_.torque_nm = options_.passive ? JointVector::Zero() : safety_out_.tau;
   const std::int64_t t1 = timed ? SteadyNs() : 0;
   hardware_->Write(command_);
+  // Latched by the drives at the next SYNC: the torque over the next cycle (law input).
+  input_.tau_applied = command_.torque_nm;
   if (timed) {
     const double us = static_cast<double>(t1 - t0) * 1e-3;
     summary_.compute_max_us = std::max(summary_.compute_max_us, us);

@@ -61,7 +61,9 @@ std::string SignalLog::Header() {
   JointColumns(h, "tau_ft_");
   JointColumns(h, "tau_cmd_");
   JointColumns(h, "tau_out_");
-  JointColumns(h, "qd_virtual_");
+  JointColumns(h, "tau_human_");
+  JointColumns(h, "tau_breakaway_");
+  JointColumns(h, "tau_net_");
   h += ",state,cause,signals,drives_fresh,sensors_fresh";
   return h;
 }
@@ -73,7 +75,7 @@ SignalLog::SignalLog(const std::filesystem::path& path, std::size_t capacity)
     throw std::runtime_error("log: " + path.string() + ": cannot be opened for writing: " +
                              std::generic_category().message(errno));
   }
-  std::fprintf(file_, "# exo-controller signal log, format 1 (docs/controller.md)\n%s\n",
+  std::fprintf(file_, "# exo-controller signal log, format 2 (docs/controller.md)\n%s\n",
                Header().c_str());
   thread_ = std::thread([this] { Run(); });
 }
@@ -135,7 +137,9 @@ void SignalLog::WriteRow(const SignalRecord& r) noexcept {
   Joints(f, r.terms.tau_ft);
   Joints(f, r.terms.tau_cmd);
   Joints(f, r.tau_out);
-  Joints(f, r.terms.qd_virtual);
+  Joints(f, r.terms.tau_human);
+  Joints(f, r.terms.tau_breakaway);
+  Joints(f, r.terms.tau_net);
   const std::string_view state = ToString(r.state);
   const std::string_view cause = ToString(r.cause);
   const int n =

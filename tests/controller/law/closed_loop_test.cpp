@@ -17,8 +17,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "exo/controller/law/feed_forward.hpp"
 #include "exo/controller/law/methods.hpp"
@@ -163,6 +165,7 @@ LoopResult RunLoop(Method method, const ControlLawConfig& config, double seconds
     in.qd = qd;
     in.qdd = (qd - qd_last) / kCycle;
     qd_last = qd;
+    in.tau_applied = applied;  // latched at this SYNC: the command of cycle k-1
     for (const Wrench& w : in.wrench) {
       result.peak_force = std::max(result.peak_force, w.head<3>().norm());
       if (k >= late) result.late_max_force = std::max(result.late_max_force, w.head<3>().norm());
@@ -204,22 +207,32 @@ bool Settled(const LoopResult& r) {
   return r.finite && r.late_max_velocity < 1e-2 && r.late_max_force < 8.0;
 }
 
-/// `config` with every force-feedback gain of every method multiplied by `factor`.
-ControlLawConfig ScaledGains(ControlLawConfig config, double factor) {
+/// `config` with every force-feedback gain of every method multiplied by `factor` (VMC's: its
+/// inertia reduction rho) and the inertia feed-forward s_M set to `inertia_scale`.
+ControlLawConfig ScaledGains(ControlLawConfig config, double factor, double inertia_scale) {
   config.ff.gain *= factor;
   config.bas.gain *= factor;
   config.fcm.gain *= factor;
-  config.vmc.tracking_gain *= factor;
+  config.vmc.inertia_reduction *= factor;
+  config.feedforward.inertia_scale = inertia_scale;
   return config;
 }
 
 TEST_P(ClosedLoopTest, DefaultGainsAndTwiceThemSettleAgainstAFixedArmAt80HzWithOneCycleDelay) {
+  // The defaults; twice the force-feedback gains (ff at 0.6 is the boundary of the gain sweep
+  // itself, so with the inertia term off: the force-gain criterion of before issue 17); twice
+  // the inertia scale s_M with the default gains. Doubling both diverges (ff x2 with any
+  // s_M >= 0.025, docs/control-law.md): the ranges bound each key alone.
   const Method m = GetParam();
-  for (const double factor : {1.0, 2.0}) {
+  const double s_m = test::DefaultConfig().feedforward.inertia_scale;
+  for (const auto& [factor, inertia] :
+       std::array<std::pair<double, double>, 3>{{{1.0, s_m}, {2.0, 0.0}, {1.0, 2.0 * s_m}}}) {
     // 0.01 rad on every joint: strap forces up to 48 N at the start (the BAS's non-linear
     // range); 3 s is several time constants of the slowest strap mode's damping.
-    const LoopResult r = RunLoop(m, ScaledGains(test::DefaultConfig(), factor), 3.0, 0.01);
-    EXPECT_TRUE(Settled(r)) << ToString(m) << " x" << factor << ": finite " << r.finite
+    const LoopResult r =
+        RunLoop(m, ScaledGains(test::DefaultConfig(), factor, inertia), 3.0, 0.01);
+    EXPECT_TRUE(Settled(r)) << ToString(m) << " x" << factor << ", s_M " << inertia
+                            << ": finite " << r.finite
                             << ", late |qd| " << r.late_max_velocity << " rad/s, late |F| "
                             << r.late_max_force << " N";
   }
@@ -245,11 +258,36 @@ TEST(ClosedLoopHarnessTest, DetectsTheDelayInstabilityOfAHighForceGain) {
   EXPECT_FALSE(Settled(r));
 }
 
+TEST(ClosedLoopHarnessTest, InertiaTermsSettleAtTheirRangesBoundWithDefaultGains) {
+  // The ranges' bounds are the sweep's largest settling values (docs/control-law.md "The
+  // acceleration estimate": every method settled at s_M = 0.1 with its default gains, ff and
+  // bas+fcm diverged at 0.125; VMC settled at rho = 0.175 and failed at 0.19).
+  for (const Method m : {Method::kFeedForward, Method::kBas, Method::kFcm, Method::kBasFcm}) {
+    ControlLawConfig config = test::DefaultConfig();
+    config.feedforward.inertia_scale = 0.1;
+    const LoopResult r = RunLoop(m, config, 3.0, 0.01);
+    EXPECT_TRUE(Settled(r)) << ToString(m) << ": late |qd| " << r.late_max_velocity
+                            << " rad/s, late |F| " << r.late_max_force << " N";
+  }
+  ControlLawConfig vmc = test::DefaultConfig();
+  vmc.vmc.inertia_reduction.setConstant(0.175);
+  EXPECT_TRUE(Settled(RunLoop(Method::kVirtualMass, vmc, 3.0, 0.01)));
+}
+
 TEST(ClosedLoopHarnessTest, GainsAboveTheirRangeAreRefused) {
   // ff 1.0 diverged in the gain sweep (docs/control-law.md): the factory refuses it.
   ControlLawConfig config = test::DefaultConfig();
   config.ff.gain.setConstant(1.0);
   EXPECT_THROW((void)MakeControlLaw(Method::kFeedForward, config, test::Exoskeleton()),
+               support::ConfigError);
+  // s_M = 0.125 diverged with ff's and bas+fcm's default gains, rho = 0.19 with VMC's.
+  ControlLawConfig inertia = test::DefaultConfig();
+  inertia.feedforward.inertia_scale = 0.125;
+  EXPECT_THROW((void)MakeControlLaw(Method::kBasFcm, inertia, test::Exoskeleton()),
+               support::ConfigError);
+  ControlLawConfig vmc = test::DefaultConfig();
+  vmc.vmc.inertia_reduction.setConstant(0.19);
+  EXPECT_THROW((void)MakeControlLaw(Method::kVirtualMass, vmc, test::Exoskeleton()),
                support::ConfigError);
 }
 

@@ -5,10 +5,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "exo/model/dynamics.hpp"
+#include "exo/model/kinematics.hpp"
 #include "law_test_util.hpp"
 
 namespace exo::controller {
@@ -79,32 +83,73 @@ TEST(FrictionTest, AgreesWithThePrintedFormulaForSpeedsFarAboveA) {
   EXPECT_NEAR(SmoothedStribeckFriction(p, 1.0), Printed(p, 1.0), 1e-9);
 }
 
-TEST(DynamicsFeedForwardTest, FullScalesEqualRneaPlusFriction) {
+/// The person's torque tau_h = sum_i J_i^T w_i with finite-difference Jacobians (independent
+/// of FrameJacobian; law_test_util.hpp).
+JointVector HumanTorqueByFiniteDifferences(const model::Model<kJoints>& model, const JointVector& q,
+                                           const std::array<Wrench, kCuffs>& w) {
+  JointVector tau = JointVector::Zero();
+  const std::array<const char*, kCuffs> frames = {"ft_ua", "ft_fa", "ft_ha"};
+  for (std::size_t c = 0; c < kCuffs; ++c) {
+    const auto j = test::FiniteDifferenceJacobian(model, q, model.FrameIndex(frames[c]),
+                                                  model::JointRange{0, kJoints});
+    tau += j.transpose() * w[c];
+  }
+  return tau;
+}
+
+std::array<Wrench, kCuffs> SampleWrenches() {
+  return {test::DistinctWrench(2.0), test::DistinctWrench(-1.5), test::DistinctWrench(0.7)};
+}
+
+/// The model friction f(qd) of every joint [N m].
+JointVector ModelFriction(const FeedForwardConfig& config, const JointVector& qd) {
+  JointVector f;
+  for (int i = 0; i < kJoints; ++i) {
+    f(i) = SmoothedStribeckFriction(config.friction[static_cast<std::size_t>(i)], qd(i));
+  }
+  return f;
+}
+
+TEST(DynamicsFeedForwardTest, InertiaTermIsMTimesTheAccelerationTheTorquesBalance) {
+  // Torques built from a chosen acceleration qdd_true by RNEA: tau_applied = RNEA(q, qd,
+  // qdd_true) + f(qd) - tau_h. The wrench balance then gives M qdd_hat = M qdd_true, which
+  // RNEA(q, 0, qdd_true) - g checks (another algorithm than the RNEA passes of the feed-forward).
   const model::Model<kJoints>& model = test::Exoskeleton();
   FeedForwardConfig config = test::DefaultConfig().feedforward;
   config.inertia_scale = config.coriolis_scale = config.gravity_scale = config.friction_scale = 1.0;
+  for (auto& p : config.friction) p.breakaway_fraction = 0.0;  // f alone (breakaway below)
   const DynamicsFeedForward ff(model, config);
   ControlInput in;
   in.q = test::SamplePose();
   in.qd << 0.5, -0.3, 1.2, -0.8, 2.0, -1.5, 0.7, -2.5, 1.1;
-  in.qdd << 3.0, -2.0, 5.0, -4.0, 6.0, -7.0, 8.0, -9.0, 10.0;
+  in.wrench = SampleWrenches();
+  JointVector qdd_true;
+  qdd_true << 3.0, -2.0, 5.0, -4.0, 6.0, -7.0, 8.0, -9.0, 10.0;
+  model::Data<kJoints> ref;
+  const JointVector tau_h_fd = HumanTorqueByFiniteDifferences(model, in.q, in.wrench);
+  const JointVector friction = ModelFriction(config, in.qd);
+  in.tau_applied = Rnea(model, ref, in.q, in.qd, qdd_true) + friction - tau_h_fd;
   model::Data<kJoints> data;
   FeedForwardTerms out;
-  ff.Compute(in, data, out);
-  model::Data<kJoints> ref;
-  const JointVector rnea = Rnea(model, ref, in.q, in.qd, in.qdd);
-  JointVector friction;
-  for (int i = 0; i < kJoints; ++i) {
-    friction(i) = SmoothedStribeckFriction(config.friction[static_cast<std::size_t>(i)], in.qd(i));
-  }
-  // CRBA + RNEA passes against one RNEA: agree to ~1e-15 relative (docs/models.md); 1e-12 N m
-  // against torques of order 10 N m.
-  EXPECT_LT((out.total - (rnea + friction)).cwiseAbs().maxCoeff(), 1e-12);
+  JointVector tau_h;
+  ff.Compute(in, data, out, tau_h);
+  // Finite-difference Jacobians: O(h^2) ~ 1e-10 per entry (law_test_util.hpp) times wrenches of
+  // a few N: 1e-8 N m.
+  EXPECT_LT((tau_h - tau_h_fd).cwiseAbs().maxCoeff(), 1e-8);
+  const JointVector zero = JointVector::Zero();
+  const JointVector g = Rnea(model, ref, in.q, zero, zero);
+  const JointVector m_qdd = Rnea(model, ref, in.q, zero, qdd_true) - g;
+  // tau_h enters twice (built with the FD Jacobian, removed with FrameJacobian): 1e-8 N m each.
+  EXPECT_LT((out.inertia - m_qdd).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT((out.net - m_qdd).cwiseAbs().maxCoeff(), 1e-7);
+  // tau_com = M qdd_true + h + g + f = tau_applied + tau_h at unit scales.
+  EXPECT_LT((out.total - (in.tau_applied + tau_h)).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_EQ(out.friction, friction);
-  // Without the inertia term (the default) the mass matrix is skipped: h + g + f remain.
+  EXPECT_EQ(out.breakaway, JointVector::Zero());
+  // Without the inertia term: h + g + f remain (RNEA with qdd = 0).
   config.inertia_scale = 0.0;
-  DynamicsFeedForward(model, config).Compute(in, data, out);
-  const JointVector no_inertia = Rnea(model, ref, in.q, in.qd, JointVector::Zero());
+  DynamicsFeedForward(model, config).Compute(in, data, out, tau_h);
+  const JointVector no_inertia = Rnea(model, ref, in.q, in.qd, zero);
   EXPECT_LT((out.total - (no_inertia + friction)).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_EQ(out.inertia, JointVector::Zero());
 }
@@ -120,30 +165,142 @@ TEST(DynamicsFeedForwardTest, EachTermIsScaledOnItsOwn) {
   ControlInput in;
   in.q = test::SamplePose();
   in.qd << -0.5, 0.3, -1.2, 0.8, -2.0, 1.5, -0.7, 2.5, -1.1;
-  in.qdd << -3.0, 2.0, -5.0, 4.0, -6.0, 7.0, -8.0, 9.0, -10.0;
+  in.tau_applied << 20.0, -10.0, 15.0, -5.0, 4.0, -3.0, 1.0, -0.5, 0.2;
+  in.wrench = SampleWrenches();
   model::Data<kJoints> data;
   FeedForwardTerms out;
-  ff.Compute(in, data, out);
-  // Each part from RNEA alone: g = RNEA(q, 0, 0), M qdd = RNEA(q, 0, qdd) - g,
-  // h = RNEA(q, qd, 0) - g.
+  JointVector tau_h;
+  ff.Compute(in, data, out, tau_h);
+  // Each part from RNEA alone: g = RNEA(q, 0, 0), h = RNEA(q, qd, 0) - g; the net torque from
+  // its definition with those.
   model::Data<kJoints> ref;
   const JointVector zero = JointVector::Zero();
   const JointVector g = Rnea(model, ref, in.q, zero, zero);
-  const JointVector mqdd = Rnea(model, ref, in.q, zero, in.qdd) - g;
   const JointVector h = Rnea(model, ref, in.q, in.qd, zero) - g;
-  constexpr double kTol = 1e-12;  // as above
+  const JointVector net = in.tau_applied + tau_h - h - g - ModelFriction(config, in.qd);
+  constexpr double kTol = 1e-12;  // RNEA passes against RNEA: ~1e-15 relative (docs/models.md)
   EXPECT_LT((out.gravity - 0.9 * g).cwiseAbs().maxCoeff(), kTol);
-  EXPECT_LT((out.inertia - 0.3 * mqdd).cwiseAbs().maxCoeff(), kTol);
+  EXPECT_LT((out.inertia - 0.3 * net).cwiseAbs().maxCoeff(), kTol);
   EXPECT_LT((out.coriolis - 0.6 * h).cwiseAbs().maxCoeff(), kTol);
   for (int i = 0; i < kJoints; ++i) {
-    EXPECT_EQ(out.friction(i), 0.5 * SmoothedStribeckFriction(
-                                         config.friction[static_cast<std::size_t>(i)], in.qd(i)));
+    const FrictionParameters& p = config.friction[static_cast<std::size_t>(i)];
+    EXPECT_EQ(out.breakaway(i), 0.5 * BreakawayAssistance(p, in.qd(i), tau_h(i)));
+    EXPECT_NEAR(out.friction(i), 0.5 * SmoothedStribeckFriction(p, in.qd(i)) + out.breakaway(i),
+                1e-15);
   }
   EXPECT_LT(
       (out.total - (out.inertia + out.coriolis + out.gravity + out.friction)).cwiseAbs().maxCoeff(),
       1e-14);
   // Afterwards the workspace holds the kinematics of q (the Jacobians rely on it).
   EXPECT_EQ(data.q, in.q);
+}
+
+TEST(DynamicsFeedForwardTest, NonFiniteWrenchGivesNoInertiaTerm) {
+  const model::Model<kJoints>& model = test::Exoskeleton();
+  FeedForwardConfig config = test::DefaultConfig().feedforward;
+  config.inertia_scale = 0.2;
+  ControlInput in;
+  in.q = test::SamplePose();
+  in.wrench[1](2) = std::nan("");
+  model::Data<kJoints> data;
+  FeedForwardTerms out;
+  JointVector tau_h;
+  DynamicsFeedForward(model, config).Compute(in, data, out, tau_h);
+  EXPECT_EQ(out.inertia, JointVector::Zero());
+  EXPECT_TRUE(out.breakaway.allFinite());
+}
+
+// ---------------------------------------------------------------------------------------------
+// The wrench-balance acceleration estimate against a known trajectory.
+
+TEST(AccelerationEstimateTest, MatchesTheFiniteDifferenceAccelerationOfAKnownTrajectory) {
+  // q(t) = q0 + A sin(w t + phi) per joint; the torques that produce it are built with RNEA
+  // (tau_applied = RNEA(q, qd, qdd(t)) + f(qd) - tau_h, with a person's wrench varying in time).
+  // The estimate (CRBA + Cholesky of the wrench balance) must equal the second central
+  // difference of the sampled q(t): its truncation error is h^2 / 12 max|d4q/dt4| =
+  // h^2 / 12 A w^4 = 6.4e-6 rad/s^2 at h = 1 ms, A = 0.3, w = 4 rad/s; its rounding
+  // 4 eps |q| / h^2 ~ 1e-9. Tolerance 1e-4 rad/s^2 against accelerations up to A w^2 = 4.8.
+  const model::Model<kJoints>& model = test::Exoskeleton();
+  const FeedForwardConfig& config = test::DefaultConfig().feedforward;
+  const StrapJointTorque strap_torque(model);
+  const JointVector q0 = test::SamplePose();
+  JointVector phase;
+  phase << 0.0, 0.7, 1.4, 2.1, 2.8, 3.5, 4.2, 4.9, 5.6;
+  constexpr double kA = 0.3;
+  constexpr double kW = 4.0;
+  const auto at = [&](double t) -> JointVector {
+    return q0 + kA * (kW * t + phase.array()).sin().matrix();
+  };
+  constexpr double h = 1e-3;
+  model::Data<kJoints> data;
+  model::Data<kJoints> ref;
+  double worst = 0.0;
+  for (int k = 0; k < 16; ++k) {
+    const double t = 0.1 * k;
+    const JointVector q = at(t);
+    const JointVector qd = kA * kW * (kW * t + phase.array()).cos().matrix();
+    const JointVector qdd_exact = -kA * kW * kW * (kW * t + phase.array()).sin().matrix();
+    std::array<Wrench, kCuffs> w = SampleWrenches();
+    for (Wrench& x : w) x *= std::cos(3.0 * t);
+    ForwardKinematics(model, data, q);
+    JointVector tau_h;
+    strap_torque.Compute(data, w, tau_h);
+    const JointVector friction = ModelFriction(config, qd);
+    const JointVector tau_applied = Rnea(model, ref, q, qd, qdd_exact) + friction - tau_h;
+    const JointVector qdd_hat =
+        EstimateAcceleration(model, data, q, qd, tau_applied, tau_h, friction);
+    const JointVector qdd_fd = (at(t + h) - 2.0 * q + at(t - h)) / (h * h);
+    worst = std::max(worst, (qdd_hat - qdd_fd).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-4);
+  EXPECT_GT(worst, 0.0);  // a real comparison, not the same numbers twice
+}
+
+// ---------------------------------------------------------------------------------------------
+// Breakaway assistance.
+
+FrictionParameters Breakaway() {
+  FrictionParameters p = Sample();
+  p.breakaway_fraction = 1.0;
+  p.breakaway_torque = 1.5;
+  return p;
+}
+
+TEST(BreakawayTest, ZeroWhenThePersonPushesNothing) {
+  const FrictionParameters p = Breakaway();
+  for (const double v : {0.0, 1e-4, -0.02, 0.3}) EXPECT_EQ(BreakawayAssistance(p, v, 0.0), 0.0);
+}
+
+TEST(BreakawayTest, AtRestItSuppliesTheStaticFrictionInTheDirectionOfThePush) {
+  const FrictionParameters p = Breakaway();
+  // v = 0: f(0) = 0, so the missing static friction is f_s; sat(tau_h / tau_on) scales it.
+  EXPECT_DOUBLE_EQ(BreakawayAssistance(p, 0.0, 1.5), p.stiction);
+  EXPECT_DOUBLE_EQ(BreakawayAssistance(p, 0.0, -3.0), -p.stiction);
+  EXPECT_DOUBLE_EQ(BreakawayAssistance(p, 0.0, 0.75), 0.5 * p.stiction);
+  FrictionParameters half = p;
+  half.breakaway_fraction = 0.5;
+  EXPECT_DOUBLE_EQ(BreakawayAssistance(half, 0.0, 10.0), 0.5 * p.stiction);
+}
+
+TEST(BreakawayTest, BoundedAndNeverMoreThanStaticFrictionWithTheModel) {
+  // For a push along the motion, f(v) + b(v) <= f_s at every speed (b fills at most the gap
+  // f_s - |f|), and |b| <= beta f_s; it fades with exp(-|v / v_s|).
+  const FrictionParameters p = Breakaway();
+  for (int k = -2000; k <= 2000; ++k) {
+    const double v = 1e-4 * k;
+    const double push = v >= 0.0 ? 5.0 : -5.0;
+    const double b = BreakawayAssistance(p, v, push);
+    EXPECT_LE(std::fabs(b), p.stiction + 1e-15) << v;
+    EXPECT_LE(std::fabs(SmoothedStribeckFriction(p, v) + b), p.stiction + 1e-12) << v;
+  }
+  EXPECT_LT(std::fabs(BreakawayAssistance(p, 0.5, 5.0)), 1e-4 * p.stiction);  // 10 v_s: e^-10
+}
+
+TEST(BreakawayTest, NonFiniteInputGivesNothing) {
+  const FrictionParameters p = Breakaway();
+  EXPECT_EQ(BreakawayAssistance(p, std::nan(""), 1.0), 0.0);
+  EXPECT_EQ(BreakawayAssistance(p, 0.0, std::nan("")), 0.0);
+  EXPECT_EQ(BreakawayAssistance(p, 0.0, std::numeric_limits<double>::infinity()), 0.0);
 }
 
 }  // namespace

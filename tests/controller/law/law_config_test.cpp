@@ -97,19 +97,19 @@ TEST(LawConfigTest, MissingGainNamesTheKey) {
   const std::string e =
       LoadError("  gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]   # on J^T F_a",
                 "  # gain removed", &path);
-  EXPECT_THAT(e, AllOf(HasSubstr(path + ":25: bas.gain: missing"), HasSubstr("9 numbers")));
+  EXPECT_THAT(e, AllOf(HasSubstr(path + ":30: bas.gain: missing"), HasSubstr("9 numbers")));
 }
 
 TEST(LawConfigTest, NegativeFmaxNamesTheKey) {
   std::string path;
   const std::string e = LoadError("    ua: [30.0, 30.0]", "    ua: [30.0, -5.0]", &path);
-  EXPECT_THAT(e, AllOf(HasSubstr(path + ":26: bas.f_max.ua[1]: expected a value in (0, 200] N"),
+  EXPECT_THAT(e, AllOf(HasSubstr(path + ":31: bas.f_max.ua[1]: expected a value in (0, 200] N"),
                        HasSubstr("got -5")));
 }
 
 TEST(LawConfigTest, ZeroFmaxNamesTheKey) {
   const std::string e = LoadError("    ha: [15.0, 15.0]", "    ha: [0, 15.0]");
-  EXPECT_THAT(e, HasSubstr(":28: bas.f_max.ha[0]: expected a value in (0, 200] N, got 0"));
+  EXPECT_THAT(e, HasSubstr(":33: bas.f_max.ha[0]: expected a value in (0, 200] N, got 0"));
 }
 
 TEST(LawConfigTest, WrongListLengthNamesTheKey) {
@@ -134,15 +134,19 @@ TEST(LawConfigTest, NonNumberNamesTheKey) {
 }
 
 TEST(LawConfigTest, OutOfRangeValuesNameTheKey) {
-  EXPECT_THAT(LoadError("inertia_scale: 0.0", "inertia_scale: 1.5"),
-              HasSubstr("feedforward.inertia_scale: expected a value in [0, 1], got 1.5"));
+  EXPECT_THAT(LoadError("inertia_scale: 0.05", "inertia_scale: 0.5"),
+              HasSubstr("feedforward.inertia_scale: expected a value in [0, 0.1], got 0.5"));
   EXPECT_THAT(
       LoadError("stiction: [1.8,", "stiction: [1.0,"),
       HasSubstr("friction.stiction[0]: expected a value in [friction.coulomb[0] (1.2 N m), 20]"));
   EXPECT_THAT(LoadError("lambda_wrist: 1.0", "lambda_wrist: -1.0"),
               HasSubstr("fcm.lambda_wrist: expected a value in (0, 10], got -1"));
-  EXPECT_THAT(LoadError("virtual_inertia: [0.5,", "virtual_inertia: [0.0,"),
-              HasSubstr("vmc.virtual_inertia[0]: expected a value in (0, 10] kg m^2, got 0"));
+  EXPECT_THAT(LoadError("inertia_reduction: [0.08,", "inertia_reduction: [0.9,"),
+              HasSubstr("vmc.inertia_reduction[0]: expected a value in [0, 0.175], got 0.9"));
+  EXPECT_THAT(LoadError("breakaway_fraction: [1.0,", "breakaway_fraction: [1.5,"),
+              HasSubstr("friction.breakaway_fraction[0]: expected a value in [0, 1], got 1.5"));
+  EXPECT_THAT(LoadError("breakaway_torque: [1.8,", "breakaway_torque: [0,"),
+              HasSubstr("friction.breakaway_torque[0]: expected a value in (0, 20] N m, got 0"));
 }
 
 TEST(LawConfigTest, MissingFileAndBrokenYamlNameTheFile) {
@@ -172,11 +176,11 @@ TEST(LawConfigTest, GainsBeyondTheirPhysicalRangeAreRefusedWithTheLine) {
   std::string path;
   const std::string e = LoadError("  gain: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
                                   "  gain: [0.3, 0.3, 0.3, 0.3, 1e300, 0.3, 0.3, 0.3, 0.3]", &path);
-  EXPECT_THAT(e, HasSubstr(path + ":22: ff.gain[4]: expected a value in [0, 0.6] N m per N m"));
+  EXPECT_THAT(e, HasSubstr(path + ":27: ff.gain[4]: expected a value in [0, 0.6] N m per N m"));
   EXPECT_THAT(LoadError("  lambda_elbow: 1.0", "  lambda_elbow: 50"),
               HasSubstr("fcm.lambda_elbow: expected a value in (0, 10], got 50"));
-  EXPECT_THAT(LoadError("max_velocity: [3.0,", "max_velocity: [30.0,"),
-              HasSubstr("vmc.max_velocity[0]: expected a value in (0, 12] rad/s, got 30"));
+  EXPECT_THAT(LoadError("breakaway_torque: [1.8,", "breakaway_torque: [30,"),
+              HasSubstr("friction.breakaway_torque[0]: expected a value in (0, 20] N m, got 30"));
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "exo/controller/law/binding_alignment.hpp"
 #include "exo/controller/law/coordination.hpp"
 #include "exo/controller/law/feed_forward.hpp"
+#include "exo/model/dynamics.hpp"
 #include "law_test_util.hpp"
 
 namespace exo::controller {
@@ -37,7 +38,8 @@ ControlTerms Poisoned() {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   ControlTerms t;
   for (JointVector* v : {&t.tau_cmd, &t.tau_com, &t.tau_friction, &t.tau_gravity, &t.tau_ft,
-                         &t.tau_bas, &t.tau_fcm, &t.tau_inertia, &t.tau_coriolis, &t.qd_virtual}) {
+                         &t.tau_bas, &t.tau_fcm, &t.tau_inertia, &t.tau_coriolis, &t.tau_human,
+                         &t.tau_breakaway, &t.tau_net}) {
     v->setConstant(nan);
   }
   for (auto& c : t.k_f) c = {nan, nan};
@@ -51,7 +53,8 @@ bool AllFinite(const ControlTerms& t) {
   bool ok = t.tau_cmd.allFinite() && t.tau_com.allFinite() && t.tau_friction.allFinite() &&
             t.tau_gravity.allFinite() && t.tau_ft.allFinite() && t.tau_bas.allFinite() &&
             t.tau_fcm.allFinite() && t.tau_inertia.allFinite() && t.tau_coriolis.allFinite() &&
-            t.qd_virtual.allFinite() && std::isfinite(t.k_c_elbow) && std::isfinite(t.k_c_wrist) &&
+            t.tau_human.allFinite() && t.tau_breakaway.allFinite() && t.tau_net.allFinite() &&
+            std::isfinite(t.k_c_elbow) && std::isfinite(t.k_c_wrist) &&
             std::isfinite(t.p_c_elbow) && std::isfinite(t.p_c_wrist) && t.intent_elbow <= 2 &&
             t.intent_wrist <= 2;
   for (std::size_t c = 0; c < kCuffs; ++c) {
@@ -64,10 +67,17 @@ bool AllFinite(const ControlTerms& t) {
 
 TEST(ControlLawTest, EveryMethodWritesEveryFieldAndSendsFeedForwardPlusFeedback) {
   const ControlInput in = SampleInput();
-  FeedForwardTerms ff;
-  model::Data<kJoints> data;
-  DynamicsFeedForward(test::Exoskeleton(), test::DefaultConfig().feedforward).Compute(in, data, ff);
+  const DynamicsFeedForward feedforward(test::Exoskeleton(), test::DefaultConfig().feedforward);
   for (const Method m : kMethods) {
+    // VMC's inertia part is its own rho (vmc.inertia_reduction) in place of s_M.
+    FeedForwardTerms ff;
+    model::Data<kJoints> data;
+    JointVector tau_h;
+    if (m == Method::kVirtualMass) {
+      feedforward.Compute(in, data, ff, tau_h, test::DefaultConfig().vmc.inertia_reduction);
+    } else {
+      feedforward.Compute(in, data, ff, tau_h);
+    }
     auto law = MakeControlLaw(m, test::DefaultConfig(), test::Exoskeleton());
     EXPECT_EQ(law->method(), m);
     law->Reset(in);
@@ -80,14 +90,17 @@ TEST(ControlLawTest, EveryMethodWritesEveryFieldAndSendsFeedForwardPlusFeedback)
     EXPECT_EQ(t.tau_friction, ff.friction) << ToString(m);
     EXPECT_EQ(t.tau_inertia, ff.inertia) << ToString(m);
     EXPECT_EQ(t.tau_coriolis, ff.coriolis) << ToString(m);
-    EXPECT_GT(t.tau_ft.norm(), 0.0) << ToString(m);
+    EXPECT_EQ(t.tau_human, tau_h) << ToString(m);
+    EXPECT_EQ(t.tau_breakaway, ff.breakaway) << ToString(m);
+    EXPECT_EQ(t.tau_net, ff.net) << ToString(m);
+    EXPECT_GT(t.tau_inertia.norm(), 0.0) << ToString(m);  // s_M and rho are not 0 by default
+    EXPECT_EQ(t.tau_ft.norm() > 0.0, m != Method::kVirtualMass) << ToString(m);
     const bool bas = m == Method::kBas || m == Method::kBasFcm;
     const bool fcm = m == Method::kFcm || m == Method::kBasFcm;
     EXPECT_EQ(t.tau_bas.isZero(0.0), !bas) << ToString(m);
     EXPECT_EQ(t.tau_fcm.isZero(0.0), !fcm) << ToString(m);
     EXPECT_EQ(t.k_t[0][0] != 0.0, bas) << ToString(m);
     EXPECT_EQ(t.intent_elbow != 0, fcm) << ToString(m);
-    EXPECT_EQ(t.qd_virtual.isZero(0.0), m != Method::kVirtualMass) << ToString(m);
     if (bas || fcm) {
       EXPECT_EQ(t.tau_ft, t.tau_bas + t.tau_fcm) << ToString(m);
     }
@@ -144,17 +157,24 @@ TEST(ControlLawTest, FeedForwardMethodIsTheDecoupledJacobianTranspose) {
   EXPECT_LT((t.tau_ft - config.ff.gain.cwiseProduct(expected)).cwiseAbs().maxCoeff(), 1e-8);
 }
 
-TEST(ControlLawTest, VirtualMassIntegratesTheStrapTorqueAndIsTracked) {
+TEST(ControlLawTest, VirtualMassFeedsTheWrenchBalanceAccelerationThroughTheInverseDynamics) {
+  // tau_cmd = rho .* tau_net + h + g + f + b and no other force feedback (tau_ft = 0), with
+  // tau_net = M qdd_hat the wrench balance; feedforward.inertia_scale is not used by VMC.
   ControlLawConfig config = test::DefaultConfig();
   const model::Model<kJoints>& model = test::Exoskeleton();
-  config.vmc.max_velocity.setConstant(12.0);  // the largest allowed: no clamp in this test
+  config.vmc.inertia_reduction << 0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.14, 0.16, 0.175;
+  config.feedforward.inertia_scale = 0.1;  // ignored by VMC
   auto law = MakeControlLaw(Method::kVirtualMass, config, model);
   ControlInput in = SampleInput();
-  in.qd.setZero();
-  // A tenth of the sample's wrenches, so the steady virtual velocity stays below the clamp.
-  for (Wrench& w : in.wrench) w *= 0.1;
+  in.tau_applied << 20.0, -10.0, 15.0, -5.0, 4.0, -3.0, 1.0, -0.5, 0.2;
   law->Reset(in);
-  // tau_h = sum_i J_i^T F_i with the base-to-cuff Jacobians.
+  ControlTerms t = Poisoned();
+  law->Compute(in, t);
+  EXPECT_TRUE(AllFinite(t));
+  EXPECT_EQ(t.tau_ft, JointVector::Zero());
+  EXPECT_EQ(t.tau_inertia, config.vmc.inertia_reduction.cwiseProduct(t.tau_net));
+  EXPECT_EQ(t.tau_cmd, t.tau_com);
+  // tau_net from its definition: tau_applied + J^T w (finite-difference Jacobians) - h - g - f.
   JointVector tau_h = JointVector::Zero();
   const std::array<const char*, 3> frames = {"ft_ua", "ft_fa", "ft_ha"};
   for (std::size_t c = 0; c < kCuffs; ++c) {
@@ -162,53 +182,55 @@ TEST(ControlLawTest, VirtualMassIntegratesTheStrapTorqueAndIsTracked) {
                                                   model.Range("SC1", "WR3"));
     tau_h += j.transpose() * in.wrench[c];
   }
-  const VmcConfig& v = config.vmc;
-  ControlTerms t;
-  law->Compute(in, t);
-  // One semi-implicit step from rest: qd_v = dt tau_h / (I_v + dt D_v).
-  const JointVector first =
-      (in.dt * tau_h).cwiseQuotient(v.virtual_inertia + in.dt * v.virtual_damping);
-  EXPECT_LT((t.qd_virtual - first).cwiseAbs().maxCoeff(),
-            1e-8 * in.dt / v.virtual_inertia.minCoeff());
-  EXPECT_LT((t.tau_ft - v.tracking_gain.cwiseProduct(t.qd_virtual)).cwiseAbs().maxCoeff(), 1e-12);
-  // Under a constant force it settles at tau_h / D_v (geometric convergence, factor
-  // I_v / (I_v + dt D_v) per cycle; 4000 cycles leave < 1e-6 of the start for every joint).
-  for (int k = 0; k < 4000; ++k) law->Compute(in, t);
-  const JointVector steady = tau_h.cwiseQuotient(v.virtual_damping);
-  ASSERT_LT(steady.cwiseAbs().maxCoeff(), config.vmc.max_velocity.minCoeff());
-  EXPECT_LT(
-      ((t.qd_virtual - steady).cwiseAbs().array() / (steady.cwiseAbs().array() + 1e-9)).maxCoeff(),
-      1e-6);
-  // The tracking law: tau_ft = K (qd_v - qd).
-  in.qd.setConstant(0.1);
-  law->Compute(in, t);
-  EXPECT_LT((t.tau_ft - v.tracking_gain.cwiseProduct(t.qd_virtual - in.qd)).cwiseAbs().maxCoeff(),
-            1e-12);
-  // Reset starts the virtual mass at the measured velocity (within the clamp).
-  in.qd << 0.5, -0.5, 0.5, -0.5, 0.5, -0.5, 0.5, -0.5, 0.5;
-  law->Reset(in);
-  in.wrench = {Wrench::Zero(), Wrench::Zero(), Wrench::Zero()};
-  law->Compute(in, t);
-  const JointVector decayed = v.virtual_inertia.cwiseProduct(in.qd).cwiseQuotient(
-      v.virtual_inertia + in.dt * v.virtual_damping);
-  EXPECT_LT((t.qd_virtual - decayed).cwiseAbs().maxCoeff(), 1e-15);
+  model::Data<kJoints> ref;
+  const JointVector zero = JointVector::Zero();
+  const JointVector h_plus_g = Rnea(model, ref, in.q, in.qd, zero);
+  JointVector f;
+  for (int i = 0; i < kJoints; ++i) {
+    f(i) = SmoothedStribeckFriction(config.feedforward.friction[static_cast<std::size_t>(i)],
+                                    in.qd(i));
+  }
+  // FD Jacobians ~1e-10 times |w| < 20 N: 1e-8 N m.
+  EXPECT_LT((t.tau_human - tau_h).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((t.tau_net - (in.tau_applied + tau_h - h_plus_g - f)).cwiseAbs().maxCoeff(), 1e-8);
 }
 
-TEST(ControlLawTest, VirtualVelocityIsClampedAndSurvivesNonFiniteForces) {
+TEST(ControlLawTest, VirtualMassRendersTheReducedInertiaInClosedLoop) {
+  // The loop through the drives: tau_applied = the last command. At a fixed state the inertia
+  // part then obeys u_k = rho (u_{k-1} + tau_h + b) per joint and settles at
+  // rho (tau_h + b) / (1 - rho): the balance (1 - rho) M qdd = tau_h + b, i.e. the person
+  // accelerates an exoskeleton of inertia (1 - rho) M. Convergence factor rho per cycle:
+  // 0.175^60 < 1e-45, so 60 cycles leave rounding only.
+  ControlLawConfig config = test::DefaultConfig();
+  const model::Model<kJoints>& model = test::Exoskeleton();
+  config.vmc.inertia_reduction << 0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.14, 0.16, 0.175;
+  auto law = MakeControlLaw(Method::kVirtualMass, config, model);
+  ControlInput in = SampleInput();
+  ControlTerms t;
+  law->Reset(in);
+  for (int k = 0; k < 60; ++k) {
+    law->Compute(in, t);
+    in.tau_applied = t.tau_cmd;
+  }
+  const JointVector& rho = config.vmc.inertia_reduction;
+  const JointVector expected =
+      rho.cwiseProduct(t.tau_human + t.tau_breakaway).cwiseQuotient(JointVector::Ones() - rho);
+  EXPECT_LT((t.tau_inertia - expected).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT(expected.cwiseAbs().minCoeff(), 1e-3);  // every joint is pushed
+}
+
+TEST(ControlLawTest, VirtualMassSurvivesNonFiniteForces) {
   const ControlLawConfig& config = test::DefaultConfig();
   auto law = MakeControlLaw(Method::kVirtualMass, config, test::Exoskeleton());
   ControlInput in = SampleInput();
-  in.wrench[2] *= 1e4;  // huge push at the hand
   ControlTerms t;
-  for (int k = 0; k < 200; ++k) law->Compute(in, t);
-  EXPECT_LE((t.qd_virtual.cwiseAbs() - config.vmc.max_velocity).maxCoeff(), 0.0);
-  const JointVector held = t.qd_virtual;
   in.wrench[0](0) = std::numeric_limits<double>::quiet_NaN();
   law->Compute(in, t);
-  EXPECT_EQ(t.qd_virtual, held);  // not integrated: the state is not poisoned
+  EXPECT_EQ(t.tau_inertia, JointVector::Zero());  // no NaN through the acceleration feedback
+  EXPECT_TRUE(t.tau_breakaway.allFinite());
   in.wrench[0](0) = 0.0;
   law->Compute(in, t);
-  EXPECT_TRUE(t.qd_virtual.allFinite());
+  EXPECT_TRUE(AllFinite(t));
 }
 
 TEST(ControlLawTest, ComputeAndResetAllocateNothing) {

@@ -84,6 +84,13 @@ exo_add_vcan_test(NAME exo_controller_bringup_vcan
                           $<TARGET_FILE:exo_controller_bin> $<TARGET_FILE:exo_drive_emu>
                           ${PROJECT_SOURCE_DIR}
                   TIMEOUT 240)
+# The tare measures zero load: after it, at rest, sensed = true strap force within 0.5 N
+# (issue 17; docs/safety.md "The tare"); with a negative control (the old strapped-in tare).
+exo_add_vcan_test(NAME exo_controller_tare_zero_load_vcan
+                  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tare_zero_load_vcan.sh
+                          $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>
+                          ${PROJECT_SOURCE_DIR}
+                  TIMEOUT 420)
 exo_add_vcan_test(NAME exo_controller_closed_loop_vcan
                   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop_vcan.sh
                           $<TARGET_FILE:exo_sim_bin> $<TARGET_FILE:exo_controller_bin>

@@ -521,7 +521,12 @@ TEST(SimSessionTest, PersonDragsTheUnpoweredExoskeletonThroughTheTask) {
   auto master = vbus.Open();
   SessionOptions so;
   so.scenario = "elbow_flexion@1.5";
-  SimSession session(DefaultConfig(), so, [&](const hil::BusEntry&) { return vbus.Open(); });
+  // Strapped in from t = 0: with no drive holding it, the unpowered exoskeleton would fall
+  // through the donning phase (straps.attach_s, docs/simulator.md "Donning") and be caught by
+  // the straps as they engage; this test is the person dragging it, strapped in.
+  SimConfig config = DefaultConfig();
+  config.strap_engagement = StrapEngagement{};
+  SimSession session(config, so, [&](const hil::BusEntry&) { return vbus.Open(); });
   SimBus& bus = session.bus();
   HumanArmDriver& human = *session.human();
   bus.Start(0);

@@ -81,6 +81,8 @@ struct SceneParams {
   /// Straps (built only with an arm). Default: DefaultStrapParams("UA"), ("FA"), ("HA").
   std::vector<StrapParams> straps = {DefaultStrapParams("UA"), DefaultStrapParams("FA"),
                                      DefaultStrapParams("HA")};
+  /// When the straps engage (the donning phase); default: strapped from t = 0.
+  StrapEngagement engagement;
   /// One per exoskeleton joint in chain order; empty = DefaultJointDriveParams(URDF effort).
   std::vector<JointDriveParams> drives;
 };

@@ -60,6 +60,25 @@ struct StrapParams {
 /// dt = 1 ms kept for the lightest side (the exoskeleton's wrist links, about 3e-4 kg m^2).
 StrapParams DefaultStrapParams(const std::string& name);
 
+/// The donning phase of all straps: when they engage (scenario timing; config/sim.yaml
+/// `straps:`, docs/simulator.md "Donning"). Before attach_s the arm rests in the open cuffs and
+/// the straps carry no load (wrench exactly zero), which is when the controller tares its F/T
+/// sensors; from attach_s the strap wrench is scaled by a smoothstep 3 x^2 - 2 x^3,
+/// x = (t - attach_s) / engage_s, so it grows from zero with zero slope and is whole at
+/// attach_s + engage_s (no jump in force or in its rate). Equivalent to ramping stiffness and
+/// damping together. The attachment frames are not re-seated at engagement: a cuff that moved
+/// before it (the exoskeleton sagging until its drives hold it) is pulled back by the strap.
+/// attach_s = engage_s = 0 (the default) is strapped from the start.
+struct StrapEngagement {
+  double attach_s = 0.0;  ///< time the straps begin to engage [s], in [0, 3600]
+  double engage_s = 0.0;  ///< duration of the ramp-in [s], in [0, 10]; 0 = a step at attach_s
+
+  /// The wrench factor at simulated time `time_s` [s], in [0, 1] (see the struct comment).
+  [[nodiscard]] double Factor(double time_s) const noexcept;
+  /// @throws std::runtime_error naming the key when a value is out of its range
+  void Validate() const;
+};
+
 /// The strap's last computed state. Forces and torques are what the human applies to the
 /// exoskeleton (on the cuff); the human segment receives the opposite.
 struct StrapState {
@@ -80,8 +99,10 @@ class StrapModel {
   ///         gain is negative or not finite
   StrapModel(const StrapParams& params, const BodyKinematics& human, const BodyKinematics& exo);
 
-  /// Computes the wrench from the bodies' last Refresh() (noexcept, no allocation).
-  void Compute(const BodyKinematics& human, const BodyKinematics& exo) noexcept;
+  /// Computes the wrench from the bodies' last Refresh() (noexcept, no allocation), times
+  /// `engagement` in [0, 1] (StrapEngagement::Factor; 1 = fully strapped).
+  void Compute(const BodyKinematics& human, const BodyKinematics& exo,
+               double engagement = 1.0) noexcept;
   /// Adds the last computed wrench to both bodies (addLinkForce/addLinkTorque, world frame).
   void Apply(const BodyKinematics& human, const BodyKinematics& exo) const noexcept;
 

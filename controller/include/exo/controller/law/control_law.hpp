@@ -33,7 +33,8 @@ enum class Cuff : std::uint8_t { kUpperArm = 0, kForearm = 1, kHand = 2 };
 /// The control methods of the paper's experiments, all run by the same binary.
 enum class Method : std::uint8_t {
   kFeedForward,  ///< "ff": feed-forward + decoupled J^T F force control at each cuff
-  kVirtualMass,  ///< "vmc": virtual-mass admittance (the ANYexo line of work)
+  kVirtualMass,  ///< "vmc": virtual mass control, acceleration feedback through the inverse
+                 ///< dynamics (the paper's reference, zimmermann2020iros; ANYexo)
   kBas,          ///< "bas": feed-forward + binding alignment strategy
   kFcm,          ///< "fcm": feed-forward + full-arm coordination mechanism
   kBasFcm,       ///< "bas+fcm": feed-forward + BAS + FCM (the paper's method)
@@ -47,6 +48,12 @@ struct ControlInput {
   /// Interaction wrench at UA, FA, HA: tared, low-pass filtered, sensor frame [N, N m].
   std::array<Wrench, kCuffs> wrench{Wrench::Zero(), Wrench::Zero(), Wrench::Zero()};
   double dt = 0.0;  ///< cycle period [s]
+  /// The joint torque the drives apply from this SYNC until the next [N m]: the command the
+  /// master sent in the previous cycle (after the supervisor), which each drive latched at this
+  /// SYNC (at activation: the drives' hold torque). The wrench-balance acceleration estimate
+  /// uses it (acceleration_estimate.hpp); the drives' own 0x6077 reports the torque of the
+  /// cycle before, one cycle older.
+  JointVector tau_applied = JointVector::Zero();
 };
 
 /// Everything the law computed in one cycle, for the command and for the signal log.
@@ -72,7 +79,12 @@ struct ControlTerms {
   JointVector tau_coriolis = JointVector::Zero();  ///< the Coriolis part s_h h of tau_com [N m]
   double p_c_elbow = 0.0;                        ///< IDM ratio p_c^e (0 unless target-oriented) [-]
   double p_c_wrist = 0.0;                        ///< IDM ratio p_c^w [-]
-  JointVector qd_virtual = JointVector::Zero();  ///< VMC: the virtual mass's velocity [rad/s]
+  /// The person's torque on the joints, tau_h = sum_i J_i^T w_i (all methods) [N m]
+  JointVector tau_human = JointVector::Zero();
+  /// The breakaway assistance, part of tau_friction (feed_forward.hpp) [N m]
+  JointVector tau_breakaway = JointVector::Zero();
+  /// tau_net = tau_applied + tau_h - h - g - f = M qdd_hat, the wrench balance [N m]
+  JointVector tau_net = JointVector::Zero();
 };
 
 /// One control method. Compute() is the real-time call: noexcept, no allocation, no I/O.

@@ -20,21 +20,27 @@ namespace exo::controller {
 using CuffForcePair = std::array<std::array<double, 2>, kCuffs>;
 
 /// Friction of one joint, joint side, for the smoothed Stribeck model (friction.hpp):
-/// f(v) = s(v) (f_c + (f_s - f_c) exp(-|v / v_s|)) + b v,  s(v) = (2/pi) arctan(v / a).
+/// f(v) = s(v) (f_c + (f_s - f_c) exp(-|v / v_s|)) + b v,  s(v) = (2/pi) arctan(v / a),
+/// and its breakaway assistance (feed_forward.hpp, BreakawayAssistance):
+///   beta sat(tau_h / tau_on) exp(-|v / v_s|) max(0, f_s - |f(v)|).
 struct FrictionParameters {
   double coulomb = 0.0;              ///< f_c, Coulomb (sliding) torque [N m], >= 0
   double stiction = 0.0;             ///< f_s, static (breakaway) torque [N m], >= f_c
   double stribeck_velocity = 0.05;   ///< v_s, decay of the static excess [rad/s], > 0
   double smoothing_velocity = 0.01;  ///< a, width of the arctan sign [rad/s], > 0
   double viscous = 0.0;              ///< b [N m s/rad], >= 0
+  double breakaway_fraction = 0.0;   ///< beta, share of the missing static friction [-], [0, 1]
+  double breakaway_torque = 1.0;     ///< tau_on, person's torque of full assistance [N m], > 0
 };
 
 /// tau_com = s_M M(q) qdd + s_h h(q, qd) + s_g g(q) + s_f f(qd).
 struct FeedForwardConfig {
-  double inertia_scale = 0.0;   ///< s_M [-], in [0, 1] (qdd is a twice-differentiated signal)
+  /// s_M [-], in [0, 0.1]: on M qdd_hat = tau_net, the wrench-balance acceleration estimate
+  /// (acceleration_estimate.hpp); the bound is the closed loop's (docs/control-law.md).
+  double inertia_scale = 0.0;
   double coriolis_scale = 0.0;  ///< s_h [-], in [0, 1]
   double gravity_scale = 0.0;   ///< s_g [-], in [0, 1]
-  double friction_scale = 0.0;  ///< s_f [-], in [0, 1]
+  double friction_scale = 0.0;  ///< s_f [-], in [0, 1] (on f and the breakaway assistance)
   std::array<FrictionParameters, kJoints> friction{};  ///< per joint, chain order
 };
 
@@ -69,13 +75,12 @@ struct DecoupledConfig {
   JointVector gain = JointVector::Zero();  ///< per joint [N m per N m], >= 0
 };
 
-/// Virtual-mass admittance (VMC): I_v qdd_v + D_v qd_v = sum_i J_i^T F_i, tracked by
-/// tau = K (qd_v - qd).
+/// Virtual mass control (VMC, the paper's reference zimmermann2020iros): acceleration feedback
+/// through the inverse dynamics. tau_cmd = rho .* (M qdd_hat) + h + g + f (+ breakaway), with
+/// M qdd_hat = tau_net the wrench-balance estimate (acceleration_estimate.hpp): the closed loop
+/// is (M - diag(rho) M) qdd ~ tau_h, the apparent inertia reduced by the fraction rho.
 struct VmcConfig {
-  JointVector virtual_inertia = JointVector::Zero();  ///< I_v per joint [kg m^2], > 0
-  JointVector virtual_damping = JointVector::Zero();  ///< D_v per joint [N m s/rad], >= 0
-  JointVector tracking_gain = JointVector::Zero();    ///< K per joint [N m s/rad], >= 0
-  JointVector max_velocity = JointVector::Zero();     ///< |qd_v| limit per joint [rad/s], > 0
+  JointVector inertia_reduction = JointVector::Zero();  ///< rho per joint [-], in [0, 0.175]
 };
 
 /// Contents of config/controller_law.yaml.
