@@ -29,11 +29,12 @@ human:
   feedforward_scale: 1.0  # the person's internal model of their arm (1 = exact)
 
 # The donning phase (docs/simulator.md "Donning"): the person's arm rests in the open cuffs and
-# the straps carry no load until attach_s, so the controller's F/T tare (done about 0.25 s into
-# the run) measures zero load; then the strap wrench ramps in (smoothstep) over engage_s, within
-# the person's hold (hold_s). attach_s = engage_s = 0: strapped from the start.
+# the straps carry no load until attach_s, so the controller's F/T tare (done about 0.36 s into
+# the run, the drives holding the exoskeleton still) measures zero load; then the straps close
+# where the cuffs are and their wrench ramps in (smoothstep) over engage_s, within the person's
+# hold (hold_s). attach_s = engage_s = 0: strapped from the start.
 straps:
-  attach_s: 0.35          # [s], in [0, 3600]
+  attach_s: 0.45          # [s], in [0, 3600]
   engage_s: 0.1           # [s], in [0, 10]
 
 sensors:

@@ -76,9 +76,10 @@ JointDriveState ReadDrive(const YamlReader& r, const YAML::Node& n, const std::s
 
 WorldState ReadWorld(const YamlReader& r, const YAML::Node& n) {
   const std::string key = "world";
-  r.CheckKeys(n, key,
-              {"time_s", "sub_steps", "exo_q", "exo_qd", "arm_q", "arm_qd", "drives",
-               "exo_drive_warm_start", "exo_stop_warm_start", "arm_stop_warm_start"});
+  r.CheckKeys(
+      n, key,
+      {"time_s", "sub_steps", "exo_q", "exo_qd", "arm_q", "arm_qd", "drives",
+       "exo_drive_warm_start", "exo_stop_warm_start", "arm_stop_warm_start", "strap_seats"});
   WorldState w;
   w.time_s = ReadNumber(r, n, key, "time_s");
   w.sub_steps = ReadCount(r, n, key, "sub_steps");
@@ -94,6 +95,7 @@ WorldState ReadWorld(const YamlReader& r, const YAML::Node& n) {
   w.exo_drive_warm_start = ReadList(r, n, key, "exo_drive_warm_start");
   w.exo_stop_warm_start = ReadList(r, n, key, "exo_stop_warm_start");
   w.arm_stop_warm_start = ReadList(r, n, key, "arm_stop_warm_start");
+  if (n["strap_seats"]) w.strap_seats = ReadList(r, n, key, "strap_seats");
   return w;
 }
 
@@ -154,6 +156,7 @@ void SaveSimState(const SimState& s, const std::filesystem::path& path) {
   out << "  exo_drive_warm_start: " << List(w.exo_drive_warm_start) << "\n"
       << "  exo_stop_warm_start: " << List(w.exo_stop_warm_start) << "\n"
       << "  arm_stop_warm_start: " << List(w.arm_stop_warm_start) << "\n";
+  if (!w.strap_seats.empty()) out << "  strap_seats: " << List(w.strap_seats) << "\n";
   if (s.human) {
     const HumanState& h = *s.human;
     out << "human:\n"

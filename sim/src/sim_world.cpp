@@ -80,6 +80,7 @@ SimWorld::SimWorld(const urdf::ModelInterface& exo_urdf, const urdf::ModelInterf
     throw std::runtime_error("world.solver_iterations must be >= 1");
   }
   params_.engagement.Validate();
+  straps_seated_ = params_.engagement.attach_s == 0.0 && params_.engagement.engage_s == 0.0;
   configuration_ = std::make_unique<btDefaultCollisionConfiguration>();
   dispatcher_ = std::make_unique<btCollisionDispatcher>(configuration_.get());
   broadphase_ = std::make_unique<btDbvtBroadphase>();
@@ -188,6 +189,10 @@ void SimWorld::Refresh() noexcept {
   if (arm_) {
     arm_kin_->Refresh();
     const double engagement = params_.engagement.Factor(time_s_);
+    if (engagement > 0.0 && !straps_seated_) {
+      for (StrapModel& s : straps_) s.Seat(*arm_kin_, *exo_kin_);  // the cuffs close here
+      straps_seated_ = true;
+    }
     for (StrapModel& s : straps_) s.Compute(*arm_kin_, *exo_kin_, engagement);
   }
 }
@@ -266,6 +271,15 @@ WorldState SimWorld::State() const {
   s.exo_drive_warm_start = exo_solver_->drive_warm_start();
   s.exo_stop_warm_start = exo_solver_->stop_warm_start();
   if (arm_solver_) s.arm_stop_warm_start = arm_solver_->stop_warm_start();
+  if (straps_seated_ && !straps_.empty()) {
+    for (const StrapModel& m : straps_) {
+      const btTransform& a = m.segment_to_attachment();  // exact: origin, then the basis rows
+      for (int i = 0; i < 3; ++i) s.strap_seats.push_back(a.getOrigin()[i]);
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) s.strap_seats.push_back(a.getBasis()[i][j]);
+      }
+    }
+  }
   return s;
 }
 
@@ -289,6 +303,18 @@ void SimWorld::SetState(const WorldState& s) {
   }
   time_s_ = s.time_s;
   sub_steps_ = s.sub_steps;
+  // Straps closed before the saved time: where the saved state says they were closed.
+  if (s.strap_seats.size() == 12 * straps_.size() && !straps_.empty()) {
+    for (std::size_t i = 0; i < straps_.size(); ++i) {
+      const double* v = &s.strap_seats[12 * i];
+      straps_[i].SetSeat(
+          btTransform(btMatrix3x3(v[3], v[4], v[5], v[6], v[7], v[8], v[9], v[10], v[11]),
+                      btVector3(v[0], v[1], v[2])));
+    }
+    straps_seated_ = true;
+  } else {
+    straps_seated_ = params_.engagement.attach_s == 0.0 && params_.engagement.engage_s == 0.0;
+  }
   exo_->SetJointPositions(s.exo_q);
   exo_->SetJointVelocities(s.exo_qd);
   if (arm_) {

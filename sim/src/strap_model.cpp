@@ -111,6 +111,12 @@ void StrapEngagement::Validate() const {
   }
 }
 
+void StrapModel::Seat(const BodyKinematics& human, const BodyKinematics& exo) noexcept {
+  const btTransform offset(RotationFromVector(params_.offset_rotation), params_.offset_position);
+  segment_to_attachment_ =
+      human.UrdfFrame(human_frame_).inverse() * exo.UrdfFrame(cuff_frame_) * offset;
+}
+
 void StrapModel::Compute(const BodyKinematics& human, const BodyKinematics& exo,
                          double engagement) noexcept {
   const btTransform attachment = human.UrdfFrame(human_frame_) * segment_to_attachment_;

@@ -205,7 +205,7 @@ TEST(StrapEngagementTest, FactorIsZeroBeforeAttachAndASmoothstepUpToOne) {
   EXPECT_EQ(e.Factor(0.0), 0.0);
   EXPECT_EQ(e.Factor(0.3499), 0.0);
   EXPECT_EQ(e.Factor(0.35), 0.0);
-  EXPECT_NEAR(e.Factor(0.40), 0.5, 1e-12);  // 3/4 - 2/8 at x = 1/2 (0.4 - 0.35 rounds)
+  EXPECT_NEAR(e.Factor(0.40), 0.5, 1e-12);       // 3/4 - 2/8 at x = 1/2 (0.4 - 0.35 rounds)
   EXPECT_NEAR(e.Factor(0.375), 0.15625, 1e-12);  // x = 1/4: 3/16 - 2/64
   EXPECT_EQ(e.Factor(0.45), 1.0);
   EXPECT_EQ(e.Factor(100.0), 1.0);
@@ -223,10 +223,8 @@ TEST(StrapEngagementTest, FactorIsZeroBeforeAttachAndASmoothstepUpToOne) {
   EXPECT_EQ(step.Factor(0.1999), 0.0);
   EXPECT_EQ(step.Factor(0.2), 1.0);
   EXPECT_EQ(StrapEngagement{}.Factor(0.0), 1.0);
-  EXPECT_THROW((StrapEngagement{.attach_s = -1.0, .engage_s = 0.1}.Validate()),
-               std::runtime_error);
-  EXPECT_THROW((StrapEngagement{.attach_s = 0.0, .engage_s = 11.0}.Validate()),
-               std::runtime_error);
+  EXPECT_THROW((StrapEngagement{.attach_s = -1.0, .engage_s = 0.1}.Validate()), std::runtime_error);
+  EXPECT_THROW((StrapEngagement{.attach_s = 0.0, .engage_s = 11.0}.Validate()), std::runtime_error);
 }
 
 TEST(StrapEngagementTest, StrapsCarryNothingBeforeAttachAndTheFullWrenchAfterTheRamp) {

@@ -237,8 +237,7 @@ void Validate(const ControlLawConfig& config, const YamlReader* file) {
   c.Positive(config.fcm.lambda_elbow, kMaxLambda, "fcm.lambda_elbow", "");
   c.Positive(config.fcm.lambda_wrist, kMaxLambda, "fcm.lambda_wrist", "");
   c.Joints(config.fcm.gain, kMaxFcmGain, "fcm.gain", " N m per N m", false);
-  c.Joints(config.vmc.inertia_reduction, kMaxInertiaReduction, "vmc.inertia_reduction", "",
-           false);
+  c.Joints(config.vmc.inertia_reduction, kMaxInertiaReduction, "vmc.inertia_reduction", "", false);
 }
 
 }  // namespace
@@ -273,10 +272,9 @@ ControlLawConfig LoadControlLawConfig(const std::filesystem::path& path) {
   f.friction_scale =
       r.Number(ff, "friction_scale", "feedforward.friction_scale", "a factor in [0, 1]");
 
-  const YAML::Node fr =
-      r.Map(root, "friction", "friction",
-            {"coulomb", "stiction", "stribeck_velocity", "smoothing_velocity", "viscous",
-             "breakaway_fraction", "breakaway_torque"});
+  const YAML::Node fr = r.Map(root, "friction", "friction",
+                              {"coulomb", "stiction", "stribeck_velocity", "smoothing_velocity",
+                               "viscous", "breakaway_fraction", "breakaway_torque"});
   const JointVector fc = r.Joints(fr, "coulomb", "friction.coulomb", "f_c in N m");
   const JointVector fs = r.Joints(fr, "stiction", "friction.stiction", "f_s in N m");
   const JointVector vs =

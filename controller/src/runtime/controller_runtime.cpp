@@ -63,6 +63,10 @@ ControllerRuntime::ControllerRuntime(const ControllerConfig& config, RuntimeOpti
   data_ = std::make_unique<model::Data<kJoints>>();
   const ControlLawConfig law_config = LoadControlLawConfig(config_.law_config);
   law_ = MakeControlLaw(config_.method, law_config, *model_);
+  ComputeDynamics(*model_, *data_, JointVector::Zero(), JointVector::Zero());
+  // The smallest inertia a joint shows (the others free): 1 / (M^-1)_jj, below M_jj.
+  const JointVector effective_inertia = data_->mass_matrix.inverse().diagonal().cwiseInverse();
+  hold_damping_ = kHoldDampingRatio / period_s_ * effective_inertia;
 
   // Signals and safety from their sections of the same file.
   // Checked against the period while the file's lines are at hand.
@@ -234,8 +238,18 @@ void ControllerRuntime::Cycle() noexcept {
     summary_.tare = signals_->tare_status();
   }
 
-  // The law.
+  // The law; while the tare is being taken (the straps unloaded, the person not yet strapped
+  // in) the drives hold the exoskeleton still instead: gravity and a joint damping. The law's
+  // friction compensation would let the unstrapped exoskeleton coast on the momentum of its
+  // fall during the CiA 402 walk (measured: SC1 at 1 rad/s, reversing at its wall, the tare
+  // restarted for 0.8 s). After a tare given up (kTareRetryCycles) the law runs as before.
   law_->Compute(input_, terms_);
+  const bool taring = status == SignalStatus::kTaring ||
+                      (status == SignalStatus::kTareFailed && state_.cycle <= kTareRetryCycles);
+  if (taring) {
+    terms_.tau_ft.setZero();
+    terms_.tau_cmd = terms_.tau_gravity - hold_damping_.cwiseProduct(input_.qd);
+  }
 
   // The supervisor.
   safety_in_.q = input_.q;

@@ -229,12 +229,10 @@ TEST_P(ClosedLoopTest, DefaultGainsAndTwiceThemSettleAgainstAFixedArmAt80HzWithO
        std::array<std::pair<double, double>, 3>{{{1.0, s_m}, {2.0, 0.0}, {1.0, 2.0 * s_m}}}) {
     // 0.01 rad on every joint: strap forces up to 48 N at the start (the BAS's non-linear
     // range); 3 s is several time constants of the slowest strap mode's damping.
-    const LoopResult r =
-        RunLoop(m, ScaledGains(test::DefaultConfig(), factor, inertia), 3.0, 0.01);
-    EXPECT_TRUE(Settled(r)) << ToString(m) << " x" << factor << ", s_M " << inertia
-                            << ": finite " << r.finite
-                            << ", late |qd| " << r.late_max_velocity << " rad/s, late |F| "
-                            << r.late_max_force << " N";
+    const LoopResult r = RunLoop(m, ScaledGains(test::DefaultConfig(), factor, inertia), 3.0, 0.01);
+    EXPECT_TRUE(Settled(r)) << ToString(m) << " x" << factor << ", s_M " << inertia << ": finite "
+                            << r.finite << ", late |qd| " << r.late_max_velocity
+                            << " rad/s, late |F| " << r.late_max_force << " N";
   }
 }
 

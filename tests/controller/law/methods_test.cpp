@@ -37,9 +37,9 @@ ControlInput SampleInput() {
 ControlTerms Poisoned() {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   ControlTerms t;
-  for (JointVector* v : {&t.tau_cmd, &t.tau_com, &t.tau_friction, &t.tau_gravity, &t.tau_ft,
-                         &t.tau_bas, &t.tau_fcm, &t.tau_inertia, &t.tau_coriolis, &t.tau_human,
-                         &t.tau_breakaway, &t.tau_net}) {
+  for (JointVector* v :
+       {&t.tau_cmd, &t.tau_com, &t.tau_friction, &t.tau_gravity, &t.tau_ft, &t.tau_bas, &t.tau_fcm,
+        &t.tau_inertia, &t.tau_coriolis, &t.tau_human, &t.tau_breakaway, &t.tau_net}) {
     v->setConstant(nan);
   }
   for (auto& c : t.k_f) c = {nan, nan};

@@ -2,18 +2,19 @@
 # The F/T tare measures zero load (issue 17 item 3; docs/safety.md "The tare"): exo-sim and
 # exo-controller in lock-step over vcan0 (as scripts/closed-loop), bas+fcm, elbow_flexion@1.5,
 # with the person's hold lengthened to 2 s (human.hold_s; every other key as config/sim.yaml) so
-# that the arm rests in the cuffs for 1.3 s after the straps have engaged (straps.attach_s 0.35 s,
-# engage_s 0.1 s). Checks, from the controller's signal log (signals.csv: the tared, low-pass
+# that the arm rests in the cuffs for 1.2 s after the straps have engaged (straps.attach_s 0.45 s,
+# engage_s 0.1 s), and trial seed 1 (its donning offsets preload the straps when they close). Checks, from the controller's signal log (signals.csv: the tared, low-pass
 # filtered wrench w_<cuff>_<axis>) joined on the SYNC number with exo-sim's ground truth
 # (truth.csv: ft_<cuff>_<axis>, the true strap wrench in the same sensor frame, before noise):
 #   1. the tare is done before the straps engage (its SYNC's simulated time < attach_s);
 #   2. before attach_s the true strap wrench is exactly zero (the donning phase);
 #   3. at rest after the engagement (t in [attach_s + engage_s + 0.25 s, hold_s - 0.05 s]) the
-#      sensed and the true force agree within 0.5 N on every axis of every cuff, row by row
-#      (the sensor's noise is 0.05 N SD, quantum 0.02 N, after a 10 Hz low-pass; 0.5 N is the
-#      issue's figure for "within the sensor's accuracy at rest"), torques within 0.05 N m;
-#   4. the straps carry a load there (some true force axis above 0.5 N at some cuff), else 3
-#      would hold trivially.
+#      sensed and the true force agree within 0.5 N on every axis of every cuff, row by row,
+#      the truth passed through the controller's own 10 Hz low-pass (the sensor's noise is
+#      0.05 N SD, quantum 0.02 N; 0.5 N is the issue's figure for "within the sensor's
+#      accuracy at rest"), torques within 0.05 N m; the means over the window are printed;
+#   4. the straps carry a load there (some true force axis above 0.5 N at some cuff: the trial's
+#      donning offsets), else 3 would hold trivially.
 # Then the negative control, the set-up before issue 17 (straps engaged from t = 0, the loose
 # tare of 30 N / 3 N m / 0.3 rad): the same comparison must FAIL by more than 0.5 N on some axis
 # (the tare took the exoskeleton's sag into the straps as zero), so the check can tell.
@@ -55,7 +56,7 @@ PY
 # run LABEL: exo-sim + exo-controller, 200 cycles (2.5 s simulated).
 run() {
   local d="$work/$1"
-  "$exo_sim" --config "$d/sim.yaml" --scenario elbow_flexion@1.5 --can vcan0 --seed 3 \
+  "$exo_sim" --config "$d/sim.yaml" --scenario elbow_flexion@1.5 --can vcan0 --seed 3 --trial-seed 1 \
     --log-truth "$d/truth.csv" 2> "$d/sim.err" &
   local sim=$!
   for ((i = 0; i < 600; i++)); do
@@ -124,17 +125,39 @@ if expect == "agree":
     worst_pre = max((abs(float(t[tc[f"strap_{c}_{a}"]])) for t in pre for c in ("UA", "FA", "HA")
                      for a in axes), default=float("nan"))
     check(len(pre) > 0 and worst_pre == 0.0, f"true strap wrench before attach_s: max |.| {worst_pre}")
-win = [(s, t) for s, t in rows if lo <= float(t[tc["t_s"]]) <= hi]
+# The sensed wrench is low-pass filtered by the controller (signals.ft_cutoff_hz, 10 Hz,
+# second-order Butterworth by the bilinear transform with pre-warping, docs/safety.md 2.2), from
+# rest at zero at its first tared cycle: the truth goes through the same filter from the same
+# cycle (it is 0 then: before attach_s), so the comparison is like with like (the raw truth
+# leads the filtered reading by its lag: up to 0.7 N row by row in the settling straps).
+import math
+period, fc = 0.0125, 10.0
+k = math.tan(math.pi * fc * period)
+n = 1.0 / (1.0 + math.sqrt(2.0) * k + k * k)
+b0, b1, b2 = k * k * n, 2.0 * k * k * n, k * k * n
+a1, a2 = 2.0 * (k * k - 1.0) * n, (1.0 - math.sqrt(2.0) * k + k * k) * n
+tared = [(s, t) for s, t in rows if s[sc["signals"]] == "1"]
+filtered = {}
+for c in ("UA", "FA", "HA"):
+    for a in axes:
+        x1 = x2 = y1 = y2 = 0.0
+        for s, t in tared:
+            x = float(t[tc[f"ft_{c}_{a}"]])
+            y = b0 * x + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2
+            x2, x1, y2, y1 = x1, x, y1, y
+            filtered[(int(s[sc["cycle"]]), c, a)] = y
+win = [(s, t) for s, t in tared if lo <= float(t[tc["t_s"]]) <= hi]
 check(len(win) >= 80, f"{len(win)} rest rows with t in [{lo:.2f}, {hi:.2f}] s")
 worst, loaded = 0.0, 0.0
 for c in ("UA", "FA", "HA"):
     for i, a in enumerate(axes):
-        diff = max(abs(float(s[sc[f"w_{c}_{a}"]]) - float(t[tc[f"ft_{c}_{a}"]])) for s, t in win)
+        diff = max(abs(float(s[sc[f"w_{c}_{a}"]]) - filtered[(int(s[sc["cycle"]]), c, a)])
+                   for s, t in win)
         mean_true = sum(float(t[tc[f"ft_{c}_{a}"]]) for _, t in win) / len(win)
         mean_sensed = sum(float(s[sc[f"w_{c}_{a}"]]) for s, _ in win) / len(win)
         unit = "N" if i < 3 else "N m"
         print(f"     {c} {a}: true {mean_true:8.3f} sensed {mean_sensed:8.3f} {unit} (means), "
-              f"max |sensed - true| {diff:.3f} {unit}")
+              f"max |sensed - filtered true| {diff:.3f} {unit}")
         if i < 3:
             worst = max(worst, diff)
             loaded = max(loaded, max(abs(float(t[tc[f"ft_{c}_{a}"]])) for _, t in win))
@@ -150,12 +173,12 @@ PY
 }
 
 fail=0
-configs new 0.35 0
+configs new 0.45 0
 configs old 0 1
 run new || fail=1
 run old || fail=1
 echo "== tare before the straps engage (config/sim.yaml, config/controller.yaml)"
-compare new agree 0.35 0.1 || fail=1
+compare new agree 0.45 0.1 || fail=1
 echo "== negative control: strapped from t = 0, loose tare"
 compare old differ 0 0 || fail=1
 [ "$fail" -eq 0 ] || exit 1

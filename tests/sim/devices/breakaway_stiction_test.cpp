@@ -16,10 +16,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include "../sim_test_util.hpp"
 #include "exo/controller/law/feed_forward.hpp"
 #include "exo/controller/law/law_config.hpp"
 #include "exo/sim/sim_world.hpp"
-#include "../sim_test_util.hpp"
 
 namespace exo::sim {
 namespace {
@@ -37,8 +37,8 @@ struct LoopRun {
 /// `seconds` of the loop on joint `j` with the person's torque `tau_h` [N m] and the given
 /// breakaway fraction; the joint starts at `v0` [rad/s].
 LoopRun Loop(int j, double tau_h, double beta, double seconds, double v0 = 0.0) {
-  controller::ControlLawConfig law = controller::LoadControlLawConfig(
-      test::SourcePath("config/controller_law.yaml"));
+  controller::ControlLawConfig law =
+      controller::LoadControlLawConfig(test::SourcePath("config/controller_law.yaml"));
   controller::FrictionParameters f = law.feedforward.friction[static_cast<std::size_t>(j)];
   f.breakaway_fraction = beta;
   SceneParams p;
@@ -74,19 +74,19 @@ TEST(BreakawayStictionTest, APushBelowStaticFrictionBreaksAwayOnlyWithTheAssista
   // with 0.6 f_s: below the static friction, above what the assistance needs (tau_h >= f_s / 2
   // with tau_on = f_s: 0.6 f_s + 0.6 f_s = 1.2 f_s > f_s).
   for (const int j : {4, 8}) {
-    const double fs = DefaultJointDriveParams(
-                          test::ExoUrdf()
-                              ->getJoint(SimWorld(*test::ExoUrdf(), nullptr, SceneParams{})
-                                             .exo()
-                                             .joint_name(j))
-                              ->limits->effort)
-                          .friction.stiction_nm;
+    const double fs =
+        DefaultJointDriveParams(
+            test::ExoUrdf()
+                ->getJoint(SimWorld(*test::ExoUrdf(), nullptr, SceneParams{}).exo().joint_name(j))
+                ->limits->effort)
+            .friction.stiction_nm;
     const double push = 0.6 * fs;
     const LoopRun stuck = Loop(j, push, 0.0, 1.0);
     const LoopRun freed = Loop(j, push, 1.0, 1.0);
-    std::printf("joint %d, f_s %.3f N m, push %.3f N m: without assistance travel %.3g rad; with "
-                "it %.3g rad, max speed %.3g rad/s, max assistance %.3f N m\n",
-                j, fs, push, stuck.travel, freed.travel, freed.max_speed, freed.max_assist);
+    std::printf(
+        "joint %d, f_s %.3f N m, push %.3f N m: without assistance travel %.3g rad; with "
+        "it %.3g rad, max speed %.3g rad/s, max assistance %.3f N m\n",
+        j, fs, push, stuck.travel, freed.travel, freed.max_speed, freed.max_assist);
     // Stuck: the stick constraint holds to round-off (FrictionTest.HoldsBelowBreakawayAndMovesAbove
     // measured 0 rad at 0.99 f_s); 1e-9 rad is 1/3800 of an encoder count.
     EXPECT_LT(std::abs(stuck.travel), 1e-9) << j;

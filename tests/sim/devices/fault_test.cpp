@@ -1069,6 +1069,9 @@ TEST(SimFaultTest, HardStopTorqueDrivesTheJointIntoItsStopAndNoFurther) {
 
 TEST(SimFaultTest, JerkIsThePersonsTorquePulseAtTheElbow) {
   SimConfig with_arm = FaultConfig();
+  // Strapped in from t = 0: the jerk reaches the exoskeleton through the straps, which the
+  // donning phase (straps.attach_s) would leave open at its SYNC.
+  with_arm.strap_engagement = StrapEngagement{};
   with_arm.human = true;
   const auto run = [&](const std::vector<std::string>& faults) {
     Rig rig(faults, with_arm);

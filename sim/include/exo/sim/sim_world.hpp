@@ -143,6 +143,10 @@ struct WorldState {
   std::vector<double> exo_drive_warm_start;
   std::vector<double> exo_stop_warm_start;
   std::vector<double> arm_stop_warm_start;
+  /// Where the straps were closed (StrapEngagement): per strap its attachment frame in the
+  /// human segment's frame, origin [m] then the rotation matrix row by row (12 per strap);
+  /// empty while not yet closed.
+  std::vector<double> strap_seats;
 };
 
 /// The hook through which a human motor model drives the arm: called once per sub-step (step
@@ -270,6 +274,9 @@ class SimWorld {
   std::vector<JointStop> exo_stops_;  // the solvers' stops, for SetExoState()/SetArmState()
   std::vector<JointStop> arm_stops_;
   std::vector<StrapModel> straps_;
+  /// The straps were closed (StrapEngagement): from the start without a donning phase, else at
+  /// the first Refresh() at or after attach_s. Saved in WorldState::strap_seats.
+  bool straps_seated_ = false;
   std::vector<double> arm_tau_;
   std::vector<double> arm_extra_tau_;
   std::vector<double> exo_extra_tau_;

@@ -66,8 +66,11 @@ StrapParams DefaultStrapParams(const std::string& name);
 /// sensors; from attach_s the strap wrench is scaled by a smoothstep 3 x^2 - 2 x^3,
 /// x = (t - attach_s) / engage_s, so it grows from zero with zero slope and is whole at
 /// attach_s + engage_s (no jump in force or in its rate). Equivalent to ramping stiffness and
-/// damping together. The attachment frames are not re-seated at engagement: a cuff that moved
-/// before it (the exoskeleton sagging until its drives hold it) is pulled back by the strap.
+/// damping together. At attach_s every strap is closed where the cuff is (StrapModel::Seat: the
+/// attachment frame re-taken from both bodies' state then, plus the donning offset), as a cuff
+/// is closed around the arm wherever the arm rests in it: what the exoskeleton sagged before
+/// (during its drives' CiA 402 walk) stays as a misalignment, not as a strap load that would
+/// yank the light wrist links into place.
 /// attach_s = engage_s = 0 (the default) is strapped from the start.
 struct StrapEngagement {
   double attach_s = 0.0;  ///< time the straps begin to engage [s], in [0, 3600]
@@ -99,6 +102,13 @@ class StrapModel {
   ///         gain is negative or not finite
   StrapModel(const StrapParams& params, const BodyKinematics& human, const BodyKinematics& exo);
 
+  /// Closes the strap where the bodies are now: A_nominal = the cuff frame in their current
+  /// state, then the donning offset on it (the engagement of the donning phase; noexcept).
+  void Seat(const BodyKinematics& human, const BodyKinematics& exo) noexcept;
+  /// Sets A in the human segment's URDF link frame (a saved seat; SimWorld::SetState).
+  void SetSeat(const btTransform& segment_to_attachment) noexcept {
+    segment_to_attachment_ = segment_to_attachment;
+  }
   /// Computes the wrench from the bodies' last Refresh() (noexcept, no allocation), times
   /// `engagement` in [0, 1] (StrapEngagement::Factor; 1 = fully strapped).
   void Compute(const BodyKinematics& human, const BodyKinematics& exo,

@@ -77,8 +77,8 @@ struct ControlTerms {
   // Added by the law; zero where a method does not use them.
   JointVector tau_inertia = JointVector::Zero();   ///< the inertia part s_M M qdd of tau_com [N m]
   JointVector tau_coriolis = JointVector::Zero();  ///< the Coriolis part s_h h of tau_com [N m]
-  double p_c_elbow = 0.0;                        ///< IDM ratio p_c^e (0 unless target-oriented) [-]
-  double p_c_wrist = 0.0;                        ///< IDM ratio p_c^w [-]
+  double p_c_elbow = 0.0;  ///< IDM ratio p_c^e (0 unless target-oriented) [-]
+  double p_c_wrist = 0.0;  ///< IDM ratio p_c^w [-]
   /// The person's torque on the joints, tau_h = sum_i J_i^T w_i (all methods) [N m]
   JointVector tau_human = JointVector::Zero();
   /// The breakaway assistance, part of tau_friction (feed_forward.hpp) [N m]
@@ -96,7 +96,8 @@ class ControlLaw {
   ControlLaw& operator=(const ControlLaw&) = delete;
 
   [[nodiscard]] virtual Method method() const noexcept = 0;
-  /// Forgets internal state (filters, the VMC's virtual velocity) and starts from `input`.
+  /// Forgets internal state (none of the five methods keeps any since issue 17) and starts from
+  /// `input`.
   virtual void Reset(const ControlInput& input) noexcept = 0;
   /// One cycle: fills `terms` (every field, zeroing those the method does not use).
   virtual void Compute(const ControlInput& input, ControlTerms& terms) noexcept = 0;

@@ -41,10 +41,10 @@ double BreakawayAssistance(const FrictionParameters& p, double velocity,
 
 /// The parts of tau_com, each already scaled [N m].
 struct FeedForwardTerms {
-  JointVector inertia = JointVector::Zero();   ///< s_M M(q) qdd_hat = s_M tau_net
-  JointVector coriolis = JointVector::Zero();  ///< s_h h(q, qd)
-  JointVector gravity = JointVector::Zero();   ///< s_g g(q)
-  JointVector friction = JointVector::Zero();  ///< s_f (f(qd) + b), the breakaway included
+  JointVector inertia = JointVector::Zero();    ///< s_M M(q) qdd_hat = s_M tau_net
+  JointVector coriolis = JointVector::Zero();   ///< s_h h(q, qd)
+  JointVector gravity = JointVector::Zero();    ///< s_g g(q)
+  JointVector friction = JointVector::Zero();   ///< s_f (f(qd) + b), the breakaway included
   JointVector breakaway = JointVector::Zero();  ///< s_f b(qd, tau_h), the breakaway part
   /// tau_net = tau_applied + tau_h - h - g - f (unscaled; M qdd_hat) [N m]
   JointVector net = JointVector::Zero();

@@ -6,9 +6,10 @@
 ///
 /// - "ff"      tau_ft = gain * (J_SC1^UA^T F^s (SC1..SH2), J_EL1^FA^T F^e (EL1, EL2),
 ///             J_WR1^HA^T F^w (WR1..WR3)): decoupled, full wrenches, local Jacobians.
-/// - "vmc"     virtual-mass admittance: I_v qdd_v + D_v qd_v = tau_h with
-///             tau_h = sum_i J_{SC1,i}^T F^i (the torque the three straps put on the joints),
-///             integrated semi-implicitly per cycle, |qd_v| clamped; tau_ft = K (qd_v - qd).
+/// - "vmc"     virtual mass control (the paper's reference): tau_ft = 0 and the inertia part of
+///             tau_com is rho .* (M qdd_hat) = rho .* tau_net, the wrench-balance acceleration
+///             through the inverse dynamics (acceleration_estimate.hpp): apparent inertia
+///             (1 - rho) M. Every method's tau_com has s_M tau_net and the breakaway assistance.
 /// - "bas"     tau_ft = tau_BAS;  "fcm": tau_ft = tau_FCM;  "bas+fcm": tau_BAS + tau_FCM.
 ///
 /// Construction is configuration (throws); Compute()/Reset() are real-time: noexcept, no heap,

@@ -167,6 +167,13 @@ class ControllerRuntime {
   std::array<BusCondition, kMaxBuses> bus_states_{};
   /// A refused tare is restarted during the first this many cycles (2 s at 80 Hz).
   static constexpr std::uint64_t kTareRetryCycles = 160;
+  /// The hold while the tare runs (docs/safety.md "The tare measures zero load"): the drives
+  /// hold the unstrapped exoskeleton still with tau = g(q) - D qd, D_j = kHoldDampingRatio
+  /// I_j / T, I_j = 1 / (M^-1)_jj at the zero pose (the inertia joint j shows with the others
+  /// free, below M_jj). With the velocity one cycle late and filtered (another cycle),
+  /// I (v_k+1 - v_k) / T = -D v_k-2 has its largest root at 0.81 for 0.3 (0.94 at 0.5).
+  static constexpr double kHoldDampingRatio = 0.3;
+  JointVector hold_damping_ = JointVector::Zero();  ///< D per joint [N m s/rad]
   int tare_restarts_ = 0;
   RunSummary summary_;
 };

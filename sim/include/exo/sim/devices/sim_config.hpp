@@ -11,7 +11,7 @@
 /// master_loss_periods: 16       # no SYNC for this many periods: physics on its own clock
 /// physics: {max_sub_step_s: 0.001, friction: true, joint_limits: true, solver_iterations: 100}
 /// human: {enabled: true, hold_s: 0.5, lead_in_s: 1.0, feedforward_scale: 1.0}
-/// straps: {attach_s: 0.35, engage_s: 0.1}  # donning: no strap load before attach_s
+/// straps: {attach_s: 0.45, engage_s: 0.1}  # donning: no strap load before attach_s
 /// sensors: {rate_hz: 1000, noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002],
 ///           bias: [0, 0, 0, 0, 0, 0], seed: 1}
 /// drives: {sdo_timeout_ms: 1000, overload_continuous_ratio: 1.0, overload_peak_time_s: 1.0}
@@ -82,9 +82,10 @@ struct SimConfig {
   double feedforward_scale = 1.0;  ///< human internal-model scale s_ff, [0, 2]
   /// The donning phase (StrapEngagement, docs/simulator.md "Donning"): the straps carry no load
   /// before attach_s [s] (the controller tares then) and ramp in over engage_s [s]. The
-  /// defaults engage them between 0.35 and 0.45 s: after the controller's tare (done about
-  /// 0.25 s into the run) and before the person's hold ends (hold_s 0.5 s).
-  StrapEngagement strap_engagement{.attach_s = 0.35, .engage_s = 0.1};
+  /// defaults engage them between 0.45 and 0.55 s: after the controller's tare (done about
+  /// 0.36 s into the run) and about when the person's hold ends (hold_s 0.5 s; the lead-in's
+  /// minimum-jerk start is slow).
+  StrapEngagement strap_engagement{.attach_s = 0.45, .engage_s = 0.1};
   double sensor_rate_hz = 1000.0;  ///< F/T sampling rate, > 0
   std::array<double, 6> sensor_noise_std{0.05, 0.05, 0.05, 0.002, 0.002, 0.002};  ///< [N|N m]
   std::array<double, 6> sensor_bias{};                                            ///< [N|N m]
