@@ -33,6 +33,15 @@ human:
   hand_stiffness_n_per_m: 300  # [N/m], in [0, 2000]
   hand_damping_ns_per_m: 10    # [N s/m], in [0, 100]
 
+# The donning phase (docs/simulator.md "Donning"): the person's arm rests in the open cuffs and
+# the straps carry no load until attach_s, so the controller's F/T tare (done about 0.36 s into
+# the run, the drives holding the exoskeleton still) measures zero load; then the straps close
+# where the cuffs are and their wrench ramps in (smoothstep) over engage_s, within the person's
+# hold (hold_s). attach_s = engage_s = 0: strapped from the start.
+straps:
+  attach_s: 0.45          # [s], in [0, 3600]
+  engage_s: 0.1           # [s], in [0, 10]
+
 sensors:
   rate_hz: 1000                                     # sample-and-hold rate
   noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002]  # [N, N, N, N m, N m, N m]

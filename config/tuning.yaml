@@ -58,4 +58,4 @@ methods:
     bas_fcm.bas_gain: [1, 1, 1, 1, 1, 1, 1, 1, 1]
     bas_fcm.fcm_gain: [1, 1, 1, 1, 1, 1, 1, 1, 1]
   vmc:
-    vmc.tracking_gain: [3.0, 3.0, 3.0, 3.0, 0.6, 0.6, 0.06, 0.03, 0.03]
+    vmc.inertia_reduction: [1, 1, 1, 1, 1, 1, 1, 1, 1]   # rho: the share of M qdd_hat the drives carry

@@ -12,6 +12,7 @@
 /// physics: {max_sub_step_s: 0.001, friction: true, joint_limits: true, solver_iterations: 100}
 /// human: {enabled: true, hold_s: 0.5, lead_in_s: 1.0, feedforward_scale: 1.0,
 ///         hand_stiffness_n_per_m: 300, hand_damping_ns_per_m: 10}
+/// straps: {attach_s: 0.45, engage_s: 0.1}  # donning: no strap load before attach_s
 /// sensors: {rate_hz: 1000, noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002],
 ///           bias: [0, 0, 0, 0, 0, 0], seed: 1}
 /// drives: {sdo_timeout_ms: 1000, overload_continuous_ratio: 1.0, overload_peak_time_s: 1.0}
@@ -32,6 +33,7 @@
 #include <vector>
 
 #include "exo/sim/devices/fault_injection.hpp"
+#include "exo/sim/strap_model.hpp"
 #include "exo/support/config_error.hpp"
 
 namespace exo::sim::devices {
@@ -84,6 +86,12 @@ struct SimConfig {
   /// joint-space tracker of before issue 17.
   double hand_stiffness = 300.0;
   double hand_damping = 10.0;
+  /// The donning phase (StrapEngagement, docs/simulator.md "Donning"): the straps carry no load
+  /// before attach_s [s] (the controller tares then) and ramp in over engage_s [s]. The
+  /// defaults engage them between 0.45 and 0.55 s: after the controller's tare (done about
+  /// 0.36 s into the run) and about when the person's hold ends (hold_s 0.5 s; the lead-in's
+  /// minimum-jerk start is slow).
+  StrapEngagement strap_engagement{.attach_s = 0.45, .engage_s = 0.1};
   double sensor_rate_hz = 1000.0;  ///< F/T sampling rate, > 0
   std::array<double, 6> sensor_noise_std{0.05, 0.05, 0.05, 0.002, 0.002, 0.002};  ///< [N|N m]
   std::array<double, 6> sensor_bias{};                                            ///< [N|N m]
