@@ -16,3 +16,15 @@ exo_add_vcan_test(NAME exo_bench_quick_vcan
                           $<TARGET_FILE:exo-fit-exoskeleton>
                   COUNT 1
                   TIMEOUT 400)
+# The committed gains are what scripts/tune-gains' procedure gives, to its resolution: each
+# method stable at its gain and at margin x (1 - resolution) times it, unstable at
+# margin x (1 + resolution) times it, on every task of config/tuning.yaml (docs/control-law.md
+# "Tuning").
+exo_add_vcan_test(NAME exo_tuning_check_vcan
+                  COMMAND ${EXO_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/tune-gains --check --inside
+                          --jobs 2 --out ${CMAKE_CURRENT_BINARY_DIR}/tuning-check
+                          --sim $<TARGET_FILE:exo_sim_bin>
+                          --controller $<TARGET_FILE:exo_controller_bin>
+                          --fit-tool $<TARGET_FILE:exo-fit-exoskeleton>
+                  COUNT 2
+                  TIMEOUT 900)

@@ -220,18 +220,45 @@ ControlLawConfig ScaledGains(ControlLawConfig config, double factor, double iner
   return config;
 }
 
-TEST_P(ClosedLoopTest, DefaultGainsAndTwiceThemSettleAgainstAFixedArmAt80HzWithOneCycleDelay) {
+/// The repository's law with the force-feedback gains of before issue 17 (ff 0.3, bas 0.2,
+/// fcm 0.1, bas+fcm 0.2 + 0.1, rho 0.08): about half of each method's limit against this fixed
+/// arm. The committed gains are tuned on the strapped person (scripts/tune-gains,
+/// docs/control-law.md "Tuning"), whose compliance the fixed arm lacks: against it they
+/// diverge (TunedGainsNeedThePersonsCompliance). The fixed arm remains the harness for what
+/// the gains do not decide: the inertia term, the breakaway assistance, the ranges.
+ControlLawConfig FixedArmGains() {
+  ControlLawConfig c = test::DefaultConfig();
+  c.ff.gain.setConstant(0.3);
+  c.bas.gain.setConstant(0.2);
+  c.fcm.gain.setConstant(0.1);
+  c.bas_fcm.bas_gain.setConstant(0.2);
+  c.bas_fcm.fcm_gain.setConstant(0.1);
+  c.vmc.inertia_reduction.setConstant(0.08);
+  return c;
+}
+
+TEST(ClosedLoopHarnessTest, TunedGainsNeedThePersonsCompliance) {
+  // The tuned gains (config/controller_law.yaml) against a rigid arm: ff diverges (58 rad/s
+  // late on 2026-12-24). A wearer who could hold their arm as stiff as a wall would meet an
+  // unstable loop; on the bench the supervisor's velocity limit holds it (docs/control-law.md
+  // "Tuning", "What the tuning does not cover"). If this starts to settle, the tuning's plant
+  // and the fixed arm have come together and the docs must say so.
+  const LoopResult r = RunLoop(Method::kFeedForward, test::DefaultConfig(), 3.0, 0.01);
+  EXPECT_FALSE(Settled(r)) << "late |qd| " << r.late_max_velocity << " rad/s";
+}
+
+TEST_P(ClosedLoopTest, FixedArmGainsAndTwiceThemSettleAgainstAFixedArmAt80HzWithOneCycleDelay) {
   // The defaults; twice the force-feedback gains (ff at 0.6 is the boundary of the gain sweep
   // itself, so with the inertia term off: the force-gain criterion of before issue 17); twice
   // the inertia scale s_M with the default gains. Doubling both diverges (ff x2 with any
   // s_M >= 0.025, docs/control-law.md): the ranges bound each key alone.
   const Method m = GetParam();
-  const double s_m = test::DefaultConfig().feedforward.inertia_scale;
+  const double s_m = FixedArmGains().feedforward.inertia_scale;
   for (const auto& [factor, inertia] :
        std::array<std::pair<double, double>, 3>{{{1.0, s_m}, {2.0, 0.0}, {1.0, 2.0 * s_m}}}) {
     // 0.01 rad on every joint: strap forces up to 48 N at the start (the BAS's non-linear
     // range); 3 s is several time constants of the slowest strap mode's damping.
-    const LoopResult r = RunLoop(m, ScaledGains(test::DefaultConfig(), factor, inertia), 3.0, 0.01);
+    const LoopResult r = RunLoop(m, ScaledGains(FixedArmGains(), factor, inertia), 3.0, 0.01);
     EXPECT_TRUE(Settled(r)) << ToString(m) << " x" << factor << ", s_M " << inertia << ": finite "
                             << r.finite << ", late |qd| " << r.late_max_velocity
                             << " rad/s, late |F| " << r.late_max_force << " N";
@@ -261,16 +288,16 @@ TEST(ClosedLoopHarnessTest, DetectsTheDelayInstabilityOfAHighForceGain) {
 
 TEST(ClosedLoopHarnessTest, InertiaTermsSettleAtTheirRangesBoundWithDefaultGains) {
   // The ranges' bounds are the sweep's largest settling values (docs/control-law.md "The
-  // acceleration estimate": every method settled at s_M = 0.1 with its default gains, ff and
+  // acceleration estimate": every method settled at s_M = 0.1 with the fixed-arm gains, ff and
   // bas+fcm diverged at 0.125; VMC settled at rho = 0.175 and failed at 0.19).
   for (const Method m : {Method::kFeedForward, Method::kBas, Method::kFcm, Method::kBasFcm}) {
-    ControlLawConfig config = test::DefaultConfig();
+    ControlLawConfig config = FixedArmGains();
     config.feedforward.inertia_scale = 0.1;
     const LoopResult r = RunLoop(m, config, 3.0, 0.01);
     EXPECT_TRUE(Settled(r)) << ToString(m) << ": late |qd| " << r.late_max_velocity
                             << " rad/s, late |F| " << r.late_max_force << " N";
   }
-  ControlLawConfig vmc = test::DefaultConfig();
+  ControlLawConfig vmc = FixedArmGains();
   vmc.vmc.inertia_reduction.setConstant(0.175);
   EXPECT_TRUE(Settled(RunLoop(Method::kVirtualMass, vmc, 3.0, 0.01)));
 }

@@ -93,10 +93,12 @@ TEST(LawConfigTest, UnknownMethodNamesWhereAndTheChoices) {
 }
 
 TEST(LawConfigTest, MissingGainNamesTheKey) {
+  // The bas section's gain line, whatever its tuned values.
   std::string path;
+  const std::string text = RepositoryText();
+  const std::size_t from = text.find("  gain: [", text.find("\nbas:"));
   const std::string e =
-      LoadError("  gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]   # on J^T F_a",
-                "  # gain removed", &path);
+      LoadError(text.substr(from, text.find('\n', from) - from), "  # gain removed", &path);
   EXPECT_THAT(e, AllOf(HasSubstr(path + ":30: bas.gain: missing"), HasSubstr("9 numbers")));
 }
 
