@@ -24,14 +24,14 @@ friction:                    # smoothed Stribeck model per joint (matches config
   breakaway_torque: [1.8, 1.2, 1.2, 1.2, 0.54, 0.54, 0.249, 0.099, 0.099]  # tau_on [N m], (0, 20]
 
 ff:                          # FF baseline: decoupled J^T F at each cuff
-  gain: [1.05, 1.05, 1.05, 1.05, 1.15, 1.15, 0.413, 0.413, 0.413]   # [N m per N m]
+  gain: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]   # [N m per N m]
 
 bas:                         # binding alignment strategy (Strategy 1)
   f_max:                     # saturation of the major forces [F_y, F_z] [N]
     ua: [30.0, 30.0]
     fa: [25.0, 25.0]
     ha: [15.0, 15.0]
-  gain: [1.05, 1.05, 1.05, 1.05, 0.363, 0.363, 0.675, 0.675, 0.675]   # on J^T F_a [N m per N m]
+  gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]   # on J^T F_a [N m per N m]
 
 fcm:                         # full-arm coordination with intention distinction (Strategy 2)
   threshold:                 # joint-movement thresholds of [F_y, F_z] [N]
@@ -44,12 +44,12 @@ fcm:                         # full-arm coordination with intention distinction 
     ha: [5.0, 5.0]
   lambda_elbow: 1.0          # lambda_c^e [-]
   lambda_wrist: 1.0          # lambda_c^w [-]
-  gain: [0.388, 0.388, 0.388, 0.388, 0.288, 0.288, 0.525, 0.525, 0.525]   # on tau_FCM [N m per N m]
+  gain: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]   # on tau_FCM [N m per N m]
 
 bas_fcm:                     # bas+fcm: both strategies, with gains of their own (tuned together)
-  bas_gain: [0.388, 0.388, 0.388, 0.388, 0.156, 0.156, 0.338, 0.338, 0.338]   # on J^T F_a [N m per N m]
-  fcm_gain: [0.388, 0.388, 0.388, 0.388, 0.156, 0.156, 0.338, 0.338, 0.338]   # on tau_FCM [N m per N m]
+  bas_gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]   # on J^T F_a [N m per N m]
+  fcm_gain: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]   # on tau_FCM [N m per N m]
 
 vmc:                         # virtual mass control (zimmermann2020iros): rho .* (M qdd_hat) + h + g + f
-  # apparent inertia (1 - rho) M; rho [-] in [0, 0.9], tuned (scripts/tune-gains)
-  inertia_reduction: [0.237, 0.237, 0.237, 0.237, 0.313, 0.313, 0.237, 0.237, 0.237]
+  # apparent inertia (1 - rho) M; rho [-] in [0, 0.9]; 0.08: the fixed-arm gains (docs "Tuning")
+  inertia_reduction: [0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08]

@@ -3,8 +3,8 @@
 add_test(NAME BenchMetricsTest
          COMMAND ${EXO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/metrics_test.py $<TARGET_FILE:exo-kinematics>)
 set_tests_properties(BenchMetricsTest PROPERTIES LABELS "unit" TIMEOUT 60)
-# scripts/tune-gains' procedure on known answers (label unit) and the committed gains against it
-# on the real binaries (label vcan: exo_tuning_check_vcan).
+# scripts/tune-gains' procedure on known answers (label unit). Its --check of the committed gains
+# is not a ctest while the repository keeps the fixed-arm gains (docs/control-law.md "Tuning").
 add_test(NAME TuningProcedureTest COMMAND ${EXO_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tuning_test.py)
 set_tests_properties(TuningProcedureTest PROPERTIES LABELS "unit" TIMEOUT 60)
 
@@ -16,15 +16,3 @@ exo_add_vcan_test(NAME exo_bench_quick_vcan
                           $<TARGET_FILE:exo-fit-exoskeleton>
                   COUNT 1
                   TIMEOUT 400)
-# The committed gains are what scripts/tune-gains' procedure gives, to its resolution: each
-# method stable at its gain and at margin x (1 - resolution) times it, unstable at
-# margin x (1 + resolution) times it, on every task of config/tuning.yaml (docs/control-law.md
-# "Tuning").
-exo_add_vcan_test(NAME exo_tuning_check_vcan
-                  COMMAND ${EXO_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/tune-gains --check --inside
-                          --jobs 2 --out ${CMAKE_CURRENT_BINARY_DIR}/tuning-check
-                          --sim $<TARGET_FILE:exo_sim_bin>
-                          --controller $<TARGET_FILE:exo_controller_bin>
-                          --fit-tool $<TARGET_FILE:exo-fit-exoskeleton>
-                  COUNT 2
-                  TIMEOUT 900)

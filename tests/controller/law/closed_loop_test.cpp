@@ -220,12 +220,11 @@ ControlLawConfig ScaledGains(ControlLawConfig config, double factor, double iner
   return config;
 }
 
-/// The repository's law with the force-feedback gains of before issue 17 (ff 0.3, bas 0.2,
-/// fcm 0.1, bas+fcm 0.2 + 0.1, rho 0.08): about half of each method's limit against this fixed
-/// arm. The committed gains are tuned on the strapped person (scripts/tune-gains,
-/// docs/control-law.md "Tuning"), whose compliance the fixed arm lacks: against it they
-/// diverge (TunedGainsNeedThePersonsCompliance). The fixed arm remains the harness for what
-/// the gains do not decide: the inertia term, the breakaway assistance, the ranges.
+/// The repository's law with its fixed-arm force-feedback gains (ff 0.3, bas 0.2, fcm 0.1,
+/// bas+fcm 0.2 + 0.1, rho 0.08): about half of each method's limit against this fixed arm, set
+/// explicitly so that the test keeps its meaning when the committed gains change. The gains
+/// scripts/tune-gains finds on the strapped person (docs/control-law.md "Tuning") diverge here
+/// (TunedGainsNeedThePersonsCompliance).
 ControlLawConfig FixedArmGains() {
   ControlLawConfig c = test::DefaultConfig();
   c.ff.gain.setConstant(0.3);
@@ -238,12 +237,15 @@ ControlLawConfig FixedArmGains() {
 }
 
 TEST(ClosedLoopHarnessTest, TunedGainsNeedThePersonsCompliance) {
-  // The tuned gains (config/controller_law.yaml) against a rigid arm: ff diverges (58 rad/s
-  // late on 2026-12-24). A wearer who could hold their arm as stiff as a wall would meet an
-  // unstable loop; on the bench the supervisor's velocity limit holds it (docs/control-law.md
-  // "Tuning", "What the tuning does not cover"). If this starts to settle, the tuning's plant
-  // and the fixed arm have come together and the docs must say so.
-  const LoopResult r = RunLoop(Method::kFeedForward, test::DefaultConfig(), 3.0, 0.01);
+  // ff's gains from scripts/tune-gains on the strapped person (docs/tuning/
+  // report-2026-12-24.md: shoulder 1.05, elbow 1.15, wrist 0.413) against a rigid arm diverge
+  // (58 rad/s late on 2026-12-24). A wearer who could hold their arm as stiff as a wall would
+  // meet an unstable loop (docs/control-law.md "What the tuning does not cover"): one of the
+  // reasons the repository keeps the fixed-arm gains. If this starts to settle, the tuning's
+  // plant and the fixed arm have come together and the docs must say so.
+  ControlLawConfig tuned = test::DefaultConfig();
+  tuned.ff.gain << 1.05, 1.05, 1.05, 1.05, 1.15, 1.15, 0.413, 0.413, 0.413;
+  const LoopResult r = RunLoop(Method::kFeedForward, tuned, 3.0, 0.01);
   EXPECT_FALSE(Settled(r)) << "late |qd| " << r.late_max_velocity << " rad/s";
 }
 
