@@ -121,6 +121,11 @@ def sim_totals(lines):
 
 # What the processes print on stderr that is not an event.
 CTL_BENIGN = (re.compile(r"^exo-controller: note: "),)
+# A tare window the controller refused and restarts at start-up: since issue 17 the tare runs
+# while the drives hold the still unstrapped exoskeleton after its fall through the CiA 402
+# walk, with strict stillness checks, and restarts until it holds still (docs/safety.md 2.1):
+# a note of the start-up, not an event of the soak (the tare's completion is in the summary).
+CTL_NOTE = re.compile(r"^exo-controller: \[cycle \d+\] tare refused \(.*\), restarting")
 SIM_EVENT = re.compile(r"^exo-sim: (no SYNC for|SYNC back|WARNING|fault )")
 SIM_NOTE = re.compile(r"^exo-sim: scenario \S+ complete at simulated ([\d.]+) s")
 
@@ -133,7 +138,8 @@ def events(ctl_err, sim_err, period_s, offset_s):
             continue
         m = re.match(r"^exo-controller: \[cycle (\d+)\] (.*)$", line)
         t = int(m.group(1)) * period_s + offset_s if m else math.nan
-        ev.append((t, "exo-controller", line.split("exo-controller: ", 1)[-1], True))
+        ev.append((t, "exo-controller", line.split("exo-controller: ", 1)[-1],
+                   not CTL_NOTE.match(line)))
     for line in sim_err:
         if SIM_EVENT.match(line):
             m = re.search(r"simulated ([\d.]+)", line)
