@@ -3,9 +3,8 @@
 #include <string>
 #include <utility>
 
-#include "exo/sim/devices/human_driver.hpp"
-
 #include "exo/model/kinematics.hpp"
+#include "exo/sim/devices/human_driver.hpp"
 
 namespace exo::sim::devices {
 

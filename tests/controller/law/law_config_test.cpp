@@ -185,8 +185,8 @@ TEST(LawConfigTest, GainsBeyondTheirPhysicalRangeAreRefusedWithTheLine) {
   const std::size_t ff = text.find("\nff:");
   const std::size_t from = text.find("  gain: [", ff);
   const std::string line = text.substr(from, text.find(']', from) + 1 - from);
-  const std::string e = LoadError(line, "  gain: [1e300, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]",
-                                  &path);
+  const std::string e =
+      LoadError(line, "  gain: [1e300, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]", &path);
   EXPECT_THAT(e, HasSubstr(path + ":27: ff.gain[0]: expected a value in [0, 5] N m per N m"));
   EXPECT_THAT(LoadError("  lambda_elbow: 1.0", "  lambda_elbow: 50"),
               HasSubstr("fcm.lambda_elbow: expected a value in (0, 10], got 50"));
