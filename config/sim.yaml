@@ -55,6 +55,11 @@ drives:
   # 0x2310. With the EDS's 0x6072 = 1000 (= rated, m = c) it cannot trip.
   overload_continuous_ratio: 1.0
   overload_peak_time_s: 1.0  # 0 = off
+  # Holding brakes (docs/simulator.md "Holding brake"): every joint's spring-applied brake, of
+  # its torque limit, holds it while its drive is not enabled (before the CiA 402 walk, after a
+  # fault); released at the SYNC that finds the drive in Operation enabled. false = the joints
+  # coast when unpowered.
+  holding_brake: true
 
 report:
   period_s: 1.0           # bus-load report on stderr

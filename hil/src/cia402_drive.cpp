@@ -245,7 +245,9 @@ void Cia402Drive::ControlCycle() noexcept {
   }
   demand = std::clamp(demand, -limit, limit);
   if (clipped) ++stats_.torque_clipped;
-  command_ = {f, static_cast<std::int16_t>(demand)};
+  const State s = sm_.state();
+  command_ = {f, static_cast<std::int16_t>(demand),
+              s != State::kOperationEnabled && s != State::kQuickStopActive};
   if (plant_ != nullptr) {
     plant_->OnSync(command_, plant_state_);
   } else {  // no motor: the demand is the torque, no brake torque without a motion to stop

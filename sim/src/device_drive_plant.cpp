@@ -68,6 +68,7 @@ void SimDrivePlant::OnSync(const hil::cia402::PlantCommand& command,
   }
   if (limited) ++stats_.limited;
   state.torque_limited = limited;
+  joint_->SetHoldingBrake(command.holding_brake ? holding_brake_nm_ : 0.0);
 }
 
 void SimDrivePlant::SetPowered(bool powered) noexcept {
@@ -76,6 +77,7 @@ void SimDrivePlant::SetPowered(bool powered) noexcept {
   demand_nm_ = 0.0;
   joint_->SetBrake(0.0);
   joint_->SetTorqueCommand(0.0);
+  joint_->SetHoldingBrake(holding_brake_nm_);  // the power stage is off: the brake falls in
 }
 
 }  // namespace exo::sim::devices

@@ -125,7 +125,10 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
                                e.what() + ")");
     }
     slot.joint = joint;
-    slot.plant = std::make_unique<SimDrivePlant>(DriveScaling::FromEntry(d), world.drive(joint));
+    JointDriveModel& drive = world.drive(joint);
+    slot.plant = std::make_unique<SimDrivePlant>(
+        DriveScaling::FromEntry(d), drive,
+        params.holding_brakes ? drive.params().torque_limit_nm : 0.0);
     for (const std::string& h : params.hardware_drives) {
       slot.hardware = slot.hardware || h == d.joint || h == std::to_string(d.node);
     }

@@ -165,8 +165,10 @@ SimConfig Parse(const support::YamlReader& r) {
     }
   }
   if (const YAML::Node d = root["drives"]) {
-    r.CheckKeys(d, "drives",
-                {"sdo_timeout_ms", "overload_continuous_ratio", "overload_peak_time_s"});
+    r.CheckKeys(
+        d, "drives",
+        {"sdo_timeout_ms", "overload_continuous_ratio", "overload_peak_time_s", "holding_brake"});
+    if (d["holding_brake"]) c.holding_brakes = r.Bool(d["holding_brake"], "drives.holding_brake");
     if (d["sdo_timeout_ms"]) {
       c.sdo_timeout_ms = r.Integer(d["sdo_timeout_ms"], "drives.sdo_timeout_ms", 1, 3'600'000);
     }

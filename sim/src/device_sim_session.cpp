@@ -140,6 +140,7 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
   bp.sensor.rate_hz = config.sensor_rate_hz;
   bp.sensor.seed = seed_;
   bp.i2t = config.i2t;
+  bp.holding_brakes = config.holding_brakes;
   bp.master_loss_periods = config.master_loss_periods;
   bp.hardware_drives = config.hardware_drives;
   bus_ = std::make_unique<SimBus>(map_, config.bus_map.parent_path(), *world_, std::move(channels),

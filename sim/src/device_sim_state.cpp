@@ -55,13 +55,18 @@ bool ReadBool(const YamlReader& r, const YAML::Node& parent, const std::string& 
 }
 
 JointDriveState ReadDrive(const YamlReader& r, const YAML::Node& n, const std::string& key) {
-  r.CheckKeys(
-      n, key,
-      {"command_nm", "brake_nm", "last_dry_nm", "last_dt_s", "anchor_rad", "sliding",
-       "motor_active", "explicit_dry_nm", "impulse_limit", "target_velocity", "applied_impulse"});
+  r.CheckKeys(n, key,
+              {"command_nm", "brake_nm", "holding_brake_nm", "last_dry_nm", "last_dt_s",
+               "anchor_rad", "sliding", "motor_active", "explicit_dry_nm", "impulse_limit",
+               "target_velocity", "applied_impulse"});
   JointDriveState d;
   d.command_nm = ReadNumber(r, n, key, "command_nm");
   d.brake_nm = ReadNumber(r, n, key, "brake_nm");
+  // Optional: states saved before the holding brake existed have none (released).
+  if (n["holding_brake_nm"]) {
+    d.holding_brake_nm =
+        r.Number(n["holding_brake_nm"], YamlReader::Child(key, "holding_brake_nm"), 0, 1e6);
+  }
   d.last_dry_nm = ReadNumber(r, n, key, "last_dry_nm");
   d.last_dt_s = ReadNumber(r, n, key, "last_dt_s");
   d.anchor_rad = ReadNumber(r, n, key, "anchor_rad");
@@ -144,6 +149,7 @@ void SaveSimState(const SimState& s, const std::filesystem::path& path) {
   for (const JointDriveState& d : w.drives) {
     out << "    - {command_nm: " << FormatNumber(d.command_nm)
         << ", brake_nm: " << FormatNumber(d.brake_nm)
+        << ", holding_brake_nm: " << FormatNumber(d.holding_brake_nm)
         << ", last_dry_nm: " << FormatNumber(d.last_dry_nm)
         << ", last_dt_s: " << FormatNumber(d.last_dt_s)
         << ", anchor_rad: " << FormatNumber(d.anchor_rad) << ", sliding: " << Bool(d.sliding)

@@ -114,7 +114,7 @@ std::vector<Scenario> LoadScenarioFile(const std::string& path) {
   Scenario base;
   base.source = path;
   if (!root["name"]) r.Fail(root, "name", "missing (the scenario's name)");
-  base.name = r.String(root["name"], "name");
+  base.name = r.NonEmptyString(root["name"], "name");
   if (root["description"]) base.description = r.String(root["description"], "description");
   if (root["subject"]) {
     base.subject = static_cast<int>(r.Integer(root["subject"], "subject", 1, 1'000'000));

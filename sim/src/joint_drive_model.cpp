@@ -83,11 +83,15 @@ void JointDriveModel::SetBrake(double max_torque_nm) noexcept {
   state_.command_nm = 0.0;
 }
 
+void JointDriveModel::SetHoldingBrake(double holding_nm) noexcept {
+  state_.holding_brake_nm = holding_nm > 0.0 && std::isfinite(holding_nm) ? holding_nm : 0.0;
+}
+
 void JointDriveModel::BeforeSubStep(double dt) noexcept {
   const FrictionParams& f = params_.friction;
   const double v = body_->getJointVel(link_);
-  const bool braking = state_.brake_nm > 0.0;
-  if (braking) state_.command_nm = 0.0;
+  if (state_.brake_nm > 0.0) state_.command_nm = 0.0;
+  const bool braking = state_.brake_nm > 0.0 || state_.holding_brake_nm > 0.0;
   double torque = state_.command_nm - f.viscous_nm_s * v;
   state_.last_dt_s = dt;
   state_.last_dry_nm = f.stiction_nm > 0.0 ? DryFriction(f, v) : 0.0;
@@ -125,8 +129,8 @@ void JointDriveModel::BeforeSubStep(double dt) noexcept {
     state_.anchor_rad = q;
   }
   state_.target_velocity = kAnchorGain * (state_.anchor_rad - q) / dt;
-  state_.impulse_limit =
-      (state_.last_dry_nm + state_.brake_nm) * dt;  // state_.brake_nm = 0 unless braking
+  state_.impulse_limit = (state_.last_dry_nm + state_.brake_nm + state_.holding_brake_nm) *
+                         dt;  // both brakes 0 unless braking
   state_.motor_active = true;
 }
 
@@ -134,7 +138,7 @@ double JointDriveModel::dry_friction_nm() const noexcept {
   if (state_.sliding) return state_.explicit_dry_nm;
   if (state_.last_dt_s <= 0.0 || !state_.motor_active || state_.impulse_limit == 0.0) return 0.0;
   const double total = state_.applied_impulse / state_.last_dt_s;
-  if (state_.brake_nm > 0.0)
+  if (state_.brake_nm > 0.0 || state_.holding_brake_nm > 0.0)
     return std::clamp(total, -state_.last_dry_nm, state_.last_dry_nm);  // friction first
   return total;
 }

@@ -158,6 +158,29 @@ TEST_F(Cia402DriveTest, PowerOnBootsToSwitchOnDisabled) {
   EXPECT_EQ(ReadStatusword(), 0x0240) << "transition 1";
 }
 
+// The holding brake's output (PlantCommand::holding_brake, docs/simulator.md "Holding brake"):
+// engaged through the CiA 402 walk, released only in Operation enabled (and Quick stop active,
+// where the motor brakes), engaged again once the drive is disabled.
+TEST_F(Cia402DriveTest, HoldingBrakeIsReleasedOnlyWhileThePowerStageHoldsTheJoint) {
+  BootOperational();
+  SyncStatusword();
+  EXPECT_TRUE(plant_.last.holding_brake) << "Switch on disabled";
+  Rpdo(0x06);
+  EXPECT_TRUE(plant_.last.holding_brake) << "Ready to switch on";
+  Rpdo(0x07);
+  EXPECT_TRUE(plant_.last.holding_brake) << "Switched on";
+  ASSERT_EQ(Rpdo(0x0F), 0x1237 | kSync);
+  EXPECT_FALSE(plant_.last.holding_brake) << "Operation enabled";
+  plant_.velocity = 50000;
+  SyncStatusword();
+  EXPECT_EQ(Rpdo(0x02), 0x0217 | kSync);
+  EXPECT_FALSE(plant_.last.holding_brake) << "Quick stop active: the motor brakes";
+  plant_.velocity = 0;
+  EXPECT_EQ(SyncStatusword(), 0x0240 | kSync) << "stop complete (0x605A = 2)";
+  SyncStatusword();  // the plant's command of the first cycle in Switch on disabled
+  EXPECT_TRUE(plant_.last.holding_brake) << "Switch on disabled";
+}
+
 TEST_F(Cia402DriveTest, EveryTransitionBySdoAndRpdo) {
   BootOperational();
   // 2, 3, 4 by SDO controlwords, statusword by SDO upload.

@@ -120,6 +120,54 @@ TEST(SimDrivePlantTest, ScalesTorqueThroughTheGearAndQuantisesTheEncoder) {
   EXPECT_EQ(plant.stats().powered_off, 1U);
 }
 
+// The holding brake (docs/simulator.md "Holding brake") holds EL2 against gravity while the
+// drive is not enabled, reports no motor torque, and lets the joint go once the drive holds it;
+// the same joint without a brake falls.
+TEST(SimDrivePlantTest, HoldingBrakeHoldsTheJointUntilTheDriveIsEnabled) {
+  const auto exo = model::LoadConfiguredExoskeleton(SourcePath("config/exoskeleton.yaml"));
+  const hil::BusMap map = hil::DefaultBusMap();
+  const hil::DriveEntry& el2 = *map.FindDrive(6);  // EL2
+  // Over 0.3 s (the walk takes 0.05 s) starting at rest at 0.5 rad, where gravity pulls EL2.
+  const auto fall = [&](bool brake, bool enable) {
+    SceneParams p;
+    p.world.sub_step_s = 0.00125;  // 10 sub-steps per 12.5 ms cycle
+    SimWorld world(*exo, nullptr, p);
+    const int j = world.exo().JointIndex("EL2");
+    JointDriveModel& drive = world.drive(j);
+    SimDrivePlant plant(DriveScaling::FromEntry(el2), drive,
+                        brake ? drive.params().torque_limit_nm : 0.0);
+    for (int k = 0; k < 9; ++k) {  // the other joints held, so that EL2 alone is on trial
+      if (k != j) world.drive(k).SetHoldingBrake(world.drive(k).params().torque_limit_nm);
+    }
+    std::array<double, 9> q{};
+    std::array<double, 9> qd{};
+    q[static_cast<std::size_t>(j)] = 0.5;
+    EXPECT_TRUE(world.SetExoState(q, qd));
+    hil::cia402::PlantState st;
+    hil::cia402::PlantCommand off{hil::cia402::DriveFunction::kOff, 0, true};
+    hil::cia402::PlantCommand enabled{hil::cia402::DriveFunction::kFollowTarget, 0, false};
+    double worst_torque = 0.0;
+    for (int sync = 0; sync < 24; ++sync) {  // 24 x 12.5 ms
+      plant.OnSync(enable ? enabled : off, st);
+      worst_torque = std::max(worst_torque, std::abs(static_cast<double>(st.torque_per_mille)));
+      world.Step(10);
+    }
+    EXPECT_EQ(worst_torque, 0.0) << "0x6077: the brake is not the motor";
+    return std::abs(drive.position_rad() - 0.5);
+  };
+  const double held = fall(true, false);
+  const double unbraked = fall(false, false);
+  const double released = fall(true, true);
+  std::printf("[ figures ] EL2 after 0.3 s: braked %.2e rad, unbraked %.3f rad, released %.3f\n",
+              held, unbraked, released);
+  // Held: the constraint's anchor pull-back leaves creep at the solver's tolerance, far below
+  // one encoder count (3.8e-6 rad); without the brake, friction (3 % of the effort) does not
+  // hold the forearm's gravity torque and EL2 falls by tenths of a radian.
+  EXPECT_LT(held, 4e-6);
+  EXPECT_GT(unbraked, 0.05);
+  EXPECT_GT(released, 0.05) << "released once the drive is enabled (and commands 0 here)";
+}
+
 // ---- sensor ---------------------------------------------------------------------------------
 
 TEST(SimFtSensorTest, StreamsTwoFramesPerSyncBetweenStartAndStop) {
@@ -526,6 +574,7 @@ TEST(SimSessionTest, PersonDragsTheUnpoweredExoskeletonThroughTheTask) {
   // the straps as they engage; this test is the person dragging it, strapped in.
   SimConfig config = DefaultConfig();
   config.strap_engagement = StrapEngagement{};
+  config.holding_brakes = false;  // an exoskeleton without brakes: its joints coast unpowered
   SimSession session(config, so, [&](const hil::BusEntry&) { return vbus.Open(); });
   SimBus& bus = session.bus();
   HumanArmDriver& human = *session.human();
@@ -567,6 +616,48 @@ TEST(SimSessionTest, PersonDragsTheUnpoweredExoskeletonThroughTheTask) {
   EXPECT_LT(worst_err, 0.41);
   EXPECT_LT(worst_force, 70.0);
   EXPECT_LT(worst_exo_speed, 3.5);
+}
+
+// Bare SYNCs, no controller: the drives stay in Switch on disabled. With the holding brakes
+// (the default) the exoskeleton stays where it was donned until the straps have closed
+// (straps.attach_s 0.45 s + engage_s 0.1 s); without them it falls through the donning phase,
+// the misalignment the straps were seated on before (docs/simulator.md "Holding brake").
+TEST(SimSessionTest, HoldingBrakesKeepTheExoskeletonWhereItWasDonned) {
+  const auto run = [](bool brakes) {
+    hil::VirtualBus vbus("vcan0");
+    auto master = vbus.Open();
+    SessionOptions so;
+    so.scenario = "elbow_flexion@1.5";
+    SimConfig config = DefaultConfig();
+    config.holding_brakes = brakes;
+    SimSession session(config, so, [&](const hil::BusEntry&) { return vbus.Open(); });
+    std::array<double, 9> q0{};
+    for (int j = 0; j < 9; ++j)
+      q0[static_cast<std::size_t>(j)] = session.world().drive(j).position_rad();
+    session.bus().Start(0);
+    std::int64_t now = 0;
+    double worst = 0.0;
+    while (session.world().time_s() < 0.6) {
+      now += 12'500'000;
+      master->Send(CanFrame::Classic(0x80, {}));
+      session.bus().Service(now);
+      for (int j = 0; j < 9; ++j) {
+        worst = std::max(worst, std::abs(session.world().drive(j).position_rad() -
+                                         q0[static_cast<std::size_t>(j)]));
+      }
+    }
+    return worst;
+  };
+  const double braked = run(true);
+  const double unbraked = run(false);
+  std::printf(
+      "[ figures ] worst exo joint excursion to 0.6 s: braked %.2e rad, unbraked %.3f rad\n",
+      braked, unbraked);
+  // Braked: creep at the solver's tolerance, below an encoder count (3.8e-6 rad) per joint even
+  // with the straps engaging on the person's donning pose; unbraked: the fall of the issue-17
+  // diagnosis, about 0.08 rad at SC1 in 50 ms, more by 0.6 s.
+  EXPECT_LT(braked, 1e-4);
+  EXPECT_GT(unbraked, 0.05);
 }
 
 }  // namespace

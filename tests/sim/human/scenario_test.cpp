@@ -77,6 +77,15 @@ TEST(ScenarioTest, NonScalarKeyIsAnUnknownKeyNamingFileAndLine) {
               AllOf(HasSubstr("bad_scenario.yaml:4"), HasSubstr("unknown key")));
 }
 
+// Found by the scenarios fuzz target in CI: a tagged empty scalar ("name: !x") read as the
+// empty string, and a scenario without a name was accepted.
+TEST(ScenarioTest, EmptyNameIsRefusedNamingFileAndLine) {
+  EXPECT_THAT(ErrorOf("name: !x\ntask: punch\nduration_s: 3\n"),
+              AllOf(HasSubstr("bad_scenario.yaml:1"), HasSubstr("name")));
+  EXPECT_THAT(ErrorOf("name: ''\ntask: punch\nduration_s: 3\n"),
+              AllOf(HasSubstr("bad_scenario.yaml:1"), HasSubstr("name")));
+}
+
 TEST(ScenarioTest, StrapOverridesPassThrough) {
   const std::string path = Write(
       "straps.yaml",

@@ -44,7 +44,7 @@ class BodyKinematics {
   /// link or a merged fixed link, which moves with its carrier) as of the last Refresh(); -1 =
   /// the fixed base (its world pose, zero velocity).
   [[nodiscard]] const LinkMotion& link(int link) const noexcept {
-    return motion_[static_cast<std::size_t>(body_->body_link(link) + 1)];
+    return motion_[body_->body_link(link) + 1];  // btAlignedObjectArray takes an int index
   }
   /// World pose of the URDF frame of link id `link` as of the last Refresh().
   [[nodiscard]] btTransform UrdfFrame(int link) const noexcept {

@@ -38,6 +38,13 @@
 /// first (up to F(v), against the motion) and motor the rest (motor_torque_nm(), at most T_b),
 /// which is what the drive reports as its torque actual.
 ///
+/// Holding brake (SetHoldingBrake(T_h) with T_h > 0: the motor's spring-applied brake, engaged
+/// while the drive's power stage does not hold the joint, docs/simulator.md "Holding brake"):
+/// the same constraint with the bound (F(v) + T_b + T_h) dt, so the joint is stopped and held
+/// with up to T_h besides friction. It is mechanical: the motor produces nothing
+/// (motor_torque_nm() is the command, which the drive has set to 0), and the brake's torque is
+/// not reported on the bus.
+///
 /// Encoder: position counts = round(q * counts_per_rev * gear_ratio / (2 pi)) on the motor side
 /// (as 0x6064 in config/can/bus_map.yaml), velocity counts/s the same scale.
 ///
@@ -71,17 +78,18 @@ struct JointDriveParams {
 /// What a drive carries from one sub-step to the next (everything but the joint's q and qd,
 /// which Bullet holds); part of the simulator's SimState.
 struct JointDriveState {
-  double command_nm = 0.0;       ///< torque command after the limit [N m at the joint]
-  double brake_nm = 0.0;         ///< quick-stop brake bound [N m], 0 = off
-  double last_dry_nm = 0.0;      ///< F(v) of the last sub-step [N m]
-  double last_dt_s = 0.0;        ///< length of the last sub-step [s]
-  double anchor_rad = 0.0;       ///< stick anchor: where the joint stuck [rad]
-  bool sliding = false;          ///< explicit dry friction (fast sliding)
-  bool motor_active = false;     ///< the friction or brake constraint is set
-  double explicit_dry_nm = 0.0;  ///< explicit dry torque of the last sub-step [N m]
-  double impulse_limit = 0.0;    ///< constraint bound of the coming sub-step [N m s]
-  double target_velocity = 0.0;  ///< constraint target [rad/s]
-  double applied_impulse = 0.0;  ///< solved impulse of the last constrained sub-step [N m s]
+  double command_nm = 0.0;        ///< torque command after the limit [N m at the joint]
+  double brake_nm = 0.0;          ///< quick-stop brake bound [N m], 0 = off
+  double holding_brake_nm = 0.0;  ///< holding brake's torque [N m], 0 = released (or none)
+  double last_dry_nm = 0.0;       ///< F(v) of the last sub-step [N m]
+  double last_dt_s = 0.0;         ///< length of the last sub-step [s]
+  double anchor_rad = 0.0;        ///< stick anchor: where the joint stuck [rad]
+  bool sliding = false;           ///< explicit dry friction (fast sliding)
+  bool motor_active = false;      ///< the friction or brake constraint is set
+  double explicit_dry_nm = 0.0;   ///< explicit dry torque of the last sub-step [N m]
+  double impulse_limit = 0.0;     ///< constraint bound of the coming sub-step [N m s]
+  double target_velocity = 0.0;   ///< constraint target [rad/s]
+  double applied_impulse = 0.0;   ///< solved impulse of the last constrained sub-step [N m s]
 };
 
 /// Default drive of an exoskeleton joint with URDF effort limit `effort_nm`: torque limit =
@@ -111,6 +119,9 @@ class JointDriveModel {
   /// torque_limit_nm; 0, negative or NaN: brake off, the torque command applies again). While
   /// braking the torque command is 0. See the file comment.
   void SetBrake(double max_torque_nm) noexcept;
+  /// Holding brake engaged with `holding_nm` [N m at the joint] (not clipped to the motor's
+  /// limit: the brake is not the motor); 0, negative or NaN: released. See the file comment.
+  void SetHoldingBrake(double holding_nm) noexcept;
   /// Before each sub-step of `dt` [s]: adds the command and the viscous torque (and, sliding
   /// fast, the dry friction) to the joint; near rest, sets the friction constraint (impulse
   /// limit F(v) dt, stick target) for JointConstraintSolver; braking, the brake's constraint.
@@ -121,6 +132,8 @@ class JointDriveModel {
   }  ///< after the limit
   /// Brake torque bound [N m] (0: not braking).
   [[nodiscard]] double brake_nm() const noexcept { return state_.brake_nm; }
+  /// Holding brake's torque [N m] (0: released).
+  [[nodiscard]] double holding_brake_nm() const noexcept { return state_.holding_brake_nm; }
   /// Torque the motor produced in the last sub-step [N m at the joint]: the command after the
   /// limit, or while braking the motor's share of the brake constraint's torque.
   [[nodiscard]] double motor_torque_nm() const noexcept;

@@ -51,6 +51,11 @@ struct PlantCommand {
   /// the joint to standstill with at most this torque and holds it, running the brake at its
   /// own rate as a drive's velocity loop does (not once per SYNC). kOff: 0.
   std::int16_t torque_per_mille = 0;
+  /// The drive's holding-brake output: true = engaged. Engaged in every state but Operation
+  /// enabled and Quick stop active (a CiA 402 drive releases the motor's holding brake when it
+  /// enables the power stage to hold the joint itself, and lets the brake fall in again when it
+  /// disables it). A plant without a holding brake ignores it.
+  bool holding_brake = true;
 };
 
 /// What the motor reports at the SYNC (the drive's TPDO values).

@@ -121,6 +121,9 @@ struct SimBusParams {
   std::uint32_t sync_cob_id = 0x080;
   /// Over-current protection of every drive.
   I2tParams i2t;
+  /// Every exoskeleton joint has a holding brake of its torque limit (the URDF effort), engaged
+  /// while its drive does not hold it (SimDrivePlant); false: unbraked joints coast unpowered.
+  bool holding_brakes = false;
   /// Master loss: cycle periods without SYNC after which the physics runs on its own clock
   /// (see the file comment); 0 = never (the physics waits for SYNC however long it takes).
   int master_loss_periods = 16;

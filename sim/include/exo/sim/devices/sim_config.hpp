@@ -98,6 +98,9 @@ struct SimConfig {
   std::uint64_t seed = 1;              ///< sensor noise seed (--seed overrides)
   std::int64_t sdo_timeout_ms = 1000;  ///< segmented SDO idle timeout of the drives, > 0
   double report_period_s = 1.0;        ///< bus-load report period, > 0
+  /// The exoskeleton's joints have holding brakes, engaged while their drives are not enabled
+  /// (docs/simulator.md "Holding brake"; `drives.holding_brake`).
+  bool holding_brakes = true;
   /// Drive over-current protection (I²t): c in (0, 10], t_peak [s] in [0, 3600], 0 = off.
   I2tParams i2t;
   /// Faults injected on demand (fault_injection.hpp syntax); exo-sim --fault adds to them.

@@ -22,6 +22,13 @@
 ///    resolution, and a current measurement sampled at the SYNC. Values beyond int32 / int16
 ///    saturate and are counted.
 ///
+/// Holding brake (holding_brake_nm > 0; docs/simulator.md "Holding brake"): the motor's
+/// spring-applied brake, engaged while PlantCommand::holding_brake says so (every drive state
+/// but Operation enabled and Quick stop active) and whenever the power stage goes off
+/// (SetPowered(false): a fault, an NMT reset, power loss), released at the SYNC that finds the
+/// drive in Operation enabled. It holds the joint with up to holding_brake_nm besides friction
+/// (JointDriveModel::SetHoldingBrake); 0 = a joint without a brake, which coasts when unpowered.
+///
 /// SetPowered(false) zeroes the command between SYNCs (a fault, an NMT reset: the power stage
 /// is off at once, not at the next SYNC). Everything here is noexcept and allocation-free.
 
@@ -53,8 +60,13 @@ struct DrivePlantStats {
 /// See the file comment. Refers to (does not own) the joint, which must outlive it.
 class SimDrivePlant final : public hil::cia402::DrivePlant {
  public:
-  SimDrivePlant(const DriveScaling& scaling, JointDriveModel& joint) noexcept
-      : scaling_(scaling), joint_(&joint) {}
+  /// @param holding_brake_nm  the holding brake's torque [N m at the joint]; 0 = none. A drive
+  ///        starts unpowered (Switch on disabled), so a brake is engaged from construction.
+  SimDrivePlant(const DriveScaling& scaling, JointDriveModel& joint,
+                double holding_brake_nm = 0.0) noexcept
+      : scaling_(scaling), joint_(&joint), holding_brake_nm_(holding_brake_nm) {
+    joint_->SetHoldingBrake(holding_brake_nm_);
+  }
 
   void OnSync(const hil::cia402::PlantCommand& command,
               hil::cia402::PlantState& state) noexcept override;
@@ -64,6 +76,8 @@ class SimDrivePlant final : public hil::cia402::DrivePlant {
 
   /// Torque demanded at the last SYNC [N m at the joint], before the physical limit.
   [[nodiscard]] double demand_nm() const noexcept { return demand_nm_; }
+  /// The holding brake's torque [N m], 0 = the joint has none.
+  [[nodiscard]] double holding_brake_nm() const noexcept { return holding_brake_nm_; }
   [[nodiscard]] const DriveScaling& scaling() const noexcept { return scaling_; }
   [[nodiscard]] const JointDriveModel& joint() const noexcept { return *joint_; }
   [[nodiscard]] const DrivePlantStats& stats() const noexcept { return stats_; }
@@ -71,6 +85,7 @@ class SimDrivePlant final : public hil::cia402::DrivePlant {
  private:
   DriveScaling scaling_;
   JointDriveModel* joint_;
+  double holding_brake_nm_;
   double demand_nm_ = 0.0;
   DrivePlantStats stats_;
 };
