@@ -32,6 +32,9 @@ human:
   # tracker of before issue 17.
   hand_stiffness_n_per_m: 300  # [N/m], in [0, 2000]
   hand_damping_ns_per_m: 10    # [N s/m], in [0, 100]
+  # Co-contraction: the person's joint stiffness and viscosity times this, in [0.2, 5]; the
+  # gain tuning's stiff wearer (config/tuning.yaml) runs at 3.
+  joint_impedance_scale: 1
 
 # The donning phase (docs/simulator.md "Donning"): the person's arm rests in the open cuffs and
 # the straps carry no load until attach_s, so the controller's F/T tare (done about 0.36 s into

@@ -31,9 +31,14 @@ instability:
 # The tasks of the experiments the gains serve: target-oriented (the slider lap, flexibility and
 # fatigue) and joint-oriented (a pendulum motion of adaptability) at their speeds, each with the
 # subject and trial of its row. Seconds: the task's first seconds run (after hold and lead-in).
+# The last is a stiff wearer: the same elbow flexion with the person co-contracting, joint
+# stiffness and viscosity 3 x (exo-sim's human.joint_impedance_scale; co-contraction raises the
+# elbow's stiffness up to about 4 x, docs/scenarios.md): force feedback against a stiffer arm
+# has less room, so the gains must hold for the stiff wearer too (docs/control-law.md "Tuning").
 tasks:
   - {scenario: slider_track, subject: 1, trial: 1, seconds: 8}
   - {scenario: elbow_flexion@1.5, subject: 1, trial: 1, seconds: 5}
+  - {scenario: elbow_flexion@1.5, subject: 1, trial: 1, seconds: 5, joint_impedance_scale: 3}
 
 # The joints that share one k. A uniform k on all nine joints is limited by the light wrist (its
 # velocity limit tripped first in every unstable run of a uniform search, 2026-12-24), which

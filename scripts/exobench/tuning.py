@@ -36,10 +36,15 @@ class Task:
     subject: int
     trial: int
     seconds: float
+    # The wearer's co-contraction: exo-sim's human.joint_impedance_scale (1 = the defaults; a
+    # stiff wearer above 1, docs/control-law.md "Tuning").
+    joint_impedance_scale: float = 1.0
 
     @property
     def name(self):
-        return f"{self.scenario.replace('@', '_at_')}_s{self.subject}_t{self.trial}"
+        stiff = (f"_stiff{self.joint_impedance_scale:g}" if self.joint_impedance_scale != 1.0
+                 else "")
+        return f"{self.scenario.replace('@', '_at_')}_s{self.subject}_t{self.trial}{stiff}"
 
     @property
     def seed(self):
@@ -114,9 +119,15 @@ def load_settings(path):
         where = f"{w}: tasks[{i}]"
         if not isinstance(t, dict) or not isinstance(t.get("scenario"), str):
             raise TuningError(f"{where}: scenario: expected a scenario name")
+        unknown = set(t) - {"scenario", "subject", "trial", "seconds", "joint_impedance_scale"}
+        if unknown:
+            raise TuningError(f"{where}: {sorted(unknown)[0]}: unknown key (expected scenario, "
+                              "subject, trial, seconds, joint_impedance_scale)")
+        scale = (_need(t, "joint_impedance_scale", where, float, 0.2, 5.0)
+                 if "joint_impedance_scale" in t else 1.0)
         s.tasks.append(Task(t["scenario"], _need(t, "subject", where, int, 1, 1000000),
                             _need(t, "trial", where, int, 1, 999),
-                            _need(t, "seconds", where, float, 0.5, 600.0)))
+                            _need(t, "seconds", where, float, 0.5, 600.0), scale))
     groups = doc.get("groups")
     if not isinstance(groups, dict) or not groups:
         raise TuningError(f"{w}: groups: expected a mapping group -> [joint names]")
@@ -146,6 +157,28 @@ def load_settings(path):
                 raise TuningError(f"{w}: methods.{m}.{key}: expected 9 numbers >= 0")
         s.methods[m] = {k: [float(x) for x in v] for k, v in keys.items()}
     return s
+
+
+def with_joint_impedance(sim_text, scale, source):
+    """The exo-sim configuration text `sim_text` with human.joint_impedance_scale set to
+    `scale` (the key replaced where it is, else added at the top of the human: section);
+    raises TuningError naming `source` when the file has no human: section."""
+    lines = sim_text.splitlines()
+    value = f"  joint_impedance_scale: {scale:g}"
+    try:
+        start = lines.index("human:")
+    except ValueError:
+        raise TuningError(f"{source}: human: expected a section to set "
+                          "joint_impedance_scale in") from None
+    end = start + 1
+    while end < len(lines) and (lines[end].startswith(" ") or not lines[end].strip()):
+        end += 1
+    for i in range(start + 1, end):
+        if re.match(r"^  joint_impedance_scale:", lines[i]):
+            lines[i] = value
+            return "\n".join(lines) + "\n"
+    lines.insert(start + 1, value)
+    return "\n".join(lines) + "\n"
 
 
 # --- the law file, edited as text (its comments and layout stay) -----------------------------

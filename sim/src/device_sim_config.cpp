@@ -128,7 +128,7 @@ SimConfig Parse(const support::YamlReader& r) {
   if (const YAML::Node h = root["human"]) {
     r.CheckKeys(h, "human",
                 {"enabled", "hold_s", "lead_in_s", "feedforward_scale", "hand_stiffness_n_per_m",
-                 "hand_damping_ns_per_m"});
+                 "hand_damping_ns_per_m", "joint_impedance_scale"});
     if (h["enabled"]) c.human = r.Bool(h["enabled"], "human.enabled");
     if (h["hold_s"]) c.hold_s = r.Number(h["hold_s"], "human.hold_s", 0, 3600);
     if (h["lead_in_s"]) c.lead_in_s = r.Number(h["lead_in_s"], "human.lead_in_s", 0, 60);
@@ -143,6 +143,12 @@ SimConfig Parse(const support::YamlReader& r) {
     }
     if (h["hand_damping_ns_per_m"]) {
       c.hand_damping = r.Number(h["hand_damping_ns_per_m"], "human.hand_damping_ns_per_m", 0, 100);
+    }
+    // Co-contraction raises the arm's joint stiffness several-fold (up to about 4 x at the
+    // elbow between relaxed and maximal co-contraction, docs/scenarios.md); 5 x bounds it.
+    if (h["joint_impedance_scale"]) {
+      c.joint_impedance_scale =
+          r.Number(h["joint_impedance_scale"], "human.joint_impedance_scale", 0.2, 5);
     }
   }
   if (const YAML::Node s = root["straps"]) {

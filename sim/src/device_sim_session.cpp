@@ -123,6 +123,8 @@ SimSession::SimSession(const SimConfig& config, const SessionOptions& options,
     motor.feedforward_scale = config.feedforward_scale;
     motor.hand_stiffness.setConstant(config.hand_stiffness);
     motor.hand_damping.setConstant(config.hand_damping);
+    motor.stiffness *= config.joint_impedance_scale;  // co-contraction (a stiff wearer)
+    motor.damping *= config.joint_impedance_scale;
     if (trial_) motor.noise = trial_->motor_noise;
     human_ = std::make_unique<HumanArmDriver>(*world_, arm_model, std::move(task), motor,
                                               HumanTimeline{config.hold_s, config.lead_in_s});

@@ -92,6 +92,37 @@ class TuningSettingsTest(unittest.TestCase):
                 tuning.load_settings(p)
 
 
+class TuningStiffWearerTest(unittest.TestCase):
+    def test_task_scale_parses_and_names_the_run(self):
+        s = tuning.load_settings(SETTINGS)
+        stiff = [t for t in s.tasks if t.joint_impedance_scale != 1.0]
+        self.assertTrue(stiff, "config/tuning.yaml has a stiff wearer among its tasks")
+        self.assertTrue(stiff[0].name.endswith(f"_stiff{stiff[0].joint_impedance_scale:g}"))
+        with tempfile.TemporaryDirectory() as d:
+            p = Path(d) / "t.yaml"
+            p.write_text(SETTINGS.read_text().replace("joint_impedance_scale: 3",
+                                                      "joint_impedance_scale: 9"))
+            with self.assertRaisesRegex(tuning.TuningError,
+                                        r"tasks\[\d\]: joint_impedance_scale: expected a value"):
+                tuning.load_settings(p)
+            p.write_text(SETTINGS.read_text().replace("joint_impedance_scale: 3", "stiff: 3"))
+            with self.assertRaisesRegex(tuning.TuningError, "stiff: unknown key"):
+                tuning.load_settings(p)
+
+    def test_sim_config_gets_the_scale_in_its_human_section(self):
+        text = (ROOT / "config/sim.yaml").read_text()
+        out = tuning.with_joint_impedance(text, 3.0, "sim.yaml")
+        human = out.split("\nhuman:\n", 1)[1].split("\n\n", 1)[0]
+        self.assertIn("  joint_impedance_scale: 3", human.splitlines())
+        self.assertEqual(out.count("joint_impedance_scale: "), text.count("joint_impedance_scale: "))
+        bare = "paths: {}\nhuman:\n  enabled: true\n\nstraps:\n  attach_s: 0.45\n"
+        added = tuning.with_joint_impedance(bare, 2.5, "x.yaml")
+        self.assertEqual(added, "paths: {}\nhuman:\n  joint_impedance_scale: 2.5\n  enabled: true\n"
+                                "\nstraps:\n  attach_s: 0.45\n")
+        with self.assertRaisesRegex(tuning.TuningError, "x.yaml: human: expected a section"):
+            tuning.with_joint_impedance("paths: {}\n", 2.0, "x.yaml")
+
+
 class TuningSearchTest(unittest.TestCase):
     def test_bracket_holds_the_boundary_within_the_resolution(self):
         s = tuning.load_settings(SETTINGS)

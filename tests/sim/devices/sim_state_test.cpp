@@ -36,18 +36,22 @@ std::filesystem::path Scratch(const std::string& name) {
 }
 
 /// One session on its own VirtualBus, clocked by a SYNC every 12.5 ms from a bare master
-/// channel, with the three sensors streaming (so their noise generators run).
+/// channel, with the three sensors streaming (so their noise generators run). No controller
+/// enables the drives: with `holding_brakes` false (an exoskeleton without brakes) the person
+/// drags the unpowered joints against their friction; true, the brakes hold them.
 class Bench {
  public:
   explicit Bench(std::uint64_t seed, std::optional<std::uint64_t> trial_seed = std::nullopt,
-                 bool unstrapped = false)
+                 bool unstrapped = false, bool holding_brakes = false)
       : vbus_("vcan0"), master_(vbus_.Open()) {
     SessionOptions so;
     so.scenario = "elbow_flexion@1.5";
     so.seed = seed;
     so.trial_seed = trial_seed;
     so.unstrapped = unstrapped;
-    session_ = std::make_unique<SimSession>(LoadSimConfig(SourcePath("config/sim.yaml")), so,
+    SimConfig config = LoadSimConfig(SourcePath("config/sim.yaml"));
+    config.holding_brakes = holding_brakes;
+    session_ = std::make_unique<SimSession>(config, so,
                                             [&](const hil::BusEntry&) { return vbus_.Open(); });
     session_->bus().Start(now_);
     for (const auto& s : session_->bus_map().sensors) {
@@ -97,9 +101,10 @@ class Bench {
 
 /// Saves after `before` cycles, runs `after` more, and runs a fresh session from the file.
 void ExpectBitIdenticalContinuation(int before, int after,
-                                    std::optional<std::uint64_t> trial_seed = std::nullopt) {
+                                    std::optional<std::uint64_t> trial_seed = std::nullopt,
+                                    bool holding_brakes = false) {
   const std::filesystem::path file = Scratch("sim_state_" + std::to_string(before) + ".yaml");
-  Bench original(7, trial_seed);
+  Bench original(7, trial_seed, false, holding_brakes);
   for (int k = 0; k < before; ++k) original.Cycle();
   SaveSimState(original.session().State(), file);
   std::vector<std::vector<std::uint64_t>> expected;
@@ -108,7 +113,7 @@ void ExpectBitIdenticalContinuation(int before, int after,
     expected.push_back(original.Fingerprint());
   }
 
-  Bench restored(7, trial_seed);
+  Bench restored(7, trial_seed, false, holding_brakes);
   restored.session().SetState(LoadSimState(file));
   for (int k = 0; k < after; ++k) {
     restored.Cycle();
@@ -137,6 +142,13 @@ TEST(SimStateTest, RestoredInTheTaskContinuesBitIdentically) {
 // exact (in the task, where the noise acts on a moving arm).
 TEST(SimStateTest, RestoredWithATrialSeedContinuesBitIdentically) {
   ExpectBitIdenticalContinuation(200, 80, 11);
+}
+
+// With the holding brakes (docs/simulator.md "Holding brake"): saved at 2.5 s, the brakes hold
+// the undriven exoskeleton while the person pushes into the straps; the brakes' state is in the
+// file (holding_brake_nm per drive) and the continuation is exact.
+TEST(SimStateTest, RestoredWhileTheBrakesHoldContinuesBitIdentically) {
+  ExpectBitIdenticalContinuation(200, 80, std::nullopt, true);
 }
 
 TEST(SimStateTest, FileRoundTripIsExact) {

@@ -33,6 +33,7 @@ namespace {
 
 using hil::CanFrame;
 using test::CaptureSink;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 
 std::string SourcePath(const std::string& relative) {
@@ -514,6 +515,43 @@ TEST(SimConfigTest, DefaultFileLoadsAndBadValuesNameFileLineAndKey) {
               HasSubstr("test.yaml:2: human.hold: unknown key (expected one of: enabled"));
   EXPECT_THAT(error("paths: [a]\n"), HasSubstr("test.yaml:1: paths: expected a mapping"));
   EXPECT_THROW(LoadSimConfig("/nonexistent/sim.yaml"), SimConfigError);
+}
+
+// drives.holding_brake and human.joint_impedance_scale (docs/simulator.md "Configuration"): read,
+// range-checked with the file, line and key, and the scale reaches the person's joint gains.
+TEST(SimConfigTest, HoldingBrakeAndJointImpedanceScaleParseAndReachTheSession) {
+  const SimConfig d = DefaultConfig();
+  EXPECT_TRUE(d.holding_brakes);
+  EXPECT_EQ(d.joint_impedance_scale, 1.0);
+  const SimConfig c = ParseSimConfig(
+      "drives:\n  holding_brake: false\nhuman:\n  joint_impedance_scale: 3\n", "t.yaml", ".");
+  EXPECT_FALSE(c.holding_brakes);
+  EXPECT_EQ(c.joint_impedance_scale, 3.0);
+  const auto error = [](const std::string& text) {
+    try {
+      ParseSimConfig(text, "t.yaml", ".");
+    } catch (const SimConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(error("human:\n  joint_impedance_scale: 6\n"),
+              AllOf(HasSubstr("t.yaml:2: human.joint_impedance_scale"), HasSubstr("5")));
+  EXPECT_THAT(error("drives:\n  holding_brake: 1.5\n"),
+              HasSubstr("t.yaml:2: drives.holding_brake: expected true or false"));
+
+  hil::VirtualBus vbus("vcan0");
+  SessionOptions so;
+  so.scenario = "elbow_flexion@1.5";
+  SimConfig stiff = DefaultConfig();
+  stiff.joint_impedance_scale = 3.0;
+  SimSession base(DefaultConfig(), so, [&](const hil::BusEntry&) { return vbus.Open(); });
+  SimSession three(stiff, so, [&](const hil::BusEntry&) { return vbus.Open(); });
+  const human::MotorParameters& p0 = base.human()->motor().parameters();
+  const human::MotorParameters& p3 = three.human()->motor().parameters();
+  EXPECT_TRUE(p3.stiffness.isApprox(3.0 * p0.stiffness));
+  EXPECT_TRUE(p3.damping.isApprox(3.0 * p0.damping));
+  EXPECT_TRUE(p3.hand_stiffness.isApprox(p0.hand_stiffness)) << "the hand's own is not scaled";
 }
 
 std::string SessionError(const SimConfig& config, const std::string& scenario) {

@@ -11,7 +11,7 @@
 /// master_loss_periods: 16       # no SYNC for this many periods: physics on its own clock
 /// physics: {max_sub_step_s: 0.001, friction: true, joint_limits: true, solver_iterations: 100}
 /// human: {enabled: true, hold_s: 0.5, lead_in_s: 1.0, feedforward_scale: 1.0,
-///         hand_stiffness_n_per_m: 300, hand_damping_ns_per_m: 10}
+///         hand_stiffness_n_per_m: 300, hand_damping_ns_per_m: 10, joint_impedance_scale: 1}
 /// straps: {attach_s: 0.45, engage_s: 0.1}  # donning: no strap load before attach_s
 /// sensors: {rate_hz: 1000, noise_std: [0.05, 0.05, 0.05, 0.002, 0.002, 0.002],
 ///           bias: [0, 0, 0, 0, 0, 0], seed: 1}
@@ -86,11 +86,15 @@ struct SimConfig {
   /// joint-space tracker of before issue 17.
   double hand_stiffness = 300.0;
   double hand_damping = 10.0;
+  /// Co-contraction: multiplies the person's joint stiffness Kp and viscosity Kd (every joint,
+  /// human::MotorParameters) [-], in [0.2, 5]; 1 = the moving arm's defaults (docs/scenarios.md
+  /// "Human motor model"). A stiff wearer for the gain tuning (config/tuning.yaml).
+  double joint_impedance_scale = 1.0;
   /// The donning phase (StrapEngagement, docs/simulator.md "Donning"): the straps carry no load
   /// before attach_s [s] (the controller tares then) and ramp in over engage_s [s]. The
   /// defaults engage them between 0.45 and 0.55 s: after the controller's tare (done about
-  /// 0.36 s into the run) and about when the person's hold ends (hold_s 0.5 s; the lead-in's
-  /// minimum-jerk start is slow).
+  /// 0.25 s into the run with the holding brakes, 0.36 s without) and about when the person's hold
+  /// ends (hold_s 0.5 s; the lead-in's minimum-jerk start is slow).
   StrapEngagement strap_engagement{.attach_s = 0.45, .engage_s = 0.1};
   double sensor_rate_hz = 1000.0;  ///< F/T sampling rate, > 0
   std::array<double, 6> sensor_noise_std{0.05, 0.05, 0.05, 0.002, 0.002, 0.002};  ///< [N|N m]
