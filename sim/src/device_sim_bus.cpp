@@ -125,13 +125,15 @@ SimBus::SimBus(const hil::BusMap& map, const std::filesystem::path& eds_dir, Sim
                                e.what() + ")");
     }
     slot.joint = joint;
-    JointDriveModel& drive = world.drive(joint);
-    slot.plant = std::make_unique<SimDrivePlant>(
-        DriveScaling::FromEntry(d), drive,
-        params.holding_brakes ? drive.params().torque_limit_nm : 0.0);
     for (const std::string& h : params.hardware_drives) {
       slot.hardware = slot.hardware || h == d.joint || h == std::to_string(d.node);
     }
+    // A joint played by hardware is prescribed where the real drive puts it; its brake is the
+    // real motor's, not the simulator's.
+    JointDriveModel& drive = world.drive(joint);
+    slot.plant = std::make_unique<SimDrivePlant>(
+        DriveScaling::FromEntry(d), drive,
+        params.holding_brakes && !slot.hardware ? drive.params().torque_limit_nm : 0.0);
     if (slot.hardware) {
       // Where the drive's TPDOs carry 0x6064 and 0x606C (CiA 301 pre-defined COB-IDs).
       for (std::size_t pdo = 0; pdo < d.pdos.tpdo.size(); ++pdo) {
