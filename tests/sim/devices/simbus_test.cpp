@@ -494,18 +494,21 @@ TEST(SimBusBarrierTest, PhysicsStepsWhenSyncKHasArrivedOnEveryBus) {
 
 // ---- configuration errors -------------------------------------------------------------------
 
+/// The message ParseSimConfig() throws for `text` read as `name`, or "no error".
+std::string ParseError(const std::string& text, const std::string& name) {
+  try {
+    ParseSimConfig(text, name, ".");
+  } catch (const SimConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(SimConfigTest, DefaultFileLoadsAndBadValuesNameFileLineAndKey) {
   const SimConfig c = DefaultConfig();
   EXPECT_EQ(c.cycle_period_ns, 12'500'000);
   EXPECT_NEAR(c.SubStep(), 0.0125 / 13, 1e-15);
-  const auto error = [](const std::string& text) {
-    try {
-      ParseSimConfig(text, "test.yaml", ".");
-    } catch (const SimConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto error = [](const std::string& text) { return ParseError(text, "test.yaml"); };
   EXPECT_EQ(error("physics:\n  friction: maybe\n"),
             "test.yaml:2: physics.friction: expected true or false, got 'maybe'");
   EXPECT_THAT(error("cycle_period_us: 50\n"), HasSubstr("test.yaml:1: cycle_period_us: expected"));
@@ -527,14 +530,7 @@ TEST(SimConfigTest, HoldingBrakeAndJointImpedanceScaleParseAndReachTheSession) {
       "drives:\n  holding_brake: false\nhuman:\n  joint_impedance_scale: 3\n", "t.yaml", ".");
   EXPECT_FALSE(c.holding_brakes);
   EXPECT_EQ(c.joint_impedance_scale, 3.0);
-  const auto error = [](const std::string& text) {
-    try {
-      ParseSimConfig(text, "t.yaml", ".");
-    } catch (const SimConfigError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto error = [](const std::string& text) { return ParseError(text, "t.yaml"); };
   EXPECT_THAT(error("human:\n  joint_impedance_scale: 6\n"),
               AllOf(HasSubstr("t.yaml:2: human.joint_impedance_scale"), HasSubstr("5")));
   EXPECT_THAT(error("drives:\n  holding_brake: 1.5\n"),
