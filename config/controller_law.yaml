@@ -23,15 +23,19 @@ friction:                    # smoothed Stribeck model per joint (matches config
   breakaway_fraction: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]       # beta [-], [0, 1]
   breakaway_torque: [1.8, 1.2, 1.2, 1.2, 0.54, 0.54, 0.249, 0.099, 0.099]  # tau_on [N m], (0, 20]
 
+# The force-feedback gains of ff, bas, fcm, bas_fcm and vmc's rho are written by
+# scripts/tune-gains --write (one procedure for every method, docs/control-law.md "Tuning"),
+# which records its run in config/tuned_gains.json; the ctest exo_tuning_check_vcan checks that
+# they are what the procedure gives. Change them by rerunning it, not by hand.
 ff:                          # FF baseline: decoupled J^T F at each cuff
-  gain: [0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]   # [N m per N m]
+  gain: [0.131, 0.131, 0.131, 0.131, 0.263, 0.263, 0.11, 0.11, 0.11]   # [N m per N m]
 
 bas:                         # binding alignment strategy (Strategy 1)
   f_max:                     # saturation of the major forces [F_y, F_z] [N]
     ua: [30.0, 30.0]
     fa: [25.0, 25.0]
     ha: [15.0, 15.0]
-  gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]   # on J^T F_a [N m per N m]
+  gain: [0.119, 0.119, 0.119, 0.119, 0.0907, 0.0907, 0.156, 0.156, 0.156]   # on J^T F_a [N m per N m]
 
 fcm:                         # full-arm coordination with intention distinction (Strategy 2)
   threshold:                 # joint-movement thresholds of [F_y, F_z] [N]
@@ -44,12 +48,12 @@ fcm:                         # full-arm coordination with intention distinction 
     ha: [5.0, 5.0]
   lambda_elbow: 1.0          # lambda_c^e [-]
   lambda_wrist: 1.0          # lambda_c^w [-]
-  gain: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]   # on tau_FCM [N m per N m]
+  gain: [0.206, 0.206, 0.206, 0.206, 0.132, 0.132, 0.312, 0.312, 0.312]   # on tau_FCM [N m per N m]
 
 bas_fcm:                     # bas+fcm: both strategies, with gains of their own (tuned together)
-  bas_gain: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2]   # on J^T F_a [N m per N m]
-  fcm_gain: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]   # on tau_FCM [N m per N m]
+  bas_gain: [0.157, 0.157, 0.157, 0.157, 0.0845, 0.0845, 0.181, 0.181, 0.181]   # on J^T F_a [N m per N m]
+  fcm_gain: [0.157, 0.157, 0.157, 0.157, 0.0845, 0.0845, 0.181, 0.181, 0.181]   # on tau_FCM [N m per N m]
 
 vmc:                         # virtual mass control (zimmermann2020iros): rho .* (M qdd_hat) + h + g + f
-  # apparent inertia (1 - rho) M; rho [-] in [0, 0.9]; 0.08: the fixed-arm gains (docs "Tuning")
-  inertia_reduction: [0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08, 0.08]
+  # apparent inertia (1 - rho) M; rho [-] in [0, 0.9]
+  inertia_reduction: [0.103, 0.103, 0.103, 0.103, 0.157, 0.157, 0.132, 0.132, 0.132]

@@ -18,6 +18,16 @@ max_k: 12.8          # largest k tried; a method still stable there is reported 
 # than that marginal region, rather than at the bisection's resolution.
 check_band: 0.25     # [-]
 
+# The performance term: a gain margin is a bound, not an optimum (at the shoulder, gains near the
+# bound ring against the soft shoulder rather than remove load: docs/control-law.md "Tuned
+# again"). For each group, the gains candidates x (k_c / margin) run alone on every task and the
+# group's gain is the smallest whose strap load (the three cuffs' true strap force RMS summed,
+# over the run without feedback, averaged over the tasks) is within selection_tolerance of the
+# lowest: on a flat stretch the lower gain, with more margin, and a choice that does not flip on
+# a few per cent between machines.
+candidates: [0.25, 0.5, 0.75, 1.0]   # fractions of k_c / margin [-]
+selection_tolerance: 0.02            # [-]
+
 # A run is unstable when the supervisor trips (exit 3), or when the strap force oscillates: the
 # RMS of any cuff's true strap force (exo-sim's strap_<S>_fx..fz, the norm) above the band of the
 # person's own motion (the residual of a centred moving average over `smoothing_s`: a 0.2 s
@@ -32,13 +42,14 @@ instability:
 # fatigue) and joint-oriented (a pendulum motion of adaptability) at their speeds, each with the
 # subject and trial of its row. Seconds: the task's first seconds run (after hold and lead-in).
 # The last is a stiff wearer: the same elbow flexion with the person co-contracting, joint
-# stiffness and viscosity 3 x (exo-sim's human.joint_impedance_scale; co-contraction raises the
-# elbow's stiffness up to about 4 x, docs/scenarios.md): force feedback against a stiffer arm
-# has less room, so the gains must hold for the stiff wearer too (docs/control-law.md "Tuning").
+# stiffness and viscosity 5 x (exo-sim's human.joint_impedance_scale at the top of its range;
+# co-contraction raises the elbow's stiffness up to about 4 x, docs/scenarios.md): force
+# feedback against a stiffer arm has less room, so the gains must hold for the stiffest wearer
+# exo-sim has (docs/control-law.md "Tuning"; 3 x until 2026-12-25).
 tasks:
   - {scenario: slider_track, subject: 1, trial: 1, seconds: 8}
   - {scenario: elbow_flexion@1.5, subject: 1, trial: 1, seconds: 5}
-  - {scenario: elbow_flexion@1.5, subject: 1, trial: 1, seconds: 5, joint_impedance_scale: 3}
+  - {scenario: elbow_flexion@1.5, subject: 1, trial: 1, seconds: 5, joint_impedance_scale: 5}
 
 # The joints that share one k. A uniform k on all nine joints is limited by the light wrist (its
 # velocity limit tripped first in every unstable run of a uniform search, 2026-12-24), which

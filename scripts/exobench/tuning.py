@@ -10,7 +10,11 @@ one-cycle delay, the strapped person with the trial's donning) on every task; th
 unstable when the supervisor trips or a strap force oscillates (`oscillation`). k is doubled
 from `start` until a run is unstable, then bisected to `resolution`; the group's critical gain
 k_c is the middle of the last bracket and its tuned gain k_c / margin, the same margin for every
-group of every method; the groups' tuned gains together must then be stable.
+group of every method. Below that bound the performance term chooses: of the candidates
+`candidates` x (k_c / margin), the group's gain is the smallest whose strap load (`load_cost`: the
+true strap force RMS over the tasks, against the run without feedback) is within
+`selection_tolerance` of the lowest (`select`). The groups' chosen gains together must then be
+stable.
 """
 
 import math
@@ -59,6 +63,8 @@ class Settings:
     start: float
     max_k: float
     check_band: float
+    candidates: list   # fractions of k_c / margin tried by the performance term, ascending [-]
+    selection_tolerance: float  # a smaller k within this fraction of the lowest load wins [-]
     smoothing_s: float
     oscillation_ratio: float
     oscillation_floor_n: float
@@ -91,8 +97,8 @@ def load_settings(path):
         raise TuningError(f"{path}: {e}") from None
     if not isinstance(doc, dict):
         raise TuningError(f"{path}: expected a mapping")
-    known = {"margin", "resolution", "start", "max_k", "check_band", "instability", "tasks",
-             "groups", "methods"}
+    known = {"margin", "resolution", "start", "max_k", "check_band", "candidates",
+             "selection_tolerance", "instability", "tasks", "groups", "methods"}
     for k in doc:
         if k not in known:
             raise TuningError(f"{path}: {k}: unknown key (expected {', '.join(sorted(known))})")
@@ -104,6 +110,8 @@ def load_settings(path):
                  start=_need(doc, "start", w, lo=1e-3, hi=10.0),
                  max_k=_need(doc, "max_k", w, lo=1e-3, hi=100.0),
                  check_band=_need(doc, "check_band", w, lo=0.0, hi=0.9),
+                 candidates=[],
+                 selection_tolerance=_need(doc, "selection_tolerance", w, lo=0.0, hi=0.5),
                  smoothing_s=_need(inst, "smoothing_s", w + ": instability", lo=0.05, hi=2.0),
                  oscillation_ratio=_need(inst, "oscillation_ratio", w + ": instability", lo=1.0,
                                          hi=100.0),
@@ -112,6 +120,14 @@ def load_settings(path):
                  tasks=[], groups={}, methods={})
     if s.max_k < s.start:
         raise TuningError(f"{w}: max_k: expected >= start ({s.start}), got {s.max_k}")
+    cands = doc.get("candidates")
+    if (not isinstance(cands, list) or not cands or
+            not all(isinstance(x, (int, float)) and not isinstance(x, bool) and 0 < x <= 1
+                    for x in cands) or
+            any(b <= a for a, b in zip(cands, cands[1:]))):
+        raise TuningError(f"{w}: candidates: expected ascending fractions in (0, 1] of the "
+                          f"stability bound, got {cands!r}")
+    s.candidates = [float(x) for x in cands]
     tasks = doc.get("tasks")
     if not isinstance(tasks, list) or not tasks:
         raise TuningError(f"{w}: tasks: expected a list of {{scenario, subject, trial, seconds}}")
@@ -290,7 +306,8 @@ def oscillation(truth_path, seconds, period_s, smoothing_s):
     centred moving average over `smoothing_s`, over the task's first `seconds` (exo-sim's
     strap_<S>_fx..fz, the force the person feels; the moving average's window of 0.2 s passes
     little below 2.5 Hz, where the tasks and the motor noise are). Also 'max_n': the largest
-    |F| of any cuff."""
+    |F| of any cuff, and 'load_<S>': the RMS of |F| itself [N], the load the cuff carries
+    (the performance term's measure, `load_cost`)."""
     cols = [f"strap_{c}_{a}" for c in CUFFS for a in ("fx", "fy", "fz")]
     t = bench.read_truth(truth_path, ["task_t_s", *cols])
     rows = [i for i, tt in enumerate(t["task_t_s"])
@@ -303,9 +320,10 @@ def oscillation(truth_path, seconds, period_s, smoothing_s):
         norm = [math.sqrt(sum(t[f"strap_{c}_{a}"][i] ** 2 for a in ("fx", "fy", "fz")))
                 for i in rows]
         if not all(math.isfinite(x) for x in norm):
-            out[c] = math.inf
+            out[c] = out[f"load_{c}"] = math.inf
             continue
         fmax = max(fmax, max(norm))
+        out[f"load_{c}"] = math.sqrt(sum(x * x for x in norm) / len(norm))
         res = []
         for j in range(half, len(norm) - half):
             window = norm[j - half:j + half + 1]
@@ -366,3 +384,39 @@ def bisect(settings, stable_at):
 def critical(lo, hi):
     """The critical gain: the middle of the last bracket."""
     return 0.5 * (lo + hi)
+
+
+# --- the performance term --------------------------------------------------------------------
+
+def load_cost(per_task, baselines):
+    """The strap load of one trial gain [-]: over the tasks, the mean of (the three cuffs' true
+    strap force RMS, summed) / (the same of the task's run without feedback). Each task weighs
+    alike whatever its forces' size; 1 is no better than no feedback. `per_task` and
+    `baselines` are lists of `oscillation` results in the same task order."""
+    if len(per_task) != len(baselines) or not per_task:
+        raise ValueError("load_cost: one result per task expected")
+    total = 0.0
+    for osc, base in zip(per_task, baselines):
+        ref = sum(base[f"load_{c}"] for c in CUFFS)
+        if not ref > 0:
+            raise ValueError("load_cost: a run without feedback carries no strap load")
+        total += sum(osc[f"load_{c}"] for c in CUFFS) / ref
+    return total / len(per_task)
+
+
+def fraction_of(bound, f):
+    """{group: k}: the fraction f of each group's bound {group: k_c / margin}, as the law file
+    holds it (3 digits)."""
+    return {g: rounded(f * k) for g, k in bound.items()}
+
+
+def select(settings, costs):
+    """The performance term's choice from {f: cost} (math.inf for an unstable candidate): the
+    smallest f whose cost is within `selection_tolerance` of the lowest. Smaller wins ties: on a
+    flat stretch the lower gain keeps more margin and the choice does not flip between two gains
+    on a difference of a few per cent. None when every candidate was unstable."""
+    finite = [c for c in costs.values() if math.isfinite(c)]
+    if not finite:
+        return None
+    best = min(finite)
+    return min(f for f, c in costs.items() if c <= best * (1 + settings.selection_tolerance))

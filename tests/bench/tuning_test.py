@@ -1,7 +1,8 @@
 """scripts/tune-gains' procedure (scripts/exobench/tuning.py) on inputs whose answers are known:
 the law file edited as text (only the tuned lines change, comments stay), the committed k read
 back, the search's bracket around a known boundary, the oscillation measure against the
-analytic response of a centred moving average, and the verdicts."""
+analytic response of a centred moving average, the verdicts, and the performance term's cost
+and choice."""
 
 import math
 import sys
@@ -100,12 +101,12 @@ class TuningStiffWearerTest(unittest.TestCase):
         self.assertTrue(stiff[0].name.endswith(f"_stiff{stiff[0].joint_impedance_scale:g}"))
         with tempfile.TemporaryDirectory() as d:
             p = Path(d) / "t.yaml"
-            p.write_text(SETTINGS.read_text().replace("joint_impedance_scale: 3",
+            p.write_text(SETTINGS.read_text().replace("joint_impedance_scale: 5",
                                                       "joint_impedance_scale: 9"))
             with self.assertRaisesRegex(tuning.TuningError,
                                         r"tasks\[\d\]: joint_impedance_scale: expected a value"):
                 tuning.load_settings(p)
-            p.write_text(SETTINGS.read_text().replace("joint_impedance_scale: 3", "stiff: 3"))
+            p.write_text(SETTINGS.read_text().replace("joint_impedance_scale: 5", "stiff: 5"))
             with self.assertRaisesRegex(tuning.TuningError, "stiff: unknown key"):
                 tuning.load_settings(p)
 
@@ -163,6 +164,15 @@ class TuningOscillationTest(unittest.TestCase):
         self.assertAlmostEqual(fast["FA"], 0.678, delta=0.01)
         self.assertAlmostEqual(fast["UA"], slow["UA"], places=12)
         self.assertAlmostEqual(slow["max_n"], 30.0, delta=0.01)
+        # The load: the RMS of 20 + 10 sin(w t), w = pi, over T = 4.9 s, as an integral:
+        # 400 + 400 (1 - cos wT) / (wT) + 50 (1 - sin 2wT / (2wT)) = 501.65 N^2, 22.398 N.
+        # Tolerance 0.05 N: the 393 samples against the integral (one end sample of up to
+        # 30^2 N^2 in 393 moves the mean square by about 1 N^2, the RMS by 0.02 N).
+        w, T = math.pi, 4.9
+        mean_sq = (400 + 400 * (1 - math.cos(w * T)) / (w * T) +
+                   50 * (1 - math.sin(2 * w * T) / (2 * w * T)))
+        for c in tuning.CUFFS:
+            self.assertAlmostEqual(slow[f"load_{c}"], math.sqrt(mean_sq), delta=0.05)
 
     def test_verdicts(self):
         s = tuning.load_settings(SETTINGS)
@@ -180,6 +190,48 @@ class TuningOscillationTest(unittest.TestCase):
         self.assertIn("velocity limit", tripped.why)
         with self.assertRaises(RuntimeError):  # a run that could not be made is no verdict
             tuning.judge(s, False, "exo-controller exited 4", {}, base)
+
+
+class TuningPerformanceTest(unittest.TestCase):
+    """The performance term: the strap load against the run without feedback, and the choice."""
+
+    @staticmethod
+    def result(ua, fa, ha):
+        return {"load_UA": ua, "load_FA": fa, "load_HA": ha}
+
+    def test_load_cost_weighs_each_task_alike(self):
+        base = [self.result(10, 10, 5), self.result(2, 1, 1)]
+        # task 1: 25 -> 12.5 (0.5); task 2: 4 -> 4 (1.0): mean 0.75, whatever the tasks' sizes
+        got = tuning.load_cost([self.result(5, 5, 2.5), self.result(1, 2, 1)], base)
+        self.assertAlmostEqual(got, 0.75, places=12)
+        self.assertAlmostEqual(tuning.load_cost(base, base), 1.0, places=12)
+        with self.assertRaises(ValueError):
+            tuning.load_cost([self.result(1, 1, 1)], base)
+
+    def test_a_candidate_is_one_fraction_of_every_groups_bound_as_written(self):
+        bound = {"shoulder": 0.625, "elbow": 1.15, "wrist": 0.001}
+        self.assertEqual(tuning.fraction_of(bound, 0.25),
+                         {"shoulder": 0.156, "elbow": 0.287, "wrist": 0.00025})
+        self.assertEqual(tuning.fraction_of(bound, 1.0), bound)
+
+    def test_the_smallest_gain_within_the_tolerance_of_the_lowest_load_wins(self):
+        s = tuning.load_settings(SETTINGS)
+        s.selection_tolerance = 0.02
+        self.assertEqual(tuning.select(s, {0.1: 0.80, 0.2: 0.60, 0.3: 0.55, 0.4: 0.70}), 0.3)
+        # 0.2 is 1.8 % above the lowest: within 2 %, and the lower gain keeps more margin
+        self.assertEqual(tuning.select(s, {0.1: 0.80, 0.2: 0.56, 0.3: 0.55, 0.4: 0.70}), 0.2)
+        # an unstable candidate never wins, however low its (meaningless) cost would be
+        self.assertEqual(tuning.select(s, {0.1: 0.80, 0.2: 0.70, 0.3: math.inf}), 0.2)
+        self.assertIsNone(tuning.select(s, {0.1: math.inf, 0.2: math.inf}))
+
+    def test_candidates_must_ascend_within_the_bound(self):
+        with tempfile.TemporaryDirectory() as d:
+            p = Path(d) / "t.yaml"
+            for bad in ("[0.5, 0.25]", "[0.5, 1.5]", "[]", "[0, 0.5]", "[true]"):
+                p.write_text(SETTINGS.read_text().replace("candidates: [0.25, 0.5, 0.75, 1.0]",
+                                                          f"candidates: {bad}"))
+                with self.assertRaisesRegex(tuning.TuningError, r"t\.yaml: candidates: expected"):
+                    tuning.load_settings(p)
 
 
 if __name__ == "__main__":

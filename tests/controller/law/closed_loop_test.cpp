@@ -222,9 +222,10 @@ ControlLawConfig ScaledGains(ControlLawConfig config, double factor, double iner
 
 /// The repository's law with its fixed-arm force-feedback gains (ff 0.3, bas 0.2, fcm 0.1,
 /// bas+fcm 0.2 + 0.1, rho 0.08): about half of each method's limit against this fixed arm, set
-/// explicitly so that the test keeps its meaning when the committed gains change. The gains
-/// scripts/tune-gains finds on the strapped person (docs/control-law.md "Tuning") diverge here
-/// (TunedGainsNeedThePersonsCompliance).
+/// explicitly so that the test keeps its meaning when the committed gains change. The bound
+/// scripts/tune-gains finds on the strapped person (docs/control-law.md "Tuning") diverges here
+/// (TheTuningsStabilityBoundAloneNeedsThePersonsCompliance); the committed gains, below it,
+/// settle (CommittedGainsSettleAgainstAFixedArm).
 ControlLawConfig FixedArmGains() {
   ControlLawConfig c = test::DefaultConfig();
   c.ff.gain.setConstant(0.3);
@@ -236,17 +237,28 @@ ControlLawConfig FixedArmGains() {
   return c;
 }
 
-TEST(ClosedLoopHarnessTest, TunedGainsNeedThePersonsCompliance) {
-  // ff's gains from scripts/tune-gains on the strapped person (docs/tuning/
-  // report-2026-12-24.md: shoulder 1.05, elbow 1.15, wrist 0.413) against a rigid arm diverge
-  // (58 rad/s late on 2026-12-24). A wearer who could hold their arm as stiff as a wall would
-  // meet an unstable loop (docs/control-law.md "What the tuning does not cover"): one of the
-  // reasons the repository keeps the fixed-arm gains. If this starts to settle, the tuning's
-  // plant and the fixed arm have come together and the docs must say so.
-  ControlLawConfig tuned = test::DefaultConfig();
-  tuned.ff.gain << 1.05, 1.05, 1.05, 1.05, 1.15, 1.15, 0.413, 0.413, 0.413;
-  const LoopResult r = RunLoop(Method::kFeedForward, tuned, 3.0, 0.01);
+TEST(ClosedLoopHarnessTest, TheTuningsStabilityBoundAloneNeedsThePersonsCompliance) {
+  // ff at the bound of scripts/tune-gains (k_c / 2 per group on the strapped person,
+  // config/tuned_gains.json: shoulder 0.525, elbow 1.05, wrist 0.438), the gains the procedure
+  // would take without its performance term, against a rigid arm diverge: a wall is stiffer than
+  // any wearer the procedure has (its stiffest, joint impedance x 5). The committed gains, at
+  // the performance term's fraction of that bound, settle (CommittedGainsSettle... below). If
+  // this starts to settle, the tuning's plant and the fixed arm have come together and
+  // docs/control-law.md "What the tuning does not cover" must say so.
+  ControlLawConfig bound = test::DefaultConfig();
+  bound.ff.gain << 0.525, 0.525, 0.525, 0.525, 1.05, 1.05, 0.438, 0.438, 0.438;
+  const LoopResult r = RunLoop(Method::kFeedForward, bound, 3.0, 0.01);
   EXPECT_FALSE(Settled(r)) << "late |qd| " << r.late_max_velocity << " rad/s";
+}
+
+TEST_P(ClosedLoopTest, CommittedGainsSettleAgainstAFixedArm) {
+  // config/controller_law.yaml as committed (scripts/tune-gains' choice on the strapped person,
+  // docs/control-law.md "Tuning"): also against the rigid arm, beyond the procedure's
+  // stiffest wearer, the loop settles.
+  const Method m = GetParam();
+  const LoopResult r = RunLoop(m, test::DefaultConfig(), 3.0, 0.01);
+  EXPECT_TRUE(Settled(r)) << ToString(m) << ": finite " << r.finite << ", late |qd| "
+                          << r.late_max_velocity << " rad/s, late |F| " << r.late_max_force << " N";
 }
 
 TEST_P(ClosedLoopTest, FixedArmGainsAndTwiceThemSettleAgainstAFixedArmAt80HzWithOneCycleDelay) {
