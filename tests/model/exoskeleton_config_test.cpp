@@ -84,8 +84,8 @@ TEST(ExoskeletonConfigTest, UnknownJointNamesTheFileKeyAndJoint) {
 
 TEST(ExoskeletonConfigTest, LengthOutsideTheStrokeIsRejected) {
   EXPECT_THAT(ConfigError("  upper_arm: {joint: EL2, length: 0.4, min: 0.27, max: 0.36}\n"),
-              HasSubstr("segment_lengths.upper_arm.length: 0.4 m is outside the adjustable range "
-                        "[0.27, 0.36] m"));
+              HasSubstr("exo_config_bad.yaml:3: segment_lengths.upper_arm.length: 0.4 m is "
+                        "outside the adjustable range [0.27, 0.36] m"));
 }
 
 TEST(ExoskeletonConfigTest, SegmentWithoutLengthToScaleIsRejected) {
@@ -95,7 +95,7 @@ TEST(ExoskeletonConfigTest, SegmentWithoutLengthToScaleIsRejected) {
 
 TEST(ExoskeletonConfigTest, MisspelledKeysAndMissingValuesAreRejected) {
   EXPECT_THAT(ConfigError("  upper_arm: {joint: EL2, lenght: 0.3, min: 0.27, max: 0.36}\n"),
-              HasSubstr("segment_lengths.upper_arm.lenght: unknown key"));
+              HasSubstr("exo_config_bad.yaml:3: segment_lengths.upper_arm.lenght: unknown key"));
   EXPECT_THAT(ConfigError("  upper_arm: {joint: EL2, min: 0.27, max: 0.36}\n"),
               HasSubstr("length: missing"));
   EXPECT_THAT(ConfigError("  upper_arm: {joint: EL2, length: long, min: 0.27, max: 0.36}\n"),

@@ -166,9 +166,11 @@ std::string SubjectsError(const std::string& yaml) {
 }
 
 TEST(HumanArmTest, BadSubjectEntriesNameTheKey) {
+  // Each message names the file and the line of the offending value (issue 15: the subjects
+  // file's messages once had no line).
   EXPECT_THAT(SubjectsError("subjects:\n  - {id: 1, sex: male, height: 175, mass: 65, "
                             "upper_arm: 0.3, forearm: 0.26}\n"),
-              HasSubstr("subjects[0].height: expected metres"));
+              HasSubstr("exo_subjects_bad.yaml:2: subjects[0].height: expected metres"));
   EXPECT_THAT(SubjectsError("subjects:\n  - {id: 1, sex: male, height: 1.75, mass: 65, "
                             "upper_arm: 318, forearm: 0.26}\n"),
               HasSubstr("subjects[0].upper_arm: expected metres"));
@@ -181,7 +183,7 @@ TEST(HumanArmTest, BadSubjectEntriesNameTheKey) {
   EXPECT_THAT(SubjectsError("subjects:\n  - {id: 1, sex: male, height: 1.75, mass: 65, "
                             "upper_arm: 0.3, forearm: 0.26}\n  - {id: 1, sex: male, height: "
                             "1.75, mass: 65, upper_arm: 0.3, forearm: 0.26}\n"),
-              HasSubstr("subjects[1].id: subject id 1 is used twice"));
+              HasSubstr("exo_subjects_bad.yaml:3: subjects[1].id: subject id 1 is used twice"));
   EXPECT_THAT(SubjectsError("model:\n  max_torque: {elbow: 30}\nsubjects:\n  - {id: 1, sex: "
                             "male, height: 1.75, mass: 65, upper_arm: 0.3, forearm: 0.26}\n"),
               HasSubstr("model.max_torque.elbow: unknown key"));

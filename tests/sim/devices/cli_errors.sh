@@ -34,6 +34,14 @@ expect 2 "--scenario NAME is required" --config "$src/config/sim.yaml"
 printf 'physics:\n  friction: maybe\n' > "$work/bad.yaml"
 expect 2 "bad.yaml:2: physics.friction: expected true or false, got 'maybe'" \
   --config "$work/bad.yaml" --scenario elbow_flexion@1.5
+# Issue 15: a configuration error is the one line that matters, not buried under the usage
+# (exo-sim once printed its 45-line usage after every configuration error).
+"$sim" --config "$work/bad.yaml" --scenario elbow_flexion@1.5 > "$work/out" 2> "$work/err"
+if [ "$(wc -l < "$work/err")" -ne 1 ] || grep -qiE -- 'usage|--scenario NAME' "$work/err"; then
+  echo "FAIL: a configuration error printed more than its one line:"; head -5 "$work/err"; fail=1
+else
+  echo "ok: a configuration error is one line, without the usage"
+fi
 printf 'cycle_period_us: 12500\nreport: {period: 1}\n' > "$work/bad2.yaml"
 expect 2 "bad2.yaml:2: report.period: unknown key" --config "$work/bad2.yaml" --scenario x
 mkdir -p "$work/cfg/scenarios"
