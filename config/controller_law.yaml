@@ -23,10 +23,6 @@ friction:                    # smoothed Stribeck model per joint (matches config
   breakaway_fraction: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]       # beta [-], [0, 1]
   breakaway_torque: [1.8, 1.2, 1.2, 1.2, 0.54, 0.54, 0.249, 0.099, 0.099]  # tau_on [N m], (0, 20]
 
-# The force-feedback gains of ff, bas, fcm, bas_fcm and vmc's rho are written by
-# scripts/tune-gains --write (one procedure for every method, docs/control-law.md "Tuning"),
-# which records its run in config/tuned_gains.json; the ctest exo_tuning_check_vcan checks that
-# they are what the procedure gives. Change them by rerunning it, not by hand.
 ff:                          # FF baseline: decoupled J^T F at each cuff
   gain: [0.131, 0.131, 0.131, 0.131, 0.263, 0.263, 0.11, 0.11, 0.11]   # [N m per N m]
 
@@ -57,3 +53,8 @@ bas_fcm:                     # bas+fcm: both strategies, with gains of their own
 vmc:                         # virtual mass control (zimmermann2020iros): rho .* (M qdd_hat) + h + g + f
   # apparent inertia (1 - rho) M; rho [-] in [0, 0.9]
   inertia_reduction: [0.103, 0.103, 0.103, 0.103, 0.157, 0.157, 0.132, 0.132, 0.132]
+
+# The force-feedback gains above (ff, bas, fcm, bas_fcm and vmc's rho) are written by
+# scripts/tune-gains --write (one procedure for every method, docs/control-law.md "Tuning"),
+# which records its run in config/tuned_gains.json; the ctest exo_tuning_check_vcan checks that
+# they are what the procedure gives. Change them by rerunning it, not by hand.
