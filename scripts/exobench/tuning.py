@@ -17,6 +17,7 @@ true strap force RMS over the tasks, against the run without feedback) is within
 stable.
 """
 
+import json
 import math
 import re
 from dataclasses import dataclass
@@ -420,3 +421,38 @@ def select(settings, costs):
         return None
     best = min(finite)
     return min(f for f, c in costs.items() if c <= best * (1 + settings.selection_tolerance))
+
+
+def recorded(settings, methods, path, law_text=None, law_source=None):
+    """{method: row} of a recorded run (config/tuned_gains.json, or an earlier OUT/table.json),
+    checked before any run: every group with its critical gain (each row's groups get their
+    bound `k_max` = critical / margin); with `law_text`, also that the law file holds the
+    record's choice for each group, to the file's 3 digits. Raises TuningError naming the file."""
+    try:
+        rows = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise TuningError(f"{path}: {e} (written by scripts/tune-gains --write)") from None
+    if not isinstance(rows, list):
+        raise TuningError(f"{path}: expected a list of rows, one per method")
+    by_method = {r.get("method"): r for r in rows if isinstance(r, dict)}
+    out = {}
+    for m in methods:
+        r = by_method.get(m)
+        if r is None:
+            raise TuningError(f"{path}: {m}: no row (run scripts/tune-gains --write)")
+        for g in settings.groups:
+            x = r.get("groups", {}).get(g)
+            if not isinstance(x, dict) or not isinstance(x.get("critical_k"), (int, float)):
+                raise TuningError(f"{path}: {m}.groups.{g}.critical_k: expected a number")
+            x["k_max"] = rounded(x["critical_k"] / settings.margin)
+        if law_text is not None:
+            if not isinstance(r.get("tuned_k"), dict) or r.get("fraction") is None:
+                raise TuningError(f"{path}: {m}: expected the chosen fraction and gains")
+            for g, k in committed_k(settings, m, law_text, law_source).items():
+                want = r["tuned_k"].get(g)
+                if not isinstance(want, (int, float)) or abs(want - k) > 0.005 * want:
+                    raise TuningError(
+                        f"{law_source}: {m}: its {g} gains are {k:.4g} x the reference, but "
+                        f"{path} chose {want} (scripts/tune-gains --write writes both)")
+        out[m] = r
+    return out

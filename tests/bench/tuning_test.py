@@ -234,5 +234,38 @@ class TuningPerformanceTest(unittest.TestCase):
                     tuning.load_settings(p)
 
 
+class TuningRecordTest(unittest.TestCase):
+    """config/tuned_gains.json, the run whose choices config/controller_law.yaml holds: the two
+    agree (a gain edited by hand fails here, without a bench run), and a record that does not
+    fit is refused naming the file."""
+    RECORD = ROOT / "config/tuned_gains.json"
+
+    def test_the_committed_gains_are_the_recorded_choice(self):
+        s = tuning.load_settings(SETTINGS)
+        rows = tuning.recorded(s, list(s.methods), self.RECORD, LAW.read_text(), str(LAW))
+        self.assertEqual(set(rows), set(s.methods))
+        for m, r in rows.items():
+            self.assertIn(r["fraction"], s.candidates)
+            for g, x in r["groups"].items():
+                # the choice is the recorded fraction of the group's bound, below it
+                self.assertEqual(r["tuned_k"][g], tuning.rounded(r["fraction"] * x["k_max"]))
+                self.assertLessEqual(r["tuned_k"][g], x["k_max"])
+
+    def test_a_gain_edited_by_hand_is_refused(self):
+        s = tuning.load_settings(SETTINGS)
+        law = LAW.read_text()
+        edited = tuning.set_law_lists(law, tuning.law_values(
+            s, "ff", {g: 0.3 for g in s.groups}), "law.yaml")
+        with self.assertRaisesRegex(tuning.TuningError, r"law\.yaml: ff: its shoulder gains are "
+                                    r"0\.3 x the reference, but .*tuned_gains\.json chose"):
+            tuning.recorded(s, ["ff"], self.RECORD, edited, "law.yaml")
+        with tempfile.TemporaryDirectory() as d:
+            p = Path(d) / "r.json"
+            p.write_text('[{"method": "ff", "groups": {}}]')
+            with self.assertRaisesRegex(tuning.TuningError,
+                                        r"r\.json: ff\.groups\.shoulder\.critical_k"):
+                tuning.recorded(s, ["ff"], p)
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)
