@@ -4,10 +4,11 @@
 # group's joints, the other groups' feedback off; on the strapped simulated person (the real
 # exo-sim and exo-controller in lock-step over vcan: the 10 Hz filter, the one-cycle delay, the
 # soft shoulder, the trial's donning) k is raised until the loop is unstable on any of `tasks:`,
-# the boundary found by bisection, and the tuned gain is k_c / margin for every group of every
-# method alike; the groups' tuned gains together must be stable.
+# the boundary found by bisection, and k_c / margin bounds every group of every method alike;
+# below the bounds the performance term (`candidates:`) chooses one fraction of them for the
+# method's groups together, which must run stable on every task.
 
-margin: 2.0          # gain margin [-]: tuned k = critical k / margin (6 dB, for every method)
+margin: 2.0          # gain margin [-]: bound = critical k / margin (6 dB, for every method)
 resolution: 0.1      # bisection stops when (unstable k - stable k) <= resolution x unstable k [-]
 start: 0.4           # first k tried; doubled until a run is unstable [-] (every group was stable at 0.4 in the first searches)
 max_k: 12.8          # largest k tried; a method still stable there is reported as such [-]
