@@ -10,11 +10,11 @@ one-cycle delay, the strapped person with the trial's donning) on every task; th
 unstable when the supervisor trips or a strap force oscillates (`oscillation`). k is doubled
 from `start` until a run is unstable, then bisected to `resolution`; the group's critical gain
 k_c is the middle of the last bracket and its tuned gain k_c / margin, the same margin for every
-group of every method. Below that bound the performance term chooses: of the candidates
-`candidates` x (k_c / margin), the group's gain is the smallest whose strap load (`load_cost`: the
-true strap force RMS over the tasks, against the run without feedback) is within
-`selection_tolerance` of the lowest (`select`). The groups' chosen gains together must then be
-stable.
+group of every method. Below those bounds the performance term chooses one fraction f of
+`candidates` for all the method's groups at once (`fraction_of`): the smallest whose strap load
+(`load_cost`: the true strap force RMS over the tasks, against the run without feedback) is
+within `selection_tolerance` of the lowest (`select`); that candidate has run stable on every
+task with the groups together.
 """
 
 import json
@@ -65,7 +65,7 @@ class Settings:
     max_k: float
     check_band: float
     candidates: list   # fractions of k_c / margin tried by the performance term, ascending [-]
-    selection_tolerance: float  # a smaller k within this fraction of the lowest load wins [-]
+    selection_tolerance: float  # a smaller f within this fraction of the lowest load wins [-]
     smoothing_s: float
     oscillation_ratio: float
     oscillation_floor_n: float
@@ -446,8 +446,17 @@ def recorded(settings, methods, path, law_text=None, law_source=None):
                 raise TuningError(f"{path}: {m}.groups.{g}.critical_k: expected a number")
             x["k_max"] = rounded(x["critical_k"] / settings.margin)
         if law_text is not None:
-            if not isinstance(r.get("tuned_k"), dict) or r.get("fraction") is None:
-                raise TuningError(f"{path}: {m}: expected the chosen fraction and gains")
+            cands = r.get("candidates")
+            if (not isinstance(r.get("tuned_k"), dict) or
+                    not isinstance(r.get("fraction"), (int, float)) or
+                    not isinstance(cands, dict) or not cands or
+                    f"{r['fraction']:g}" not in cands):
+                raise TuningError(f"{path}: {m}: expected the candidates, the chosen fraction "
+                                  "among them and its gains")
+            try:
+                [float(f) for f in cands]
+            except ValueError:
+                raise TuningError(f"{path}: {m}.candidates: expected fractions as keys") from None
             for g, k in committed_k(settings, m, law_text, law_source).items():
                 want = r["tuned_k"].get(g)
                 if not isinstance(want, (int, float)) or abs(want - k) > 0.005 * want:

@@ -261,6 +261,12 @@ class TuningRecordTest(unittest.TestCase):
             tuning.recorded(s, ["ff"], self.RECORD, edited, "law.yaml")
         with tempfile.TemporaryDirectory() as d:
             p = Path(d) / "r.json"
+            bad = self.RECORD.read_text().replace('"fraction": 0.25', '"fraction": 0.3')
+            p.write_text(bad)
+            with self.assertRaisesRegex(tuning.TuningError,
+                                        r"r\.json: ff: expected the candidates, the chosen "
+                                        r"fraction among them"):
+                tuning.recorded(s, ["ff"], p, law, "law.yaml")
             p.write_text('[{"method": "ff", "groups": {}}]')
             with self.assertRaisesRegex(tuning.TuningError,
                                         r"r\.json: ff\.groups\.shoulder\.critical_k"):
